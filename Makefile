@@ -1,0 +1,33 @@
+# The README's two commands: `make demo` and `make test`. Each creates .venv when missing.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+# This machine's disk holds these two CUDA wheels (the CPU 2.13 wheel lacks a torchvision);
+# elsewhere: make TORCH_SPEC="torch torchvision" (or whatever your platform needs).
+TORCH_SPEC ?= torch==2.14.1 torchvision==0.29.1
+PYTEST_ARGS ?=
+
+.PHONY: demo test lint install clean-demo
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || python3 -m venv $(VENV)
+	@echo "installing into $(VENV) (log: $(VENV)/install.log) ..."
+	@$(PY) -m pip install $(TORCH_SPEC) > $(VENV)/install.log 2>&1 \
+	  || (tail -n 30 $(VENV)/install.log; exit 1)
+	@$(PY) -m pip install -e '.[dev]' >> $(VENV)/install.log 2>&1 \
+	  || (tail -n 30 $(VENV)/install.log; exit 1)
+	@touch $(STAMP)
+
+demo: $(STAMP)
+	$(PY) -m vlgrasp.demo
+
+test: $(STAMP)
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check vlgrasp sim_grasp tests benchmarks
+
+clean-demo:
+	rm -rf data/generated/demo runs/demo

@@ -1,0 +1,53 @@
+"""The machine description every benchmark result carries, and the result writer."""
+
+from __future__ import annotations
+
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def describe() -> dict:
+    """CPU, cores, memory, Python and key package versions."""
+    info = {"python": sys.version.split()[0], "platform": platform.platform(),
+            "processor": _cpu_model(), "cores": os.cpu_count(), "memory_gb": _memory_gb()}
+    for name in ("numpy", "torch", "pybullet"):
+        try:
+            module = __import__(name)
+            info[name] = getattr(module, "__version__", "installed")
+        except ImportError:
+            pass
+    return info
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def _memory_gb() -> float | None:
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal"):
+                return round(int(line.split()[1]) / 1024**2, 1)
+    except OSError:
+        pass
+    return None
+
+
+def write_result(name: str, result: dict) -> Path:
+    """Write `results/<name>.json` (atomic) with the machine and a timestamp; return it."""
+    from vlgrasp.io import atomic_write_json
+
+    payload = {"benchmark": name, "when": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+               "machine": describe(), **result}
+    return atomic_write_json(RESULTS / f"{name}.json", payload, indent=2)

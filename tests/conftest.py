@@ -1,0 +1,46 @@
+"""Shared pytest fixtures."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+
+def _load(name: str, path: Path):
+    """Import a helper module by file path (``tests/`` is not a package)."""
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+make_fixtures = _load("vlgrasp_test_make_fixtures", Path(__file__).parent / "data" /
+                      "make_fixtures.py")
+
+
+@pytest.fixture
+def refcoco_synthetic(tmp_path) -> dict:
+    """A synthetic-layout RefCOCO root (images/, depth/, worlds/); see make_fixtures."""
+    return make_fixtures.write_refcoco_fixture(tmp_path / "refcoco", "synthetic")
+
+
+@pytest.fixture
+def refcoco_real(tmp_path) -> dict:
+    """A real-layout RefCOCO root (images/mscoco/images/train2014/); see make_fixtures."""
+    return make_fixtures.write_refcoco_fixture(tmp_path / "refcoco", "real")
+
+
+@pytest.fixture
+def jacquard_root(tmp_path) -> tuple[Path, dict]:
+    """(root, {(obj, n): grasps}) of a two-object Jacquard root."""
+    root = tmp_path / "jacquard"
+    return root, make_fixtures.write_jacquard_fixture(root)
+
+
+@pytest.fixture
+def cornell_root(tmp_path) -> tuple[Path, dict]:
+    """(root, {j: written sample}) of a two-sample Cornell root (one NaN rectangle)."""
+    root = tmp_path / "cornell"
+    return root, make_fixtures.write_cornell_fixture(root)

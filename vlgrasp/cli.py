@@ -1,0 +1,52 @@
+"""The `vlgrasp` console command: one dispatcher, each subcommand in the module that owns it.
+
+A subcommand module exposes `add_arguments(parser)` and `run(args) -> int`; it is imported only
+when its subcommand is used, so `vlgrasp --help` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argument error is one line on stderr and exit status 2 (no usage block)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+# name → (module, one-line help).  Each issue adds its commands here.
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "dataset": ("vlgrasp.data.synthetic.__main__", "generate the synthetic table-top dataset"),
+}
+
+
+def build_parser() -> tuple[argparse.ArgumentParser, dict]:
+    parser = argparse.ArgumentParser(prog="vlgrasp", description="Language-guided grasping.")
+    subs = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
+    modules = {}
+    for name, (module_name, help_text) in SUBCOMMANDS.items():
+        sub = subs.add_parser(name, help=help_text, description=help_text)
+        modules[name] = (module_name, sub)
+    return parser, modules
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    parser, modules = build_parser()
+    if not argv or argv[0] not in modules:
+        args = parser.parse_args(argv)  # prints help / the unknown-command error
+        parser.print_help()
+        return 2
+    module_name, sub = modules[argv[0]]
+    module = importlib.import_module(module_name)
+    module.add_arguments(sub)
+    args = sub.parse_args(argv[1:])
+    return int(module.run(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

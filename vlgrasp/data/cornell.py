@@ -1,0 +1,222 @@
+"""Cornell grasping dataset: ``<root>/<nn>/pcdNNNN{r.png, .txt, d.tiff, cpos.txt, cneg.txt}``.
+
+* ``r.png``: 640x480 RGB.  ``.txt``: PCD v0.7 ASCII point cloud, fields ``x y z rgb index``; x y z
+  in millimetres in the camera frame, ``rgb`` the float32 bit pattern of ``0x00RRGGBB``, ``index``
+  = row * 640 + col.  ``d.tiff``: float32 depth in metres, the range sqrt(x²+y²+z²) / 1000 of the
+  point at each pixel and 0 where there is none (GR-ConvNet's derivation).
+* ``cpos.txt`` / ``cneg.txt``: four ``x y`` lines (column, row) per rectangle, corner 0 → 1 along
+  the grasp axis; a rectangle with a NaN corner is skipped and counted.
+
+Sample ``j`` (0-based) lives in folder ``nn = j // 100 + 1`` as ``NNNN = nn * 100 + j % 100``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from vlgrasp.data.cornell_pcd import PCD_SHAPE, format_pcd, pack_rgb, range_depth, read_pcd_depth
+from vlgrasp.data.image_io import read_depth, read_rgb, write_depth, write_rgb
+from vlgrasp.geometry import corners_to_rects, rects_to_corners
+from vlgrasp.io import atomic_write_text
+
+__all__ = ["sample_paths", "write_cornell_sample", "read_pcd_depth", "read_cornell_rects",
+           "CornellDataset", "main"]
+
+DECIMALS = 3  # fixed precision of written corner coordinates (px)
+_NUMBER = re.compile(r"pcd(\d{4})cpos\.txt")
+
+
+def sample_number(j: int) -> tuple[str, int]:
+    """``(folder nn, NNNN)`` of 0-based sample ``j``: ``0 → ("01", 100)``, ``105 → ("02", 205)``."""
+    if j < 0:
+        raise ValueError(f"sample index must be >= 0, got {j}")
+    nn = j // 100 + 1
+    return f"{nn:02d}", nn * 100 + j % 100
+
+
+def sample_paths(root, j: int) -> dict[str, Path]:
+    """``{"rgb", "pcd", "depth", "pos", "neg"}`` → the file paths of 0-based sample ``j``."""
+    folder, number = sample_number(j)
+    stem = Path(root, folder, f"pcd{number:04d}")
+    return {"rgb": Path(f"{stem}r.png"), "pcd": Path(f"{stem}.txt"),
+            "depth": Path(f"{stem}d.tiff"), "pos": Path(f"{stem}cpos.txt"),
+            "neg": Path(f"{stem}cneg.txt")}
+
+
+def format_cornell_rects(rects: np.ndarray) -> str:
+    """(N, 5) package rects → cpos/cneg text: four ``x y`` corner lines each; NaN as ``NaN``."""
+    corners = rects_to_corners(np.asarray(rects, dtype=np.float64).reshape(-1, 5)) + 0.0
+
+    def fmt(v: float) -> str:
+        return "NaN" if np.isnan(v) else f"{v:.{DECIMALS}f}"
+
+    return "".join(f"{fmt(x)} {fmt(y)}\n" for x, y in corners.reshape(-1, 2).tolist())
+
+
+def read_cornell_rects(path) -> tuple[np.ndarray, int]:
+    """Parse a cpos/cneg file into ``(rects (N, 5) package convention, n_skipped_nan)``.
+
+    Blank lines are ignored. Raises ValueError naming the file and 1-based line of a line that is
+    not two numbers, of an infinite coordinate, or where a rectangle is cut short (the count of
+    corner lines is not a multiple of 4).
+    """
+    path = Path(path)
+    numbered = [(n, line) for n, line in
+                enumerate(path.read_text(encoding="utf-8").splitlines(), start=1) if line.strip()]
+    values = []
+    for lineno, line in numbered:
+        parts = line.split()
+        try:
+            xy = [float(v) for v in parts]
+        except ValueError:
+            xy = []
+        if len(xy) != 2 or np.isinf(xy).any():
+            raise ValueError(f"{path}:{lineno}: expected a corner 'x y', got {line!r}")
+        values.append(xy)
+    if len(values) % 4:
+        start = numbered[len(values) - len(values) % 4][0]
+        raise ValueError(f"{path}:{start}: rectangle cut short ({len(values)} corner lines is "
+                         f"not a multiple of 4)")
+    corners = np.array(values, dtype=np.float64).reshape(-1, 4, 2)
+    has_nan = np.isnan(corners).any(axis=(1, 2))
+    kept = corners[~has_nan]
+    rects = corners_to_rects(kept) if len(kept) else np.zeros((0, 5))
+    return rects, int(has_nan.sum())
+
+
+def _check_points(rgb, points_cam_m, pixel_index) -> tuple[np.ndarray, np.ndarray]:
+    """Validate writer inputs; return (xyz millimetres float32 (N, 3), index int64 (N,))."""
+    if rgb.shape != (*PCD_SHAPE, 3) or rgb.dtype != np.uint8:
+        raise ValueError(f"rgb must be uint8 {(*PCD_SHAPE, 3)}, got {rgb.dtype} {rgb.shape}")
+    points = np.asarray(points_cam_m, dtype=np.float64)
+    index = np.asarray(pixel_index)
+    if points.ndim != 2 or points.shape[1] != 3 or index.shape != (len(points),):
+        raise ValueError(f"points must be (N, 3) with pixel_index (N,), got {points.shape} "
+                         f"and {index.shape}")
+    if not np.isfinite(points).all():
+        raise ValueError("points must be finite")
+    if index.size and (not np.array_equal(index, np.round(index)) or index.min() < 0
+                       or index.max() >= rgb.shape[0] * rgb.shape[1]):
+        raise ValueError("pixel_index must be integers in [0, 480 * 640)")
+    index = index.astype(np.int64)
+    if len(np.unique(index)) != len(index):
+        raise ValueError("pixel_index must not repeat a pixel")
+    return (points * 1000.0).astype(np.float32), index
+
+
+def write_cornell_sample(root, j: int, rgb: np.ndarray, points_cam_m: np.ndarray,
+                         pixel_index: np.ndarray, pos_rects: np.ndarray,
+                         neg_rects: np.ndarray) -> dict[str, Path]:
+    """Write the five files of 0-based sample ``j`` (atomic, deterministic); return their paths.
+
+    ``rgb`` (480, 640, 3) uint8; ``points_cam_m`` (N, 3) camera-frame metres (stored as float32
+    millimetres); ``pixel_index`` (N,) distinct ``row * 640 + col``; rects (N, 5) / (M, 5) in
+    the package convention. The d.tiff is computed from the float32 values the .txt stores, so
+    ``read_pcd_depth`` of the .txt equals it exactly.
+    """
+    rgb = np.asarray(rgb)
+    xyz_mm, index = _check_points(rgb, points_cam_m, pixel_index)
+    paths = sample_paths(root, j)
+    write_rgb(paths["rgb"], rgb)
+    colours = pack_rgb(rgb.reshape(-1, 3)[index])
+    atomic_write_text(paths["pcd"], format_pcd(xyz_mm, colours, index))
+    write_depth(paths["depth"], range_depth(xyz_mm, index, rgb.shape[:2]))
+    atomic_write_text(paths["pos"], format_cornell_rects(pos_rects))
+    atomic_write_text(paths["neg"], format_cornell_rects(neg_rects))
+    return paths
+
+
+def _record(pos_path: Path) -> dict:
+    number = int(_NUMBER.fullmatch(pos_path.name).group(1))
+    stem = pos_path.parent / f"pcd{number:04d}"
+    return {"number": number, "j": (number // 100 - 1) * 100 + number % 100,
+            "rgb_path": Path(f"{stem}r.png"), "pcd_path": Path(f"{stem}.txt"),
+            "depth_path": Path(f"{stem}d.tiff"), "pos_path": pos_path,
+            "neg_path": Path(f"{stem}cneg.txt"), "object_id": None}
+
+
+class CornellDataset(Sequence):
+    """Samples of a Cornell root, one per ``pcdNNNNcpos.txt``, sorted by NNNN.
+
+    ``self[i]``: ``number``, ``j``, ``rgb_path``, ``pcd_path``, ``depth_path`` (d.tiff),
+    ``pos_path``, ``neg_path`` and ``object_id`` (None; object-wise splits fill it).
+    ``depth="tiff"`` reads d.tiff and falls back to the point cloud when it is missing;
+    ``depth="pcd"`` always derives depth from the point cloud.
+    """
+
+    def __init__(self, root, depth: str = "tiff"):
+        if depth not in ("tiff", "pcd"):
+            raise ValueError(f"depth must be 'tiff' or 'pcd', got {depth!r}")
+        self.root, self.depth = Path(root), depth
+        if not self.root.is_dir():
+            raise FileNotFoundError(f"{self.root}: Cornell root folder not found")
+        found = [p for p in self.root.glob("*/pcd*cpos.txt") if _NUMBER.fullmatch(p.name)]
+        self.samples = sorted((_record(p) for p in found), key=lambda r: r["number"])
+        numbers = [r["number"] for r in self.samples]
+        if len(set(numbers)) != len(numbers):
+            raise ValueError(f"{self.root}: a pcdNNNN number appears in two folders")
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def __getitem__(self, i: int) -> dict:
+        return dict(self.samples[i])
+
+    def _depth(self, sample: dict, shape: tuple[int, int]) -> np.ndarray:
+        if self.depth == "tiff" and sample["depth_path"].is_file():
+            return read_depth(sample["depth_path"])
+        if sample["pcd_path"].is_file():
+            return read_pcd_depth(sample["pcd_path"], shape)
+        looked = [sample["pcd_path"]] if self.depth == "pcd" else [sample["depth_path"],
+                                                                    sample["pcd_path"]]
+        raise FileNotFoundError("no depth for sample: missing " + " and ".join(map(str, looked)))
+
+    def load_sample(self, i: int) -> dict:
+        """``self[i]`` plus ``rgb``, ``depth`` (float32 m), ``grasps`` (positive rects (N, 5)),
+        ``neg_grasps`` (M, 5) and ``n_skipped`` (NaN rectangles dropped from both files).
+
+        Raises FileNotFoundError naming a missing rgb, depth source or rectangle file.
+        """
+        sample = self[i]
+        for key in ("rgb_path", "neg_path"):
+            if not sample[key].is_file():
+                raise FileNotFoundError(f"{sample[key]}: missing")
+        sample["rgb"] = read_rgb(sample["rgb_path"])
+        sample["depth"] = self._depth(sample, sample["rgb"].shape[:2])
+        sample["grasps"], pos_skipped = read_cornell_rects(sample["pos_path"])
+        sample["neg_grasps"], neg_skipped = read_cornell_rects(sample["neg_path"])
+        sample["n_skipped"] = pos_skipped + neg_skipped
+        return sample
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the sample, folder and rectangle counts of a Cornell root."""
+    parser = argparse.ArgumentParser(
+        prog="python -m vlgrasp.data.cornell",
+        description="Count a Cornell-layout root: <root>/<nn>/pcdNNNNr.png, pcdNNNN.txt, "
+                    "pcdNNNNd.tiff, pcdNNNNcpos.txt, pcdNNNNcneg.txt.")
+    parser.add_argument("--root", required=True, help="folder holding the 01/, 02/, ... folders")
+    args = parser.parse_args(argv)
+    try:
+        data = CornellDataset(args.root)
+        pos = [read_cornell_rects(s["pos_path"]) for s in data.samples]
+        neg = [read_cornell_rects(s["neg_path"]) for s in data.samples]
+    except (FileNotFoundError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    folders = len({s["pos_path"].parent for s in data.samples})
+    skipped = sum(n for _, n in pos + neg)
+    print(f"{args.root}: {len(data)} samples in {folders} folders, "
+          f"{sum(len(r) for r, _ in pos)} positive and {sum(len(r) for r, _ in neg)} negative "
+          f"rectangles, {skipped} NaN rectangles skipped")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

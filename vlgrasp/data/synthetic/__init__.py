@@ -1,0 +1,1 @@
+"""PyBullet-rendered table-top dataset in the RefCOCO, Jacquard and Cornell formats."""

@@ -1,0 +1,275 @@
+"""Referring expressions for a target object: chosen to be clear-cut, then put into words.
+
+`candidate_refs` lists every description of the target that `clear_referent` accepts, grouped
+by strategy (words only, absolute place, ordinal, relation to landmarks); `choose_expressions`
+picks a few of different strategies and phrasings.  `realize` turns a `Ref` into text and
+`parse` reads that text back — the round trip the tests use to show that what is written
+denotes exactly its target.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+
+import numpy as np
+
+from vlgrasp.data.synthetic.catalog import SIZES, TYPES
+from vlgrasp.grounding.semantics import (
+    DIRECTIONS,
+    MIDDLE_RADIUS,
+    PLACES,
+    UNKNOWN_TYPE,
+    Ref,
+    clear_referent,
+    image_position,
+    matches_words,
+)
+from vlgrasp.world import World, WorldObject
+
+NOUNS: dict[str | None, tuple[str, ...]] = {
+    "cube": ("cube",), "box": ("box",), "cylinder": ("cylinder",), "sphere": ("ball", "sphere"),
+    "mug": ("mug", "cup"), "duck": ("duck", "rubber duck"), "teddy": ("teddy bear", "teddy"),
+    "lego": ("lego brick", "lego"), "jenga": ("jenga block",), "domino": ("domino",),
+    None: ("object", "thing"),
+}
+PLACE_WORDS = {"left": ("on the left",), "right": ("on the right",),
+               "front": ("in the front", "at the front"), "back": ("at the back", "in the back"),
+               "middle": ("in the middle", "in the center")}
+RELATION_WORDS = {"left_of": ("to the left of", "left of"),
+                  "right_of": ("to the right of", "right of"),
+                  "in_front_of": ("in front of",), "behind": ("behind",),
+                  "next_to": ("next to", "beside")}
+ORDINALS = ("first", "second", "third")
+COMMANDS = ("{np}", "pick up {np}", "grasp {np}", "hand me {np}", "could you get {np}",
+            "pick {np} up", "please grasp {np}")
+COLORS_WORDS = ("red", "green", "blue", "yellow", "orange", "purple", "white", "black")
+
+
+# -- choosing descriptions ---------------------------------------------------------------
+def word_refs(obj: WorldObject) -> list[Ref]:
+    """Word-only descriptions of `obj`, least specific first."""
+    noun = None if obj.type == UNKNOWN_TYPE or obj.type not in TYPES else obj.type
+    out = [Ref(type=noun)] if noun is not None else []
+    out += [Ref(type=noun, color=obj.color), Ref(type=noun, size=obj.size),
+            Ref(type=noun, size=obj.size, color=obj.color)]
+    return out
+
+
+def candidate_refs(world: World, target: WorldObject) -> dict[str, list[Ref]]:
+    """Every clear-cut description of `target`, by strategy, in a deterministic order."""
+    words = word_refs(target)
+    unique_words = [r for r in words if clear_referent(r, world) == target.id]
+    ambiguous = [r for r in words if r not in unique_words]
+    found: dict[str, list[Ref]] = {"words": unique_words[:2], "place": [], "ordinal": [],
+                                   "relation": []}
+    for r in (ambiguous or words[:1]):
+        found["place"] += _place_refs(r, world, target)
+        found["ordinal"] += _ordinal_refs(r, world, target)
+    for r in (ambiguous or words[:2]):
+        found["relation"] += _relation_refs(r, world, target)
+    return found
+
+
+def _accept(ref: Ref, world: World, target: WorldObject) -> bool:
+    return clear_referent(ref, world) == target.id
+
+
+def _place_refs(base: Ref, world: World, target: WorldObject) -> list[Ref]:
+    out = []
+    for place in PLACES:
+        ref = Ref(type=base.type, color=base.color, size=base.size, place=place)
+        if _accept(ref, world, target) and _place_is_apt(place, world, target, base):
+            out.append(ref)
+    return out
+
+
+def _place_is_apt(place: str, world: World, target: WorldObject, base: Ref) -> bool:
+    """A place word for a lone candidate must also hold in the image: no "the cube on the left"
+    for the only cube when it sits on the right."""
+    alone = sum(1 for _ in _matching(world, base)) == 1
+    if not alone:
+        return True
+    u, v = image_position(target, world)
+    return {"left": u < 0.4, "right": u > 0.6, "back": v < 0.4, "front": v > 0.6,
+            "middle": np.hypot(u - 0.5, v - 0.5) < MIDDLE_RADIUS}[place]
+
+
+def _matching(world: World, ref: Ref):
+    return (o for o in world.objects if matches_words(ref, o))
+
+
+def _ordinal_refs(base: Ref, world: World, target: WorldObject) -> list[Ref]:
+    n = sum(1 for _ in _matching(world, base))
+    if n < 2:
+        return []
+    out = []
+    for k, direction in itertools.product(range(1, min(n, 3) + 1), DIRECTIONS):
+        ref = Ref(type=base.type, color=base.color, size=base.size, ordinal=(k, direction))
+        if _accept(ref, world, target):
+            out.append(ref)
+    return out
+
+
+def _relation_refs(base: Ref, world: World, target: WorldObject) -> list[Ref]:
+    landmarks = []
+    for obj in world.objects:
+        if obj.id == target.id:
+            continue
+        names = [r for r in word_refs(obj) if clear_referent(r, world) == obj.id]
+        if names:
+            landmarks.append(names[0])
+    out = []
+    kw = dict(type=base.type, color=base.color, size=base.size)
+    for lm in landmarks:
+        for rel in RELATION_WORDS:
+            ref = Ref(**kw, relation=rel, landmarks=(lm,))
+            if _accept(ref, world, target):
+                out.append(ref)
+    for a, b in itertools.combinations(landmarks, 2):
+        ref = Ref(**kw, relation="between", landmarks=(a, b))
+        if _accept(ref, world, target):
+            out.append(ref)
+    return out
+
+
+def choose_expressions(world: World, target: WorldObject, rng: np.random.Generator,
+                       count: int = 3) -> list[tuple[Ref, str, str]]:
+    """Up to `count` (ref, sent, raw) triples of different strategies where possible.
+
+    `sent` is the lower-case, punctuation-free form RefCOCO stores; `raw` the sentence as
+    typed.
+    """
+    found = {k: list(v) for k, v in candidate_refs(world, target).items() if v}
+    for refs in found.values():
+        rng.shuffle(refs)
+    order = list(found)
+    rng.shuffle(order)
+    picked: list[Ref] = []
+    while len(picked) < count and any(found[k] for k in order):
+        for k in order:
+            if found[k] and len(picked) < count:
+                picked.append(found[k].pop())
+    out = []
+    for ref in picked:
+        raw = command_text(realize(ref, rng), rng)
+        out.append((ref, normalize(raw), raw))
+    return out
+
+
+# -- words -------------------------------------------------------------------------------
+def realize(ref: Ref, rng: np.random.Generator) -> str:
+    """The noun phrase of `ref`, e.g. "the small red cube to the left of the duck"."""
+    def pick(options):
+        return options[int(rng.integers(len(options)))]
+
+    core = " ".join(w for w in (ref.size, ref.color, pick(NOUNS[ref.type])) if w)
+    if ref.ordinal is not None:
+        k, direction = ref.ordinal
+        return f"the {ORDINALS[k - 1]} {core} from the {direction}"
+    text = f"the {core}"
+    if ref.place is not None:
+        text += " " + pick(PLACE_WORDS[ref.place])
+    elif ref.relation == "between":
+        a, b = (realize(lm, rng) for lm in ref.landmarks)
+        text += f" between {a} and {b}"
+    elif ref.relation is not None:
+        text += f" {pick(RELATION_WORDS[ref.relation])} {realize(ref.landmarks[0], rng)}"
+    return text
+
+
+def command_text(np_text: str, rng: np.random.Generator) -> str:
+    """Wrap a noun phrase in a command, capitalised and punctuated as a person types it."""
+    template = COMMANDS[int(rng.integers(len(COMMANDS)))]
+    text = template.format(np=np_text)
+    end = "?" if text.startswith("could") else "." if rng.random() < 0.5 else ""
+    return text[0].upper() + text[1:] + end
+
+
+def normalize(raw: str) -> str:
+    """RefCOCO's `sent`: lower case, punctuation dropped, single spaces."""
+    return " ".join(re.sub(r"[^a-z0-9 ]+", " ", raw.lower()).split())
+
+
+# -- reading back ------------------------------------------------------------------------
+_NOUN_LOOKUP = {w: t for t, ws in NOUNS.items() for w in ws}
+_PLACE_LOOKUP = {w: p for p, ws in PLACE_WORDS.items() for w in ws}
+_REL_LOOKUP = {w: r for r, ws in RELATION_WORDS.items() for w in ws}
+_PREFIXES = sorted({c.split("{np}")[0] for c in COMMANDS}, key=len, reverse=True)
+_SUFFIXES = sorted({c.split("{np}")[1] for c in COMMANDS}, key=len, reverse=True)
+
+
+def parse(sent: str) -> Ref:
+    """Read a `normalize`d sentence written by this module back into its `Ref`.
+
+    Only the generator's grammar is understood; anything else raises ValueError naming the
+    sentence.  (The DCG parser of the grounding package reads free language.)
+    """
+    text = normalize(sent)
+    for p in _PREFIXES:
+        if p and text.startswith(p):
+            text = text[len(p):]
+            break
+    for s in _SUFFIXES:
+        if s and text.endswith(s):
+            text = text[: -len(s)]
+            break
+    ref, rest = _parse_np(text.strip(), sent)
+    if rest:
+        raise ValueError(f"cannot read {sent!r}: unexpected {rest!r}")
+    return ref
+
+
+def _parse_np(text: str, sent: str) -> tuple[Ref, str]:
+    if not text.startswith("the "):
+        raise ValueError(f"cannot read {sent!r}: expected 'the' at {text!r}")
+    text = text[4:]
+    ordinal_k = None
+    first = text.split(" ", 1)[0]
+    if first in ORDINALS:
+        ordinal_k = ORDINALS.index(first) + 1
+        text = text[len(first) + 1:]
+    size = color = None
+    word = text.split(" ", 1)[0]
+    if word in SIZES:
+        size, text = word, text[len(word) + 1:]
+    word = text.split(" ", 1)[0]
+    if word in COLORS_WORDS:
+        color, text = word, text[len(word) + 1:]
+    noun = _longest_prefix(text, _NOUN_LOOKUP, sent)
+    type_, text = _NOUN_LOOKUP[noun], text[len(noun):].strip()
+    base = dict(type=type_, color=color, size=size)
+    if ordinal_k is not None:
+        m = re.match(r"from the (left|right|front|back)\b ?", text)
+        if m is None:
+            raise ValueError(f"cannot read {sent!r}: ordinal without 'from the …'")
+        return Ref(**base, ordinal=(ordinal_k, m.group(1))), text[m.end():]
+    for words, place in sorted(_PLACE_LOOKUP.items(), key=lambda kv: -len(kv[0])):
+        if text == words or text.startswith(words + " "):
+            return Ref(**base, place=place), text[len(words):].strip()
+    if text.startswith("between "):
+        a, rest = _parse_np(text[8:], sent)
+        if not rest.startswith("and "):
+            raise ValueError(f"cannot read {sent!r}: 'between' without 'and'")
+        b, rest = _parse_np(rest[4:], sent)
+        return Ref(**base, relation="between", landmarks=(a, b)), rest
+    for words, rel in sorted(_REL_LOOKUP.items(), key=lambda kv: -len(kv[0])):
+        if text.startswith(words + " "):
+            lm, rest = _parse_landmark(text[len(words) + 1:], sent)
+            return Ref(**base, relation=rel, landmarks=(lm,)), rest
+    return Ref(**base), text
+
+
+def _parse_landmark(text: str, sent: str) -> tuple[Ref, str]:
+    """A landmark is a words-only noun phrase (the generator never nests places in it)."""
+    ref, rest = _parse_np(text, sent)
+    if ref.place or ref.ordinal or ref.relation:
+        raise ValueError(f"cannot read {sent!r}: nested landmark description")
+    return ref, rest
+
+
+def _longest_prefix(text: str, table: dict, sent: str) -> str:
+    for w in sorted(table, key=len, reverse=True):
+        if w and (text == w or text.startswith(w + " ")):
+            return w
+    raise ValueError(f"cannot read {sent!r}: no noun at {text!r}")
