@@ -1,0 +1,8 @@
+"""Simulated Franka Panda grasp trials (002 §4, Table I) on the synthetic table-top.
+
+`engine` (one PyBullet client), `panda` (Pinocchio kinematics + the PyBullet body), `motion`
+(IK-planned lines, timed joint paths), `scene` (trial scenes by id), `executor` (image grasp →
+world pose → motion → outcome), `planners` (callables `(rgb, depth, text, camera) -> grasp`),
+`report` (statistics, log, contact sheet) and `trials` (the runner and its command line).
+`sim_grasp` imports `vlgrasp`, never the reverse.
+"""

@@ -44,3 +44,16 @@ def cornell_root(tmp_path) -> tuple[Path, dict]:
     """(root, {j: written sample}) of a two-sample Cornell root (one NaN rectangle)."""
     root = tmp_path / "cornell"
     return root, make_fixtures.write_cornell_fixture(root)
+
+
+@pytest.fixture(scope="session")
+def tiny_synthetic(tmp_path_factory) -> Path:
+    """A 6-scene synthetic dataset (RefCOCO/Jacquard/Cornell layouts), made once per session."""
+    from vlgrasp.data.synthetic.dataset import generate_dataset
+    from vlgrasp.data.synthetic.generate import GeneratorConfig
+
+    out = tmp_path_factory.mktemp("tiny_synthetic") / "ds"
+    cfg = GeneratorConfig(seed=7, scenes=6, jacquard_every=3, jacquard_size=128,
+                          cornell_every=6)
+    generate_dataset(cfg, out, workers=1, progress=False)
+    return out

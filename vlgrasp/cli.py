@@ -21,6 +21,11 @@ class OneLineParser(argparse.ArgumentParser):
 # name → (module, one-line help).  Each issue adds its commands here.
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "dataset": ("vlgrasp.data.synthetic.__main__", "generate the synthetic table-top dataset"),
+    "predict": ("vlgrasp.predict_cli", "box and grasp for an instruction, from a checkpoint"),
+    "ground": ("vlgrasp.grounding.ground_command",
+               "which objects an utterance refers to (dcg, dcg-upup, neural)"),
+    "correct": ("vlgrasp.grounding.correct_command",
+                "the planner symbols of a correction, given the prior command (003)"),
 }
 
 

@@ -177,3 +177,19 @@ def relation_score(relation: str, p: np.ndarray, anchors: list[np.ndarray]) -> f
     along, across = {"left_of": (-du, dv), "right_of": (du, dv),
                      "in_front_of": (dv, du), "behind": (-dv, du)}[relation]
     return float(min(along - MIN_OFFSET, along - abs(across)))
+
+
+# -- public names for the grounders (additive: the DCG's geometric features reuse these) -----
+def place_key(place: str, p: np.ndarray) -> float:
+    """How much `p` (normalised image position) is at `place`: smaller = more (see scores)."""
+    return _place_key(place, p)
+
+
+def extreme_scores(key: dict[str, float]) -> dict[str, float]:
+    """Per id, the signed gap by which its `key` is the unique minimum (> 0 for the extreme)."""
+    return _extreme_scores(key)
+
+
+def ordinal_scores(key: dict[str, float], k: int) -> dict[str, float]:
+    """Per id, the signed fit of being the k-th smallest `key` (> 0 for the k-th only)."""
+    return _ordinal_scores(key, k)

@@ -1,0 +1,67 @@
+"""Seconds per simulated grasp trial, per category, in one process and over two workers.
+
+    python benchmarks/sim_speed.py [--trials 5] [--planner oracle] [--seed 0]
+
+A trial is everything the runner does for one scene id: build and settle the scene, render it,
+choose the referred object and its command, plan, convert, execute (pre-grasp, approach, close,
+lift, hold 1 s) and render the after frame.  The acceptance target is under 5 s of wall time per
+trial on this machine.  Writes benchmarks/results/sim_speed.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+from pathlib import Path
+
+from machine import write_result
+
+from sim_grasp.planners import make_planner
+from sim_grasp.scene import CATEGORIES
+from sim_grasp.trials import run_trials
+
+TARGET_S = 5.0
+
+
+def timed(planner: str, category: str, trials: int, seed: int, workers: int) -> dict:
+    """One run's throughput and the per-trial wall times of its log."""
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = run_trials(make_planner(planner), category, trials, seed, workers, tmp,
+                             name=planner, progress=False)
+        lines = (Path(tmp) / "trials.jsonl").read_text().splitlines()
+        seconds = [json.loads(line)["seconds"] for line in lines]
+    return {"category": category, "workers": workers, "trials": trials,
+            "successes": summary["successes"], "wall_s": summary["wall_s"],
+            "seconds_per_trial": summary["seconds_per_trial"], "max_trial_s": max(seconds),
+            "trials_per_s": round(trials / summary["wall_s"], 3)}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--trials", type=int, default=5, help="trials per category (default 5)")
+    p.add_argument("--planner", default="oracle")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args()
+    runs = [timed(args.planner, c, args.trials, args.seed, 1) for c in CATEGORIES]
+    for r in runs:
+        print(f"{r['category']:12s} 1 worker : {r['seconds_per_trial']:.2f} s/trial "
+              f"(max {r['max_trial_s']:.2f} s)")
+    slowest = max(CATEGORIES, key=lambda c: next(r for r in runs if r["category"] == c)
+                  ["seconds_per_trial"])
+    parallel = timed(args.planner, slowest, 2 * args.trials, args.seed, 2)
+    serial = next(r for r in runs if r["category"] == slowest)
+    ratio = round(parallel["trials_per_s"] / serial["trials_per_s"], 2)
+    print(f"{slowest:12s} 2 workers: {parallel['trials_per_s']:.2f} trials/s, "
+          f"{ratio}x one worker (includes starting the workers)")
+    worst = max(r["max_trial_s"] for r in runs)
+    result = {"planner": args.planner, "runs": runs, "two_workers": parallel,
+              "throughput_2_over_1": ratio, "max_trial_s": worst,
+              "target_s": TARGET_S, "under_target": worst < TARGET_S}
+    print(f"slowest trial {worst:.2f} s (target < {TARGET_S:g} s)")
+    print(f"wrote {write_result('sim_speed', result)}")
+
+
+if __name__ == "__main__":
+    main()

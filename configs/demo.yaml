@@ -1,0 +1,48 @@
+# CPU default: the demo's model, trained from scratch on the synthetic dataset in ~10 min on
+# 2 cores. Text branch: the shipped MiniLM-L6-H384 BERT, frozen (its features are cached).
+seed_everything: 0
+trainer:
+  accelerator: cpu
+  devices: 1
+  max_epochs: 14             # = grounding_epochs + grasp_epochs + joint_epochs
+  precision: bf16-mixed
+  gradient_clip_val: 0.5
+  default_root_dir: runs/demo/train
+  log_every_n_steps: 10
+  num_sanity_val_steps: 0
+  enable_model_summary: false
+  logger:
+    - class_path: lightning.pytorch.loggers.CSVLogger
+      init_args: {save_dir: runs/demo/train, name: logs, flush_logs_every_n_steps: 20}
+    - class_path: lightning.pytorch.loggers.TensorBoardLogger
+      init_args: {save_dir: runs/demo/train, name: tb}
+  callbacks:
+    - class_path: vlgrasp.lit.callbacks.EpochSummary
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+      init_args: {dirpath: runs/demo/train/checkpoints, save_last: true, monitor: val/score,
+                  mode: max, save_top_k: 1, filename: "best-{epoch:02d}"}
+model:
+  model:
+    d_model: 128
+    dropout: 0.0
+    text: {freeze: true}
+    visual: {backbone: tiny, num_layers: 2, nhead: 4, dim_feedforward: 512}
+    fusion: {num_blocks: 4, nhead: 4, ffn_text: 256, ffn_visual: 256, visual_self_attention: false}
+    decoder: {widths: [16, 32, 48], d_model: 64, num_layers: 4, nhead: 4, dim_feedforward: 256}
+    box_hidden: 128
+  grounding_epochs: 11
+  grasp_epochs: 3
+  joint_epochs: 0
+  lr: 0.001
+  lr_backbone: 0.001
+  warmup_steps: 100
+  grasp_queries: 48
+  loss_weights: {loss_l1: 5.0, loss_giou: 2.0, loss_center: 1.0, loss_quality: 1.0,
+                 loss_angle: 2.0, loss_width: 5.0}
+data:
+  data_root: data/generated/demo/refcoco
+  dataset: synthetic
+  train_split: train
+  val_split: val
+  batch_images: 4
+  queries_per_image: 8

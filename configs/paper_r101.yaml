@@ -1,0 +1,51 @@
+# 002's model at paper size (§5.3): BERT-base (768-d) text branch, DETR-style ResNet-101 visual
+# branch (frozen batch norm, stride 32, 4 encoder layers — Table IV), 6 dual cross-attention
+# fusion blocks with 512 / 2048-wide feed-forward layers, a 6-layer grasp decoder (Table V),
+# batch 64 queries, sentences of 40 tokens.  Set text.bert_path to a local bert-base-uncased
+# directory and visual.weights_path to local backbone weights (nothing is downloaded).
+# Depth ablations of Tables IV-V: --model.model.visual.num_layers {1,2,4,6,8} and
+# --model.model.decoder.num_layers {1,2,4,6,8}.
+seed_everything: 0
+trainer:
+  accelerator: auto
+  devices: 1
+  max_epochs: 90
+  precision: bf16-mixed
+  gradient_clip_val: 0.1
+  default_root_dir: runs/paper_r101
+  log_every_n_steps: 50
+  logger:
+    - class_path: lightning.pytorch.loggers.CSVLogger
+      init_args: {save_dir: runs/paper_r101, name: logs}
+    - class_path: lightning.pytorch.loggers.TensorBoardLogger
+      init_args: {save_dir: runs/paper_r101, name: tb}
+  callbacks:
+    - class_path: vlgrasp.lit.callbacks.EpochSummary
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+      init_args: {dirpath: runs/paper_r101/checkpoints, save_last: true, monitor: val/score,
+                  mode: max, save_top_k: 1, filename: "best-{epoch:02d}"}
+model:
+  model:
+    d_model: 256
+    dropout: 0.1
+    text: {bert_path: pretrained/bert-base-uncased, max_len: 40, freeze: false}
+    visual: {backbone: resnet101, norm: frozen_bn, num_layers: 4, nhead: 8,
+             dim_feedforward: 2048}
+    fusion: {num_blocks: 6, nhead: 8, ffn_text: 512, ffn_visual: 2048}
+    decoder: {widths: [32, 64], d_model: 128, num_layers: 6, nhead: 8, dim_feedforward: 512}
+    box_hidden: 256
+  grounding_epochs: 60
+  grasp_epochs: 20
+  joint_epochs: 10
+  lr: 0.0001
+  lr_text: 0.00001
+  lr_backbone: 0.00001
+  weight_decay: 0.0001
+  warmup_steps: 500
+  cache_text: false
+data:
+  data_root: data/generated/demo/refcoco
+  dataset: synthetic
+  batch_images: 16
+  queries_per_image: 4
+  num_workers: 4

@@ -1,0 +1,197 @@
+"""Grasp planners: callables `(rgb, depth, text, camera) -> grasp`, and a registry by name.
+
+A grasp is a mapping with keys `x`, `y` (px), `theta` (rad, anticlockwise in the image) and
+`width` (px at the object's top depth), as `vlgrasp.inference` predictors return it; extra keys
+(`quality`) are kept in the trial log.  The trial runner knows only the callable.
+
+The `oracle` is privileged: it answers from the trial's ground truth, which the runner hands it
+through `set_truth(scene)` before each call (a planner without `set_truth` never sees it).
+Other resolvers (the DCG planner) join with `@register("name")` on a factory taking keyword
+arguments; `make_planner(name, **kwargs)` builds one.  Planners must be picklable so that
+trials can run in worker processes.
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from vlgrasp.data.synthetic.generate import points_world
+from vlgrasp.world import Camera
+
+Planner = Callable[[np.ndarray, np.ndarray, str, Camera], Any]
+PLANNERS: dict[str, Callable[..., Planner]] = {}
+
+
+def register(name: str):
+    """Class or factory decorator: `make_planner(name, **kwargs)` calls it with the kwargs."""
+    def decorate(factory):
+        if name in PLANNERS:
+            raise ValueError(f"planner {name!r} is already registered")
+        PLANNERS[name] = factory
+        return factory
+    return decorate
+
+
+def make_planner(name: str, **kwargs) -> Planner:
+    """The planner registered as `name`; `KeyError` listing the known names otherwise."""
+    if name not in PLANNERS:
+        raise KeyError(f"unknown planner {name!r}; known: {', '.join(sorted(PLANNERS))}")
+    return PLANNERS[name](**kwargs)
+
+
+def rect_to_grasp(rect5) -> dict:
+    """A dataset rectangle (x, y, θ, w, h) → the planners' grasp mapping."""
+    x, y, theta, w, _ = (float(v) for v in rect5)
+    return {"x": x, "y": y, "theta": theta, "width": w, "quality": 1.0}
+
+
+@register("oracle")
+class OraclePlanner:
+    """The best-ranked ground-truth grasp of the referred object (an upper bound that tests
+    the executor, not the language)."""
+
+    def __init__(self):
+        self._grasps: np.ndarray | None = None
+
+    def set_truth(self, scene) -> None:
+        """Receive the trial's `TrialScene` (its `grasps`: the referred object's rectangles)."""
+        self._grasps = np.asarray(scene.grasps)
+
+    def __call__(self, rgb, depth, text, camera):
+        if self._grasps is None or len(self._grasps) == 0:
+            raise RuntimeError("oracle planner called without ground truth")
+        grasps, self._grasps = self._grasps, None  # one trial's truth serves one call
+        return rect_to_grasp(grasps[0])
+
+
+@register("random")
+class RandomPlanner:
+    """A grasp at a random pixel above the table, random angle and width.
+
+    Its random stream is seeded by `seed` and the observation itself (a hash of the image and
+    the text), so the answer does not depend on which trials ran before in the same process.
+    """
+
+    MIN_HEIGHT = 0.005  # m above the table: pixels on some object
+    WIDTH_PX = (15.0, 70.0)
+
+    def __init__(self, seed: int = 0):
+        self.seed = int(seed)
+
+    def __call__(self, rgb, depth, text, camera):
+        digest = zlib.crc32(np.ascontiguousarray(rgb).tobytes() + str(text).encode())
+        rng = np.random.default_rng([self.seed, digest])
+        height = points_world(camera, depth)[..., 2]
+        rows, cols = np.nonzero(np.isfinite(height) & (height > self.MIN_HEIGHT))
+        if len(rows) == 0:
+            rows, cols = np.indices(depth.shape).reshape(2, -1)
+        k = int(rng.integers(len(rows)))
+        return {"x": float(cols[k]), "y": float(rows[k]),
+                "theta": float(rng.uniform(-np.pi / 2, np.pi / 2)),
+                "width": float(rng.uniform(*self.WIDTH_PX)), "quality": 0.0}
+
+
+@register("neural")
+class NeuralPlanner:
+    """A model checkpoint through `vlgrasp.inference.load_predictor(ckpt)`.
+
+    The predictor is loaded on first use (or by `load()`), in whichever process calls it: the
+    planner pickles as its checkpoint path only, so worker processes load their own copy.
+    """
+
+    def __init__(self, ckpt: str):
+        self.ckpt = str(ckpt)
+        self._predictor = None
+
+    def load(self):
+        """Load the predictor now (errors surface here, not in the first trial)."""
+        if self._predictor is None:
+            from vlgrasp.inference import load_predictor  # the model side, imported lazily
+
+            self._predictor = load_predictor(self.ckpt)
+        return self._predictor
+
+    def __getstate__(self) -> dict:
+        return {"ckpt": self.ckpt, "_predictor": None}
+
+    def __call__(self, rgb, depth, text, camera):
+        out = self.load().predict(rgb, depth, text)
+        return out["grasp"]
+
+
+@register("dcg")
+class DCGPlanner:
+    """A symbolic resolver (`vlgrasp.grounding.resolvers`: dcg or dcg-upup) picks the object
+    from the trial's world model; the grasp is the checkpoint's grasp decoder run on that
+    object's box (`ckpt`), or, without a checkpoint, the object's best labelled grasp.
+
+    The world model and segmentation come through `set_truth(scene)` (the DCG assumes a
+    perceived world model, 001 §2); the referred object is never read.  Pickles as its
+    arguments only.
+    """
+
+    def __init__(self, ckpt: str | None = None, resolver: str = "dcg"):
+        self.ckpt = None if ckpt is None else str(ckpt)
+        self.resolver_name = resolver
+        self._resolver = self._predictor = self._scene = None
+
+    def __getstate__(self) -> dict:
+        return {"ckpt": self.ckpt, "resolver_name": self.resolver_name, "_resolver": None,
+                "_predictor": None, "_scene": None}
+
+    def set_truth(self, scene) -> None:
+        self._scene = scene
+
+    def __call__(self, rgb, depth, text, camera):
+        from vlgrasp.grounding.resolvers import Observation, build_resolver
+
+        scene, self._scene = self._scene, None
+        if scene is None:
+            raise RuntimeError("dcg planner called without the trial's world model")
+        if self._resolver is None:
+            self._resolver = build_resolver(self.resolver_name)
+        answer = self._resolver(text, Observation(scene.world, rgb, depth))
+        if len(answer["object_ids"]) != 1:
+            raise RuntimeError(f"the resolver names {answer['object_ids']} "
+                               f"(confidence {answer['confidence']}): no single object")
+        index = [o.id for o in scene.world.objects].index(answer["object_ids"][0])
+        grasp = (self._decoder_grasp(rgb, depth, scene.world.objects[index].bbox)
+                 if self.ckpt else self._labelled_grasp(scene, index, depth, camera))
+        return {**grasp, "object_id": answer["object_ids"][0],
+                "dcg_confidence": answer["confidence"]}
+
+    @staticmethod
+    def _labelled_grasp(scene, index: int, depth, camera) -> dict:
+        from vlgrasp.data.synthetic.grasps import sample_grasps
+
+        rects = scene.grasps if index == scene.target else sample_grasps(
+            points_world(camera, depth), scene.labels, index, camera,
+            np.random.default_rng(index)).positive
+        if len(rects) == 0:
+            raise RuntimeError(f"object {index} has no labelled grasp")
+        return rect_to_grasp(rects[0])
+
+    def _decoder_grasp(self, rgb, depth, bbox) -> dict:
+        import torch
+
+        from vlgrasp.data.transforms import depth_to_tensor
+        from vlgrasp.inference import load_predictor
+
+        if self._predictor is None:
+            self._predictor = load_predictor(self.ckpt)
+        module = self._predictor.module
+        H, W = depth.shape
+        x, y, w, h = bbox
+        box = torch.tensor([[(x + w / 2) / W, (y + h / 2) / H, w / W, h / H]])  # (1, 4)
+        with torch.no_grad():
+            maps = module.net.grasp(depth_to_tensor(depth)[0][None], box)
+            g = module.grasp_post(maps["quality"], maps["cos2"], maps["sin2"],
+                                  maps["width"])[0]
+        if len(g) == 0:
+            raise RuntimeError("the grasp decoder found no grasp in the object's box")
+        gx, gy, theta, width, _h, q = g[0].tolist()[:6]
+        return {"x": gx, "y": gy, "theta": theta, "width": width, "quality": q}

@@ -1,0 +1,34 @@
+"""The simulator's `dcg` planner: resolver → object → that object's labelled grasp."""
+
+from __future__ import annotations
+
+import pickle
+
+import pytest
+from dcg_helpers import session_cache
+
+from sim_grasp.engine import Engine
+from sim_grasp.planners import make_planner
+from sim_grasp.scene import load_scene
+from vlgrasp.data.synthetic.scene import TableScene
+
+
+@pytest.fixture(scope="module", autouse=True)
+def dcg_cache(tmp_path_factory):
+    yield from session_cache(tmp_path_factory)
+
+
+def test_the_dcg_planner_grasps_the_object_it_resolves():
+    engine = Engine()
+    try:
+        scene = load_scene(TableScene(engine.client), "seen/0/0")
+    finally:
+        engine.close()
+    planner = make_planner("dcg")
+    planner = pickle.loads(pickle.dumps(planner))  # trials may run in worker processes
+    planner.set_truth(scene)
+    grasp = planner(scene.rgb, scene.depth, scene.text, scene.camera)
+    assert grasp["object_id"] == scene.world.objects[scene.target].id
+    assert {"x", "y", "theta", "width"} <= set(grasp) and grasp["dcg_confidence"] >= 0.75
+    with pytest.raises(RuntimeError, match="world model"):
+        planner(scene.rgb, scene.depth, scene.text, scene.camera)  # truth serves one call

@@ -1,0 +1,142 @@
+"""Every shipped config trains for a batch (fast_dev_run); fit, resume and the commands that
+read its checkpoint (evaluate.py, vlgrasp predict) work end to end on a tiny dataset."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from vlgrasp.inference import CheckpointError, load_predictor
+from vlgrasp.lit.cli import main as cli_main
+from vlgrasp.models.text_encoder import default_bert_path
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
+TRAIN_CONFIGS = [c for c in CONFIGS if c.name != "dataset_demo.yaml"]
+SMALL = ["--model.model.visual.num_layers", "1", "--model.model.fusion.num_blocks", "1",
+         "--model.model.decoder.num_layers", "1"]
+
+
+def fit_args(config: Path, data: Path, out: Path, *extra: str) -> list[str]:
+    return ["fit", "--config", str(config), "--data.data_root", str(data / "refcoco"),
+            "--data.num_workers", "0", "--data.batch_images", "2",
+            "--trainer.default_root_dir", str(out), "--trainer.logger", "false",
+            "--trainer.enable_checkpointing", "false", "--trainer.callbacks", "null", *extra]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", TRAIN_CONFIGS, ids=lambda p: p.name)
+def test_every_config_passes_fast_dev_run(config, tiny_synthetic, tmp_path):
+    extra = ["--trainer.fast_dev_run", "true", "--trainer.accelerator", "cpu"]
+    if config.name.startswith("paper"):
+        # No bert-base-uncased on this machine: the shipped BERT (MiniLM) stands in, and the
+        # model shrinks in depth only; widths and backbones stay the paper's.
+        extra += ["--model.model.text.bert_path", str(default_bert_path()),
+                  "--trainer.precision", "32-true", *SMALL]
+    cli = cli_main(fit_args(config, tiny_synthetic, tmp_path, *extra))
+    assert cli.trainer.global_step == 1
+
+
+@pytest.fixture(scope="module")
+def trained(tiny_synthetic, tmp_path_factory) -> Path:
+    """One short fit of the demo config with checkpoints (2 epochs: grounding, grasp)."""
+    out = tmp_path_factory.mktemp("fit")
+    args = fit_args(ROOT / "configs/demo.yaml", tiny_synthetic, out,
+                    "--trainer.max_epochs", "2", "--model.grounding_epochs", "1",
+                    "--model.grasp_epochs", "1", "--trainer.enable_checkpointing", "true",
+                    "--trainer.callbacks+=lightning.pytorch.callbacks.ModelCheckpoint",
+                    f"--trainer.callbacks.dirpath={out / 'ckpt'}",
+                    "--trainer.callbacks.save_last=true", *SMALL)
+    cli = cli_main(args)
+    assert cli.trainer.global_step > 0
+    return out / "ckpt" / "last.ckpt"
+
+
+@pytest.mark.slow
+def test_resume_continues_the_step_count(trained, tiny_synthetic, tmp_path):
+    before = torch.load(trained, weights_only=True)["global_step"]
+    args = fit_args(ROOT / "configs/demo.yaml", tiny_synthetic, tmp_path,
+                    "--trainer.max_epochs", "3", "--model.grounding_epochs", "1",
+                    "--model.grasp_epochs", "1", "--ckpt_path", str(trained), *SMALL)
+    cli = cli_main(args)
+    assert cli.trainer.current_epoch == 3
+    assert cli.trainer.global_step > before
+
+
+@pytest.mark.slow
+def test_predict_and_evaluate_commands(trained, tiny_synthetic, tmp_path):
+    from vlgrasp.data.refcoco import ReferDataset
+
+    ds = ReferDataset(tiny_synthetic / "refcoco", "synthetic", "unc", "train")
+    s = ds[0]
+    run = [sys.executable, "-m", "vlgrasp.cli", "predict", "--ckpt", str(trained),
+           "--rgb", s["image_path"], "--depth", s["depth_path"], "--text", s["sentence"]]
+    r = subprocess.run(run, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert len(out["box"]) == 4 and set(out["grasp"]) == {"x", "y", "theta", "width",
+                                                         "quality"}
+    ev = [sys.executable, str(ROOT / "evaluate.py"), "grounding", "--ckpt", str(trained),
+          "--data-root", str(tiny_synthetic / "refcoco"), "--dataset", "synthetic",
+          "--split-by", "unc", "--split", "train", "--out", str(tmp_path / "ev"),
+          "--pictures", "2"]
+    r = subprocess.run(ev, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads(r.stdout.strip().splitlines()[-1])
+    assert {"acc", "miou", "n"} <= set(metrics) and metrics["n"] == len(ds)
+    assert (tmp_path / "ev" / "metrics.json").is_file()
+    assert (tmp_path / "ev" / "queries.png").stat().st_size > 10_000
+    jac = [sys.executable, str(ROOT / "evaluate.py"), "grasp", "--ckpt", str(trained),
+           "--dataset", "jacquard", "--root", str(tiny_synthetic / "jacquard")]
+    r = subprocess.run(jac, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    g = json.loads(r.stdout.strip().splitlines()[-1])
+    assert g["n"] == 2 and 0.0 <= g["j1"] <= g["j5"] <= 1.0 and g["ms_per_image"] > 0
+
+
+@pytest.mark.slow
+def test_bad_inputs_are_clear_errors(trained, tmp_path):
+    predictor = load_predictor(trained)
+    rgb = np.zeros((224, 224, 3), dtype=np.uint8)
+    with pytest.raises(ValueError, match="empty instruction"):
+        predictor.predict(rgb, None, "   ")
+    with pytest.raises(ValueError, match="must match"):
+        predictor.predict(rgb, np.ones((100, 100), np.float32), "the cube")
+    depth = np.full((224, 224), 0.75, dtype=np.float32)
+    depth[10:20, 10:20] = np.nan
+    depth[30, 30] = np.inf
+    out = predictor.predict(rgb, depth, "the cube")
+    assert out["inpainted"] == 101 and out["grasp"] is not None
+    with pytest.raises(CheckpointError, match="not found"):
+        load_predictor(tmp_path / "missing.ckpt")
+    junk = tmp_path / "junk.ckpt"
+    junk.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="not a loadable checkpoint"):
+        load_predictor(junk)
+    other = tmp_path / "other.ckpt"
+    torch.save({"state_dict": {}, "hyper_parameters": {}}, other)
+    with pytest.raises(CheckpointError, match="not a Language-Grasp checkpoint"):
+        load_predictor(other)
+
+
+@pytest.mark.slow
+def test_neural_resolver_answers_from_a_real_checkpoint(trained, tiny_synthetic):
+    from vlgrasp.data.image_io import read_depth, read_rgb
+    from vlgrasp.data.refcoco import ReferDataset
+    from vlgrasp.grounding.resolvers import Observation, build_resolver
+    from vlgrasp.world import load_world
+
+    s = ReferDataset(tiny_synthetic / "refcoco", "synthetic", "unc", "train")[0]
+    world = load_world(s["world_path"])
+    resolve = build_resolver("neural", checkpoint=str(trained))
+    out = resolve(s["sentence"], Observation(world, read_rgb(s["image_path"]),
+                                             read_depth(s["depth_path"])))
+    assert set(out) >= {"object_ids", "kind", "confidence", "action", "ms"}
+    assert len(out["object_ids"]) <= 1
+    assert all(i in {o.id for o in world.objects} for i in out["object_ids"])

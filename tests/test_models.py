@@ -1,0 +1,118 @@
+"""Output contracts of the model parts and parity of the text branch with transformers."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from model_configs import tiny_config
+from transformers import BertModel, BertTokenizerFast
+
+from vlgrasp.models.box_head import PooledBoxHead
+from vlgrasp.models.config import build_language_grasp
+from vlgrasp.models.fusion import Fusion
+from vlgrasp.models.grasp_decoder import GraspDecoder
+from vlgrasp.models.language_grasp import box_region
+from vlgrasp.models.text_encoder import build_text_encoder, default_bert_path
+from vlgrasp.models.visual_encoder import build_visual_encoder
+
+
+@pytest.fixture(scope="module")
+def text_encoder():
+    return build_text_encoder(out_dim=64, freeze=True)
+
+
+def test_text_branch_matches_transformers_bert(text_encoder):
+    path = str(default_bert_path())
+    ref = BertModel.from_pretrained(path, local_files_only=True, add_pooling_layer=False).eval()
+    tok = BertTokenizerFast.from_pretrained(path, local_files_only=True)
+    sentences = ["pick up the red cube left of the mug", "Hand me the ball."]
+    ours = text_encoder.tokenize(sentences)
+    theirs = tok(sentences, padding="max_length", max_length=40, return_tensors="pt")
+    assert torch.equal(ours["input_ids"], theirs["input_ids"])
+    with torch.no_grad():
+        a = text_encoder.bert_features(ours["input_ids"], ours["attention_mask"])
+        b = ref(**theirs).last_hidden_state
+    m = theirs["attention_mask"].bool()
+    assert torch.allclose(a[m], b[m], atol=1e-5)
+
+
+def test_long_sentences_are_segmented_not_truncated(text_encoder):
+    long = " ".join(["the red cube"] * 30)  # 90 words → 3 segments of ≤ 38 pieces
+    tok = text_encoder.tokenize([long, "the mug"])
+    n_pieces = len(text_encoder.tokenizer(long, add_special_tokens=False)["input_ids"])
+    segments = -(-n_pieces // 38)
+    assert tok["input_ids"].shape == (2, segments * 40)
+    real = tok["attention_mask"][0].sum().item()
+    assert real == n_pieces + 2 * segments  # every word piece kept, plus [CLS]/[SEP] each
+    out = text_encoder(tok["input_ids"], tok["attention_mask"])
+    assert out["features"].shape == (2, segments * 40, 64)
+    assert out["mask"][1].sum() == 4  # [CLS] the mug [SEP]
+
+
+@pytest.mark.parametrize("text", ["", "   \t"])
+def test_empty_instruction_is_an_error(text_encoder, text):
+    with pytest.raises(ValueError, match="empty instruction"):
+        text_encoder.tokenize([text])
+
+
+def test_visual_encoder_tokens_follow_the_stride():
+    enc = build_visual_encoder("tiny", d_model=64, num_layers=1, nhead=4, dim_feedforward=64)
+    out = enc(torch.randn(2, 3, 224, 160))
+    assert out["grid"] == (14, 10)
+    assert out["tokens"].shape == out["pos"].shape == (2, 140, 64)
+
+
+def test_fusion_and_box_head_contracts():
+    fusion = Fusion(64, 2, 4, 64, 64, dropout=0.0)
+    v, pos = torch.randn(3, 35, 64), torch.randn(3, 35, 64)
+    t = torch.randn(3, 6, 64)
+    mask = torch.tensor([[1] * 6, [1] * 3 + [0] * 3, [1] * 2 + [0] * 4], dtype=torch.bool)
+    out = fusion(v, pos, t, mask, need_attention=True)
+    assert out["visual"].shape == (3, 35, 64) and out["text"].shape == (3, 6, 64)
+    assert torch.allclose(out["text_attention"].sum(-1), torch.ones(3), atol=1e-5)
+    # Padding tokens must not matter: change them, the visual stream stays the same.
+    t2 = t.clone()
+    t2[1, 3:] = 100.0
+    out2 = fusion(v, pos, t2, mask)
+    assert torch.allclose(out["visual"][1], out2["visual"][1], atol=1e-5)
+    head = PooledBoxHead(64, 32)
+    boxes = head(out["visual"], (5, 7))
+    assert boxes["pred_boxes"].shape == (3, 4)
+    assert boxes["pred_boxes"].min() >= 0 and boxes["pred_boxes"].max() <= 1
+    assert torch.allclose(boxes["box_attention"].sum(-1), torch.ones(3), atol=1e-5)
+
+
+@pytest.mark.parametrize("widths", [(8, 16), (8, 16, 32)])
+def test_grasp_decoder_maps_match_the_input_size(widths):
+    dec = GraspDecoder(widths=widths, d_model=32, num_layers=2, nhead=4, dim_feedforward=64)
+    depth = torch.randn(2, 1, 96, 128)
+    region = box_region(torch.tensor([[0.5, 0.5, 0.3, 0.2]] * 2), 96, 128)
+    out = dec(depth, region)
+    for key in ("quality", "cos2", "sin2", "width"):
+        assert out[key].shape == (2, 1, 96, 128)
+    assert 0 <= out["quality"].min() and out["quality"].max() <= 1
+    assert -1 <= out["cos2"].min() and out["sin2"].max() <= 1
+    assert 0 <= out["width"].min() and out["width"].max() <= 1
+    with pytest.raises(ValueError, match="multiple of"):
+        dec(torch.randn(1, 1, 100, 100), torch.zeros(1, 1, 100, 100))
+
+
+def test_box_region_covers_the_grown_box():
+    region = box_region(torch.tensor([[0.5, 0.25, 0.2, 0.1]]), 100, 200)[0, 0]
+    ys, xs = torch.nonzero(region, as_tuple=True)
+    assert region.sum() > 0
+    assert xs.min() >= 200 * (0.5 - 0.12) - 1 and xs.max() <= 200 * (0.5 + 0.12)
+    assert ys.min() >= 100 * (0.25 - 0.06) - 1 and ys.max() <= 100 * (0.25 + 0.06)
+
+
+def test_whole_model_decouples_images_and_queries():
+    torch.manual_seed(0)
+    net = build_language_grasp(tiny_config()).eval()
+    tok = net.text_encoder.tokenize(["the red cube", "the mug", "the duck on the left"])
+    images, depth = torch.randn(2, 3, 224, 224), torch.randn(2, 1, 224, 224)
+    index = torch.tensor([0, 1, 1])
+    with torch.no_grad():
+        out = net(images, tok["input_ids"], tok["attention_mask"], depth, index)
+        alone = net(images[1:], tok["input_ids"][1:2], tok["attention_mask"][1:2], depth[1:])
+    assert out["pred_boxes"].shape == (3, 4) and out["quality"].shape == (3, 1, 224, 224)
+    assert torch.allclose(out["pred_boxes"][1], alone["pred_boxes"][0], atol=1e-5)

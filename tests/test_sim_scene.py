@@ -1,0 +1,96 @@
+"""Trial scenes: ids, the four categories of 002 Table I, and the dataset's scenes rebuilt."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim_grasp.engine import Engine
+from sim_grasp.scene import (
+    CATEGORIES,
+    UnknownSceneError,
+    load_scene,
+    parse_scene_id,
+    scene_id,
+)
+from vlgrasp.data.synthetic.bullet import pb
+from vlgrasp.data.synthetic.catalog import MESH_ASSETS, NOVEL_SHAPES, SEEN_SHAPES
+from vlgrasp.data.synthetic.expressions import parse
+from vlgrasp.data.synthetic.generate import GeneratorConfig, generate_scene
+from vlgrasp.data.synthetic.scene import TableScene
+from vlgrasp.geometry import quat_to_matrix
+from vlgrasp.grounding.semantics import denote
+
+
+@pytest.fixture(scope="module")
+def table():
+    engine = Engine()
+    yield TableScene(engine.client)
+    engine.close()
+
+
+def test_scene_ids_round_trip_and_bad_ids_are_refused():
+    assert parse_scene_id(scene_id("clutter", 4, 17)) == ("clutter", 4, 17)
+    assert parse_scene_id("dataset/0/3") == ("dataset", 0, 3)
+    for bad in ["seen/0", "kitchen/0/1", "seen/a/1", "seen/0/-2", "", "seen/0/1/2"]:
+        with pytest.raises(UnknownSceneError):
+            parse_scene_id(bad)
+
+
+def asset_index(asset: str) -> int:
+    return int(asset.split("/")[1])
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_each_category_builds_its_kind_of_scene(table, category):
+    cat = CATEGORIES[category]
+    scene = load_scene(table, scene_id(category, 0, 1))
+    n = len(scene.bodies)
+    assert cat.objects[0] <= n <= cat.objects[1]
+    specs = [o.spec for o in table.objects]
+    if cat.novel:
+        assert all(s.kind == "shape" and asset_index(s.asset) in NOVEL_SHAPES for s in specs)
+    else:
+        assert not any(s.kind == "shape" and asset_index(s.asset) not in SEEN_SHAPES
+                       for s in specs)
+    # The command denotes exactly the referred object, which has ground-truth grasps.
+    target = scene.world.objects[scene.target]
+    assert denote(parse(scene.text.lower().rstrip(".?")), scene.world) == [target.id]
+    assert len(scene.grasps) > 0
+    assert scene.rgb.shape == (224, 224, 3) and scene.depth.shape == (224, 224)
+
+
+def test_unseen_poses_tip_objects_off_their_base(table):
+    tipped = total = 0
+    for index in range(3):
+        load_scene(table, scene_id("unseen_pose", 0, index))
+        for obj in table.objects:
+            if obj.spec.type == "sphere":
+                continue
+            _, quat = obj.pose(table.client)
+            R_world_obj = quat_to_matrix(quat)
+            upright = MESH_ASSETS[obj.spec.type][1] if obj.spec.kind == "mesh" else (0, 0, 0)
+            R_rest = quat_to_matrix(pb.getQuaternionFromEuler(upright))  # generator's pose
+            up_now, up_rest = R_world_obj[:, 2], R_rest[:, 2]
+            # Turning about world z keeps the body's z axis where the upright pose has it.
+            tipped += abs(up_now[2] - up_rest[2]) > 0.5
+            total += 1
+    assert tipped >= 0.5 * total
+
+
+def test_a_fresh_scene_is_a_pure_function_of_its_id(table):
+    a = load_scene(table, "unseen/7/2")
+    load_scene(table, "seen/7/3")  # something else in between
+    b = load_scene(table, "unseen/7/2")
+    assert a.text == b.text and a.target == b.target
+    np.testing.assert_array_equal(a.rgb, b.rgb)
+    np.testing.assert_array_equal(a.grasps, b.grasps)
+    assert [o.position for o in a.world.objects] == [o.position for o in b.world.objects]
+
+
+def test_dataset_scene_ids_rebuild_the_generator_scene(table, tmp_path):
+    cfg = GeneratorConfig(seed=3, scenes=4)
+    record = generate_scene(cfg, 1, tmp_path)
+    scene = load_scene(table, "dataset/3/1")
+    assert [o.bbox for o in scene.world.objects] == [o["bbox"] for o in record["objects"]]
+    assert [o.type for o in scene.world.objects] == [o["type"] for o in record["objects"]]

@@ -1,0 +1,63 @@
+"""Training: a tiny model overfits 8 queries; Lightning fit, checkpoint, resume, predict."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from model_configs import tiny_config
+
+from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
+from vlgrasp.geometry import box_iou, xywh_to_xyxy
+from vlgrasp.lit.module import LanguageGraspModule
+
+
+def eight_queries(root) -> dict:
+    ds = SceneQueryDataset(root / "refcoco", "synthetic", "unc", "train")
+    items = []
+    for i in range(len(ds)):
+        it = ds[i]
+        it["queries"] = [q for q in it["queries"] if len(q["grasps"])][:2]
+        if it["queries"]:
+            items.append(it)
+        if sum(len(x["queries"]) for x in items) >= 8:
+            break
+    batch = QueryCollator(None)(items)
+    assert len(batch["sentences"]) == 8
+    return batch
+
+
+@pytest.mark.slow
+def test_tiny_model_overfits_eight_boxes(tiny_synthetic):
+    """Stage 1 learns: 8 referring queries fit to IoU > 0.9 in a few hundred steps."""
+    torch.manual_seed(0)
+    module = LanguageGraspModule(model=tiny_config(), lr=2e-3)
+    batch = eight_queries(tiny_synthetic)
+    params = [p for p in module.parameters() if p.requires_grad]
+    opt = torch.optim.AdamW(params, lr=2e-3, weight_decay=0.0)
+    module.train()
+    for _ in range(400):
+        loss = module.criterion(module.ground(batch), {"boxes": batch["boxes"]})["loss"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    module.eval()
+    res = module.evaluate_batch(batch, grasps=False)
+    pred = xywh_to_xyxy(res["box_xywh"].numpy())
+    true = xywh_to_xyxy(batch["box_xywh"].numpy())
+    ious = np.diag(box_iou(pred, true))
+    assert ious.min() > 0.9, ious
+
+
+def test_grasp_targets_mark_the_rectangles(tiny_synthetic):
+    """The decoder's targets: Q = 1 at every labelled grasp centre, the angle and width there."""
+    module = LanguageGraspModule(model=tiny_config())
+    batch = eight_queries(tiny_synthetic)
+    maps = module.grasp_targets(batch, [0])
+    for x, y, _theta, _w, _h in batch["grasps"][0]:
+        r, c = int(round(y)), int(round(x))
+        assert maps["quality"][0, 0, r, c] == 1.0
+    x, y, theta, w, _h = batch["grasps"][0][-1]  # the last one drawn wins where they overlap
+    r, c = int(round(y)), int(round(x))
+    assert float(maps["width"][0, 0, r, c]) == pytest.approx(w / 150.0, abs=1e-6)
+    assert float(maps["cos2"][0, 0, r, c]) == pytest.approx(np.cos(2 * theta), abs=1e-6)

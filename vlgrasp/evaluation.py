@@ -1,0 +1,121 @@
+"""Evaluation protocols of 002 on a trained module: grounding, grasp and referring grasp.
+
+* grounding — accuracy (IoU ≥ 0.5 with the true box; the comparison is an option) and mean IoU
+  over every (ref, sentence) of a RefCOCO-layout split;
+* grasp — the rectangle metric's J@1 / J@5 of the decoder given the *true* box of each referred
+  object (the paper's decoder analysis), or on a Jacquard / Cornell layout with the whole image
+  as region (label-free: nothing of the labels is used at test time);
+* refgrasp — the grasp predicted inside the *predicted* box, judged against the referred
+  object's rectangles only (J@1 is the accuracy).
+
+Each function returns a metrics dict and, with `pictures`, the samples to draw.
+"""
+
+from __future__ import annotations
+
+import time
+
+import cv2
+import numpy as np
+import torch
+
+from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
+from vlgrasp.data.transforms import depth_to_tensor, rgb_to_tensor
+from vlgrasp.metrics import GraspMeter, GroundingMeter
+
+
+def _batches(dataset, batch_images: int):
+    collate = QueryCollator(None)
+    for start in range(0, len(dataset), batch_images):
+        yield collate([dataset[i] for i in range(start, min(start + batch_images,
+                                                            len(dataset)))])
+
+
+@torch.no_grad()
+def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
+                   batch_images: int = 8, pictures: int = 0, bf16: bool = False,
+                   iou_threshold: float = 0.5, strict: bool = False) -> tuple[dict, list]:
+    """Grounding, decoder (true box) and referring-grasp metrics on one split.
+
+    Returns (metrics, picture samples): metrics has `grounding` {acc, miou, n}, `grasp`
+    {j1, j5, n} and `refgrasp` {acc, j5, n} (the last two only with depth and grasp labels).
+    """
+    ds = SceneQueryDataset(data_root, dataset, split_by, split)
+    meters = {"grounding": GroundingMeter(iou_threshold, strict), "grasp": GraspMeter(),
+              "refgrasp": GraspMeter()}
+    samples: list[dict] = []
+    start = time.perf_counter()
+    n_queries = 0
+    for batch in _batches(ds, batch_images):
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            res = module.evaluate_batch(batch, grasps=True, need_attention=pictures > 0)
+        pred = res["box_xywh"].cpu().numpy()
+        meters["grounding"].update(pred, batch["box_xywh"].numpy())
+        n_queries += len(pred)
+        for i, gts in enumerate(batch["grasps"]):
+            if "grasps_gt_box" in res and len(gts):
+                meters["grasp"].update(res["grasps_gt_box"][i].cpu().numpy(), gts)
+                meters["refgrasp"].update(res["grasps_pred_box"][i].cpu().numpy(), gts)
+            if len(samples) < pictures:
+                samples.append(_picture_sample(batch, res, i))
+    seconds = time.perf_counter() - start
+    metrics = {"grounding": meters["grounding"].compute(),
+               "ms_per_query": round(1000.0 * seconds / max(n_queries, 1), 2)}
+    if meters["grasp"].compute()["n"]:
+        metrics["grasp"] = meters["grasp"].compute()
+        r = meters["refgrasp"].compute()
+        metrics["refgrasp"] = {"acc": r["j1"], "j5": r["j5"], "n": r["n"]}
+    metrics["inpainted_depth_pixels"] = ds.inpainted
+    return metrics, samples
+
+
+def _picture_sample(batch: dict, res: dict, i: int) -> dict:
+    """What `vlgrasp.pictures` needs to redraw query `i` of a batch."""
+    b = int(batch["image_index"][i])
+    return {"image_path": batch["image_paths"][b], "depth_path": batch["depth_paths"][b],
+            "sentence": batch["sentences"][i], "true_box": batch["box_xywh"][i].numpy(),
+            "true_grasps": batch["grasps"][i], "pred_box": res["box_xywh"][i].cpu().numpy()}
+
+
+@torch.no_grad()
+def evaluate_grasp_images(module, dataset, size: int = 224, bf16: bool = False,
+                          **thresholds) -> dict:
+    """Label-free J@1 / J@5 on a Jacquard or Cornell dataset object (`load_sample(i)` gives
+    `rgb`, `depth`, `grasps`): the image is resized to `size`², the region is the whole image,
+    and predicted rectangles are scaled back to the original pixels."""
+    meter = GraspMeter(**thresholds)
+    seconds = 0.0
+    full = torch.tensor([[0.5, 0.5, 1.0, 1.0]])
+    for i in range(len(dataset)):
+        s = dataset.load_sample(i)
+        H, W = s["depth"].shape
+        start = time.perf_counter()
+        depth = cv2.resize(s["depth"], (size, size), interpolation=cv2.INTER_NEAREST)
+        d, _ = depth_to_tensor(depth)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            maps = module.net.grasp(d[None], full)
+        g = module.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])[0]
+        preds = _rescale(g.cpu().numpy(), W / size, H / size)
+        seconds += time.perf_counter() - start
+        meter.update(preds, s["grasps"])
+    result = meter.compute()
+    result["ms_per_image"] = round(1000.0 * seconds / max(len(dataset), 1), 2)
+    return result
+
+
+def _rescale(preds: np.ndarray, sx: float, sy: float) -> np.ndarray:
+    """Grasps predicted on a resized image back to the original pixels (isotropic w, h)."""
+    out = preds.copy()
+    out[:, 0] *= sx
+    out[:, 1] *= sy
+    out[:, 3:5] *= np.sqrt(sx * sy)
+    return out
+
+
+def rgb_batch(rgb: np.ndarray, depth: np.ndarray | None, sentences: list[str]) -> dict:
+    """A one-image batch for `module.evaluate_batch` from raw arrays."""
+    batch = {"images": rgb_to_tensor(rgb)[None], "sentences": sentences,
+             "image_index": torch.zeros(len(sentences), dtype=torch.long), "depth": None}
+    if depth is not None:
+        batch["depth"] = depth_to_tensor(depth)[0][None]
+    return batch

@@ -1,0 +1,1 @@
+"""Builders of the grounding corpora in data/corpora/ (`python -m vlgrasp.grounding.corpora`)."""

@@ -1,0 +1,112 @@
+"""The corrections DCG of 003: a correction is grounded in the context of the prior command.
+
+`CorrectionsGrounder.correct(context, text, world)` first grounds the prior command ("pick up
+the cup" → goal(grasp, cup)); its planner symbols become the context Γ_ctx of every factor of
+the correction (the `X:` phrase atoms, the goal / constraint candidates built on the context
+object, the "same object as the context" atoms).  The correction's root then expresses planner
+symbols — `constraint {type: velocity | orientation, value}`, `cost {type: reward | penalty,
+object, landmark}`, `goal {type: grasp | place, object, landmark}` — and `merge` applies them to
+the context's (003 §4.1: "merged with that of the prior context"): a goal of the same type
+replaces the old one, a constraint replaces one of its type, costs accumulate.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from vlgrasp.grounding.dcg.grounder import CONFIDENCE_THRESHOLD, DCGGrounder, phrase_table
+from vlgrasp.grounding.dcg.space import SymbolSpace
+from vlgrasp.grounding.dcg.symbols import Symbol
+from vlgrasp.grounding.parser import parse
+from vlgrasp.grounding.semantics import PLACES
+from vlgrasp.world import World
+
+PARTS = ("top", "side", "handle", "bottom", "opposite_handle")
+CORRECTION_SPACE = SymbolSpace(
+    relation_types=PLACES + PARTS,
+    region_types=("left", "right", "front", "back", "near", "above", "around"),
+    goal_types=("grasp", "place"),
+    constraints=(("velocity", "low"), ("velocity", "high"), ("orientation", "upright")),
+    costs=True, goal_landmarks=True)
+
+
+@dataclass
+class Correction:
+    """What `vlgrasp correct` prints."""
+
+    symbols: list[Symbol]
+    context: list[Symbol]
+    merged: list[Symbol]
+    confidence: float
+    confident: bool
+    phrases: list[dict] = field(default_factory=list)
+    tree: str = ""
+    ms: float = 0.0
+    message: str = ""
+
+    def to_dict(self) -> dict:
+        out = {"symbols": [s.to_dict() for s in self.symbols],
+               "context": [s.to_dict() for s in self.context],
+               "merged": [s.to_dict() for s in self.merged],
+               "confidence": round(self.confidence, 4), "confident": self.confident}
+        if self.message:
+            out["message"] = self.message
+        out.update({"phrases": self.phrases, "tree": self.tree, "ms": round(self.ms, 3)})
+        return out
+
+
+class CorrectionsGrounder:
+    """A DCG over `CORRECTION_SPACE` (its `dcg` is trained on commands and corrections)."""
+
+    def __init__(self, dcg: DCGGrounder, threshold: float = CONFIDENCE_THRESHOLD):
+        self.dcg = dcg
+        self.threshold = threshold
+
+    def context_symbols(self, command: str, world: World) -> tuple[Symbol, ...]:
+        """The planner symbols of the prior command's most probable grounding."""
+        tree = parse(command)
+        best = self.dcg.infer(tree, self.dcg.scene(world))[0]
+        return tuple(s for s in best.phrases[len(tree.phrases()) - 1].symbols if s.is_planner)
+
+    def correct(self, context: str | None, text: str, world: World) -> Correction:
+        """Ground `text` after the prior command `context` (None: no context)."""
+        t0 = time.perf_counter()
+        ctx = self.context_symbols(context, world) if context else ()
+        tree = parse(text)
+        best = self.dcg.infer(tree, self.dcg.scene(world), ctx)[0]
+        root = best.phrases[len(tree.phrases()) - 1].symbols
+        planners = sorted(s for s in root if s.is_planner)
+        confidence = 1.0
+        for r in best.phrases.values():
+            confidence *= r.probability
+        out = Correction(symbols=planners, context=list(ctx), merged=merge(ctx, planners),
+                         confidence=confidence, confident=confidence >= self.threshold,
+                         phrases=phrase_table(tree, best), tree=str(tree))
+        if not out.confident:
+            out.message = (f"not confident: p = {confidence:.2f} < {self.threshold:.2f}; "
+                           f"the prior command stands")
+            out.symbols, out.merged = [], list(ctx)
+        elif not planners:
+            out.message = "the correction grounds to no planner symbol"
+        out.ms = (time.perf_counter() - t0) * 1000.0
+        return out
+
+    def __call__(self, utterance: str, observation) -> dict:
+        """Resolver interface; `observation.context` holds the prior command."""
+        return self.correct(getattr(observation, "context", None), utterance,
+                            observation.world).to_dict()
+
+
+def merge(context, correction) -> list[Symbol]:
+    """The context's planner symbols with the correction applied (see the module docstring)."""
+    out = list(context)
+    for s in correction:
+        if s.kind == "goal":
+            out = [c for c in out if not (c.kind == "goal" and c.type == s.type)]
+        elif s.kind == "constraint":
+            out = [c for c in out if not (c.kind == "constraint" and c.type == s.type)]
+        elif s in out:
+            continue
+        out.append(s)
+    return out

@@ -1,0 +1,151 @@
+"""The DCG grounder: utterance + world → the referred objects, with a probability.
+
+`DCGGrounder.ground` parses the text, builds the scene's groundings, runs the beam search and
+reads the answer off the root phrase: the objects of the goals it expresses ("pick up the red
+cube" → grasp(obj3)), else the objects it expresses ("the red cube"), else those of the
+highest phrase below it that expresses objects.  The answer's confidence is the probability of
+the whole inferred grounding (every phrase's correspondence assignment, 001 §4.2); below
+`threshold` (0.75, as 001) the grounder says so — `object_ids` is empty, `confident` false and
+`best_guess` holds what it would otherwise have answered.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from vlgrasp.grounding.dcg.inference import DEFAULT_BEAM, Hypothesis, infer
+from vlgrasp.grounding.dcg.model import LogLinearModel
+from vlgrasp.grounding.dcg.scene import GroundingScene, build_scene
+from vlgrasp.grounding.dcg.space import SymbolSpace
+from vlgrasp.grounding.dcg.symbols import Symbol
+from vlgrasp.grounding.dcg.vocabulary import Vocabulary
+from vlgrasp.grounding.parser import Tree, parse
+from vlgrasp.world import World
+
+CONFIDENCE_THRESHOLD = 0.75
+
+
+@dataclass
+class Grounding:
+    """A grounder's answer (the JSON `vlgrasp ground` prints)."""
+
+    object_ids: list[str]
+    kind: str | None
+    confidence: float
+    action: str = "none"
+    phrases: list[dict] = field(default_factory=list)
+    symbols: list[Symbol] = field(default_factory=list)
+    ms: float = 0.0
+    confident: bool = True
+    best_guess: list[str] = field(default_factory=list)
+    tree: str = ""
+    message: str = ""
+    extras: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        out = {"object_ids": self.object_ids, "kind": self.kind,
+               "confidence": round(self.confidence, 4), "action": self.action,
+               "confident": self.confident}
+        if not self.confident:
+            out["best_guess"] = self.best_guess
+        if self.message:
+            out["message"] = self.message
+        out["symbols"] = [s.to_dict() for s in self.symbols]
+        out["phrases"] = self.phrases
+        out["tree"] = self.tree
+        out.update(self.extras)
+        out["ms"] = round(self.ms, 3)
+        return out
+
+
+class DCGGrounder:
+    """A trained DCG over a symbol space.
+
+    `hypothetical_types`: None for the perceived world only (DCG); a tuple of known types adds
+    their hypothetical objects (DCG-UPUP-Away, see `upup`).  `relabel` names learned types of
+    unknown objects (the UPUP memory's classifier).
+    """
+
+    def __init__(self, model: LogLinearModel, vocab: Vocabulary, space: SymbolSpace, *,
+                 threshold: float = CONFIDENCE_THRESHOLD, beam_width: int = DEFAULT_BEAM,
+                 hypothetical_types: tuple[str, ...] | None = None, relabel=None,
+                 name: str = "dcg"):
+        self.model = model
+        self.vocab = vocab
+        self.space = space
+        self.threshold = threshold
+        self.beam_width = beam_width
+        self.hypothetical_types = hypothetical_types
+        self.relabel = relabel
+        self.name = name
+
+    def scene(self, world: World) -> GroundingScene:
+        return build_scene(world, self.hypothetical_types, self.relabel)
+
+    def infer(self, tree: Tree, scene: GroundingScene,
+              context: tuple[Symbol, ...] = ()) -> list[Hypothesis]:
+        return infer(tree, scene, self.space, self.model, self.vocab, context, self.beam_width)
+
+    def ground(self, text: str, world: World, context: tuple[Symbol, ...] = ()) -> Grounding:
+        """Ground `text` in `world`; `ParseError` (a ValueError) for text that cannot be read."""
+        t0 = time.perf_counter()
+        tree = parse(text)
+        scene = self.scene(world)
+        best = self.infer(tree, scene, context)[0]
+        result = self.answer(tree, scene, best)
+        result.ms = (time.perf_counter() - t0) * 1000.0
+        return result
+
+    def answer(self, tree: Tree, scene: GroundingScene, best: Hypothesis) -> Grounding:
+        ids, symbols = answer_of(tree, best)
+        confidence = _confidence(best)
+        kinds = [scene.by_id[i].kind for i in ids if i in scene.by_id]
+        g = Grounding(object_ids=ids, kind=kinds[0] if kinds else None, confidence=confidence,
+                      phrases=phrase_table(tree, best), symbols=symbols, tree=str(tree))
+        if confidence < self.threshold:
+            g.confident, g.best_guess, g.object_ids = False, ids, []
+            g.message = (f"not confident: p = {confidence:.2f} < {self.threshold:.2f}; "
+                         f"no object is given")
+        return g
+
+    def __call__(self, utterance: str, observation) -> dict:
+        """The resolver interface: (utterance, observation with `.world`) → grounding dict."""
+        return self.ground(utterance, observation.world).to_dict()
+
+
+def _confidence(h: Hypothesis) -> float:
+    p = 1.0
+    for r in h.phrases.values():
+        p *= r.probability
+    return p
+
+
+def answer_of(tree: Tree, h: Hypothesis) -> tuple[list[str], list[Symbol]]:
+    """(object ids, planner symbols) the root expresses, descending to the first phrase with
+    objects when the root has none."""
+    phrases = tree.phrases()
+    index = {id(n): i for i, n in enumerate(phrases)}
+    root_syms = h.phrases[index[id(tree)]].symbols
+    planners = [s for s in root_syms if s.is_planner]
+    queue = [tree]
+    while queue:
+        node = queue.pop(0)
+        syms = h.phrases[index[id(node)]].symbols
+        goals = [s.object for s in syms if s.kind == "goal" and s.object]
+        objects = goals or [s.object for s in syms if s.kind == "object"]
+        if objects:
+            return list(dict.fromkeys(objects)), planners
+        queue += node.child_phrases()
+    return [], planners
+
+
+def phrase_table(tree: Tree, h: Hypothesis) -> list[dict]:
+    """Each phrase's span, label, text, expressed groundings and assignment probability."""
+    out = []
+    for i, node in enumerate(tree.phrases()):
+        r = h.phrases[i]
+        out.append({"span": [node.start, node.end], "label": node.label, "text": node.text(),
+                    "groundings": [s.to_dict() for s in r.symbols],
+                    "probability": round(r.probability, 4)})
+    return out

@@ -1,0 +1,268 @@
+"""DCG-UPUP-Away (001 §3): unknown phrases, unknown and hypothetical objects, and learning.
+
+The grounding space adds, to the perceived objects, one hypothetical object per known type and
+one unknown hypothetical object (`scene.build_scene(..., hypothetical_types)`); the features
+add 001's F_U (``<unk>`` words, an unknown noun, the object kinds) and F_H (a hypothetical
+object whose type is also perceived).  Every answer has one of the four kinds, and an action:
+
+* ``explore`` — a known or unknown *hypothetical* object: look further (001 §3.4);
+* ``learn``  — an unknown phrase grounded, confidently, to an unknown *perceived* object: the
+  phrase's unknown nouns become a new type symbol, the object's appearance trains the memory's
+  classifier (so the next unknown object that looks like it is perceived as that type), the
+  feature space grows (its word and type atoms) and the weights are retrained online, warm
+  started, on the base corpus' factors plus every learned example;
+* ``none`` — otherwise (including every answer below the confidence threshold).
+
+What is learned is kept in a JSON memory file (`Memory`, written atomically: a kill mid-write
+leaves the previous file), so the next call — or the next line of a batch — knows it.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vlgrasp.grounding.dcg.corpus import (
+    Annotation,
+    Corpus,
+    Example,
+    align,
+    annotations_from_dicts,
+    annotations_from_tree,
+)
+from vlgrasp.grounding.dcg.features import phrase_info
+from vlgrasp.grounding.dcg.grounder import DCGGrounder, Grounding
+from vlgrasp.grounding.dcg.learn import prepare, tree_factors
+from vlgrasp.grounding.dcg.model import LogLinearModel
+from vlgrasp.grounding.dcg.scene import (
+    KNOWN_HYPOTHETICAL,
+    UNKNOWN_HYPOTHETICAL,
+    UNKNOWN_PERCEIVED,
+)
+from vlgrasp.grounding.dcg.space import SymbolSpace
+from vlgrasp.grounding.dcg.training import DEFAULT_L2, fit
+from vlgrasp.grounding.dcg.vocabulary import Vocabulary
+from vlgrasp.grounding.parser import parse
+from vlgrasp.io import atomic_write_json, read_json
+from vlgrasp.world import World, WorldObject
+
+MEMORY_SCHEMA = "vlgrasp.dcg_memory/1"
+UPUP_SPACE = SymbolSpace(goal_types=("grasp", "reach"))
+APPEARANCE_RADIUS = 0.45  # nearest learned appearance closer than this: the learned type
+EXTENT_RADIUS = 0.12  # relative distance of sorted extents, when there is no appearance
+RETRAIN_ITER = 60
+
+
+def signature(obj: WorldObject) -> tuple[str, list[float]] | None:
+    """What the memory's classifier compares: the appearance descriptor, else the extent."""
+    look = obj.extras.get("appearance")
+    if isinstance(look, list) and look and all(isinstance(a, int | float) for a in look):
+        return "appearance", [float(a) for a in look]
+    if obj.extent is not None:
+        return "extent", sorted(float(e) for e in obj.extent)
+    return None
+
+
+@dataclass
+class LearnedSymbol:
+    """A type learned online: its name, the words that name it, what it looked like."""
+
+    type: str
+    words: list[str]
+    signatures: list = field(default_factory=list)  # [kind, vector] pairs
+
+    def distance(self, sig) -> float:
+        kind, v = sig
+        best = np.inf
+        for k, w in self.signatures:
+            if k == kind and len(w) == len(v):
+                d = np.linalg.norm(np.subtract(v, w))
+                best = min(best, d / (np.linalg.norm(w) or 1.0) if kind == "extent" else d)
+        return float(best)
+
+
+@dataclass
+class Memory:
+    """Learned symbols, the examples they were learned from, and the retrained model."""
+
+    symbols: list[LearnedSymbol] = field(default_factory=list)
+    examples: list[dict] = field(default_factory=list)  # corpus examples, world inline
+    model: dict | None = None
+    vocabulary: dict | None = None
+    base: str = ""  # fingerprint of the base model the weights were retrained from
+
+    def classify(self, obj: WorldObject) -> str | None:
+        """The learned type an unknown object looks like, if any (nearest, within radius)."""
+        sig = signature(obj)
+        if sig is None or not self.symbols:
+            return None
+        radius = APPEARANCE_RADIUS if sig[0] == "appearance" else EXTENT_RADIUS
+        dist, best = min((s.distance(sig), s.type) for s in self.symbols)
+        return best if dist < radius else None
+
+    def to_dict(self) -> dict:
+        return {"schema": MEMORY_SCHEMA, "base": self.base,
+                "symbols": [s.__dict__ for s in self.symbols], "examples": self.examples,
+                "vocabulary": self.vocabulary, "model": self.model}
+
+    @classmethod
+    def from_dict(cls, d: dict, source: str = "memory") -> Memory:
+        if not isinstance(d, dict) or d.get("schema") != MEMORY_SCHEMA:
+            raise ValueError(f"{source}: not a DCG memory file (expected schema "
+                             f"{MEMORY_SCHEMA!r})")
+        return cls([LearnedSymbol(**s) for s in d.get("symbols", [])], d.get("examples", []),
+                   d.get("model"), d.get("vocabulary"), d.get("base", ""))
+
+
+def load_memory(path: str | os.PathLike | None) -> Memory:
+    """The memory at `path`, or an empty one when there is no such file (or no path)."""
+    if path is None or not Path(path).exists():
+        return Memory()
+    return Memory.from_dict(read_json(path), str(path))
+
+
+def save_memory(path: str | os.PathLike, memory: Memory) -> Path:
+    """Atomic (temporary file + rename): an interrupted write keeps the previous memory."""
+    return atomic_write_json(path, memory.to_dict())
+
+
+class UpupGrounder:
+    """DCG-UPUP-Away over a trained base DCG (see the module docstring).
+
+    `base_factors` is a callable returning the base corpus' training factors (computed only
+    when something is learned); `fingerprint` identifies the base model in the memory file;
+    `learning=False` reports `learn` actions without learning (001's no-learning baseline);
+    `l2` must be the base model's regularisation, which the online retraining keeps.
+    """
+
+    def __init__(self, base: DCGGrounder, base_factors, memory: Memory | None = None,
+                 memory_path: str | os.PathLike | None = None, fingerprint: str = "",
+                 retrain_iter: int = RETRAIN_ITER, learning: bool = True,
+                 l2: float = DEFAULT_L2):
+        self.learning = learning  # False: the no-learning baseline of 001 Fig. 4a
+        self.l2 = l2  # the base model's L2 strength, kept when retraining
+        self.base = base
+        self.base_factors = base_factors
+        self.memory = memory or Memory()
+        self.memory_path = memory_path
+        self.fingerprint = fingerprint
+        self.retrain_iter = retrain_iter
+        self.dcg = self._dcg_from_memory()
+
+    def _dcg_from_memory(self) -> DCGGrounder:
+        m = self.memory
+        if m.model is not None and m.vocabulary is not None and m.base == self.fingerprint:
+            return self._dcg(LogLinearModel.from_dict(m.model), Vocabulary.from_dict(m.vocabulary))
+        if not m.symbols:
+            return self.base
+        vocab = self.base.vocab
+        for s in m.symbols:  # the base changed: relearn the words, retrain on the examples
+            vocab = vocab.learn(s.words, "type", s.type)
+        return self._retrained(self._dcg(self.base.model, vocab))
+
+    def _dcg(self, model: LogLinearModel, vocab: Vocabulary) -> DCGGrounder:
+        types = tuple(sorted(set(self.base.hypothetical_types or ()) | vocab.types()))
+        return DCGGrounder(model, vocab, self.base.space, threshold=self.base.threshold,
+                           beam_width=self.base.beam_width, hypothetical_types=types,
+                           relabel=self.memory.classify, name="dcg-upup")
+
+    @property
+    def known_types(self) -> tuple[str, ...]:
+        return self.dcg.hypothetical_types
+
+    def ground(self, text: str, world: World) -> Grounding:
+        """Ground, choose the action, and learn when the action is `learn`."""
+        t0 = time.perf_counter()
+        tree = parse(text)
+        scene = self.dcg.scene(world)
+        best = self.dcg.infer(tree, scene)[0]
+        g = self.dcg.answer(tree, scene, best)
+        g.ms = (time.perf_counter() - t0) * 1000.0
+        g.action = self._action(g)
+        if g.action == "learn":
+            words = self._unknown_words(tree, best, g.object_ids[0])
+            if not words:
+                g.action = "none"
+            elif self.learning:
+                g.extras["learned"] = self.learn(text, world, g.object_ids[0], words, tree, best)
+        return g
+
+    @staticmethod
+    def _action(g: Grounding) -> str:
+        if not g.confident or len(g.object_ids) != 1:
+            return "none"
+        if g.kind in (KNOWN_HYPOTHETICAL, UNKNOWN_HYPOTHETICAL):
+            return "explore"
+        return "learn" if g.kind == UNKNOWN_PERCEIVED else "none"
+
+    def _unknown_words(self, tree, best, object_id: str) -> list[str]:
+        """Unknown nouns of the lowest phrase that expresses the object (the new type's name)."""
+        for i, node in enumerate(tree.phrases()):
+            if any(s.kind == "object" and s.object == object_id
+                   for s in best.phrases[i].symbols):
+                words = phrase_info(node, self.dcg.vocab, False).unknown_words
+                nouns = [w for w, t in node.own_words() if w in words and t in ("NN", "NNS")]
+                if nouns:
+                    return nouns
+        return []
+
+    def learn(self, text: str, world: World, object_id: str, words: list[str], tree,
+              best) -> dict:
+        """Acquire the symbol `words` → the object's new type; retrain; save the memory."""
+        type_name = " ".join(words)
+        learned_world = _relabelled(world, object_id, type_name)
+        sig = signature(world.object(object_id))
+        symbol = next((s for s in self.memory.symbols if s.type == type_name), None)
+        if symbol is None:
+            symbol = LearnedSymbol(type_name, list(words))
+            self.memory.symbols.append(symbol)
+        if sig is not None:
+            symbol.signatures.append([sig[0], sig[1]])
+        self.memory.examples.append({
+            "id": f"learned-{len(self.memory.examples)}", "utterance": text,
+            "phrases": [a.to_dict() for a in annotations_of(tree, best)],
+            "world_model": learned_world.to_dict()})
+        vocab = self.dcg.vocab.learn(words, "type", type_name)
+        self.dcg = self._retrained(self._dcg(self.dcg.model, vocab))
+        self.memory.model = self.dcg.model.to_dict()
+        self.memory.vocabulary = self.dcg.vocab.to_dict()
+        self.memory.base = self.fingerprint
+        if self.memory_path is not None:
+            save_memory(self.memory_path, self.memory)
+        return {"type": type_name, "words": list(words), "object_id": object_id}
+
+    def _retrained(self, dcg: DCGGrounder) -> DCGGrounder:
+        """Warm-started L-BFGS on the base factors plus the learned examples' factors."""
+        factors = list(self.base_factors())
+        for ex in self.memory.examples:
+            world = World.from_dict(ex["world_model"], source="memory")
+            corpus = Corpus("learned", {"inline": world},
+                            [Example(ex["id"], ex["utterance"], "inline", [])])
+            item = prepare(corpus, dcg.hypothetical_types, self.memory.classify)[0]
+            gold, _ = align(item.tree, annotations_from_dicts(ex["phrases"], ex["id"]))
+            factors += tree_factors(item.tree, gold, item.scene, dcg.space, dcg.vocab)[0]
+        model, _ = fit(factors, dcg.model, l2=self.l2, max_iter=self.retrain_iter)
+        return self._dcg(model, dcg.vocab)
+
+    def __call__(self, utterance: str, observation) -> dict:
+        return self.ground(utterance, observation.world).to_dict()
+
+
+def _relabelled(world: World, object_id: str, type_name: str) -> World:
+    """A copy of `world` in which the object has the learned type (known perceived)."""
+    d = world.to_dict()
+    for o in d["objects"]:
+        if o["id"] == object_id:
+            o["type"] = type_name
+            o.pop("class_scores", None)
+    return World.from_dict(d, source="learned world")
+
+
+def annotations_of(tree, best) -> list[Annotation]:
+    """The inferred groundings of every phrase, as corpus annotations."""
+    gold = {id(n): best.phrases[i].symbols for i, n in enumerate(tree.phrases())}
+    return annotations_from_tree(tree, gold)

@@ -1,0 +1,89 @@
+"""The grounder's known-word list and its word → property lexicon.
+
+*Known words* (001 §3.1) are the words of the training corpora minus the words a corpus declares
+unknown (the 001 design's novel object nouns): a phrase with a word outside the list is an
+unknown phrase, and the word contributes only the `<unk>` feature.  The *lexicon* — which type,
+colour or size a word names — is estimated from the annotated corpus: a word names value v of a
+property when, in the leaf noun phrases that contain it, the annotated objects share v at least
+`AGREEMENT` of the time; likewise a word names a *place* ("rightmost") when the objects are
+the extreme there of their group, and a relation, region, goal, constraint or cost type when
+the phrases that contain it express symbols of that kind with one shared value.  The
+symbol-type and property-match features read the lexicon, so a word learned online (DCG-UPUP)
+is usable at once, before any retraining.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+OBJECT_PROPERTIES = ("type", "color", "size", "place")
+SYMBOL_PROPERTIES = ("relation", "region", "goal", "constraint", "cost")
+PROPERTIES = OBJECT_PROPERTIES + SYMBOL_PROPERTIES
+AGREEMENT = 0.9
+MIN_COUNT = 2
+UNK = "<unk>"
+
+
+@dataclass
+class Vocabulary:
+    """`known` words and `lexicon[word][property] = value`."""
+
+    known: frozenset[str]
+    lexicon: dict[str, dict[str, str]] = field(default_factory=dict)
+
+    def is_known(self, word: str) -> bool:
+        return word in self.known
+
+    def meanings(self, words) -> dict[str, frozenset[str]]:
+        """For each property, the values the known `words` name (empty set: none named)."""
+        out = {p: set() for p in PROPERTIES}
+        for w in words:
+            for prop, value in self.lexicon.get(w, {}).items():
+                out[prop].add(value)
+        return {p: frozenset(v) for p, v in out.items()}
+
+    def types(self) -> frozenset[str]:
+        """Every object type some word names."""
+        return frozenset(m["type"] for m in self.lexicon.values() if "type" in m)
+
+    def learn(self, words, prop: str, value: str) -> Vocabulary:
+        """A copy in which each of `words` is known and names `prop` = `value`."""
+        lexicon = {w: dict(m) for w, m in self.lexicon.items()}
+        for w in words:
+            lexicon.setdefault(w, {})[prop] = value
+        return Vocabulary(self.known | frozenset(words), lexicon)
+
+    def to_dict(self) -> dict:
+        return {"known": sorted(self.known),
+                "lexicon": {w: dict(sorted(m.items())) for w, m in sorted(self.lexicon.items())}}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Vocabulary:
+        return cls(frozenset(d["known"]), {w: dict(m) for w, m in d["lexicon"].items()})
+
+
+def estimate_lexicon(phrases, known: frozenset[str]) -> dict[str, dict[str, str]]:
+    """`phrases`: (words, {property: [set of values of each annotated symbol]}) pairs; a
+    property is absent when the phrase expresses nothing it applies to.  A word's phrase
+    supports every value all its symbols share."""
+    seen: Counter = Counter()
+    agree: dict[tuple[str, str], Counter] = {}
+    for words, values in phrases:
+        for p, sets in values.items():
+            shared = set.intersection(*map(set, sets)) - {None} if sets else set()
+            for w in set(words) & known:
+                seen[(w, p)] += 1
+                for v in shared:
+                    agree.setdefault((w, p), Counter())[v] += 1
+    lexicon: dict[str, dict[str, str]] = {}
+    for (w, p), counts in sorted(agree.items()):
+        ranked = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
+        value, n = ranked[0]
+        tied = len(ranked) > 1 and ranked[1][1] == n
+        if n >= MIN_COUNT and n >= AGREEMENT * seen[(w, p)] and not tied:
+            lexicon.setdefault(w, {})[p] = value
+    for meaning in lexicon.values():  # a word naming a type / colour / size is no place word
+        if "place" in meaning and len(meaning.keys() & {"type", "color", "size"}):
+            del meaning["place"]
+    return {w: m for w, m in lexicon.items() if m}

@@ -1,0 +1,94 @@
+"""`vlgrasp ground`: which objects does an utterance refer to in a world?
+
+    vlgrasp ground --resolver dcg|dcg-upup|neural --world W.json --text "pick up the red cube"
+                   [--memory M.json] [--checkpoint C.ckpt [--rgb R.png --depth D.tiff]]
+    vlgrasp ground --resolver ... --batch IN.jsonl --out OUT.jsonl [--memory M.json]
+
+Prints one JSON object: `object_ids` (possibly several, possibly empty), `kind`
+(known_perceived, unknown_perceived, known_hypothetical, unknown_hypothetical), `confidence`,
+`action` (none, explore, learn), the phrase groundings and `ms` (inference time, parse
+included).  Below the 0.75 confidence threshold `object_ids` is empty and `best_guess` says
+what it would have been.  With --memory (dcg-upup) what is learned persists, also between
+the lines of a batch.  Exit status: 0 answered, 1 bad input (the message names it), 2 bad
+arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from vlgrasp.grounding.batch import batch_args_problem, run_batch
+from vlgrasp.grounding.resolvers import RESOLVERS, Observation, build_resolver, images_for_world
+from vlgrasp.io import dumps_json
+from vlgrasp.world import World, WorldSchemaError, load_world
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.description = __doc__.split("\n\n")[0]
+    p.add_argument("--resolver", choices=RESOLVERS, default="dcg", help="default dcg")
+    p.add_argument("--world", type=Path, help="a vlgrasp.world/1 JSON file")
+    p.add_argument("--text", help="the utterance")
+    p.add_argument("--memory", type=Path, help="dcg-upup: learned-symbol memory (JSON)")
+    p.add_argument("--checkpoint", help="neural: model checkpoint")
+    p.add_argument("--rgb", type=Path, help="neural: RGB image (default: next to the world)")
+    p.add_argument("--depth", type=Path, help="neural: depth TIFF (default: next to the world)")
+    p.add_argument("--batch", type=Path, help="JSON Lines of {id, text, world|world_path}")
+    p.add_argument("--out", type=Path, help="with --batch: the result lines")
+
+
+def run(args: argparse.Namespace) -> int:
+    problem = _check(args)
+    if problem:
+        print(f"vlgrasp ground: error: {problem}", file=sys.stderr)
+        return 2
+    try:
+        resolver = build_resolver(args.resolver, checkpoint=args.checkpoint,
+                                  memory=args.memory)
+    except ValueError as e:
+        print(f"vlgrasp ground: error: {e}", file=sys.stderr)
+        return 1
+    if args.batch is not None:
+        def handle(text, world, _context):
+            return _resolve(resolver, args, text, world, None)
+        lines, errors = run_batch(args.batch, args.out, handle)
+        print(f"vlgrasp ground: {lines} line(s), {errors} error(s) → {args.out}",
+              file=sys.stderr)
+        return 0
+    try:
+        world = load_world(args.world)
+        result = _resolve(resolver, args, args.text, world, args.world)
+    except (WorldSchemaError, ValueError, OSError) as e:
+        print(f"vlgrasp ground: error: {e}", file=sys.stderr)
+        return 1
+    sys.stdout.write(dumps_json(result))
+    return 0
+
+
+def _check(args) -> str | None:
+    problem = batch_args_problem(args,
+                                 "give --world and --text (or --batch IN.jsonl --out OUT.jsonl)")
+    if problem:
+        return problem
+    if args.memory is not None and args.resolver != "dcg-upup":
+        return "--memory works with --resolver dcg-upup"
+    return None
+
+
+def _resolve(resolver, args, text: str, world: World, world_path) -> dict:
+    rgb = depth = None
+    if args.resolver == "neural":
+        rgb, depth = _images(args, world_path)
+    result = resolver(text, Observation(world, rgb, depth))
+    return {"resolver": args.resolver, **result}
+
+
+def _images(args, world_path):
+    from vlgrasp.data import image_io
+    default_rgb, default_depth = (images_for_world(world_path) if world_path is not None
+                                  else (None, None))
+    rgb_path, depth_path = args.rgb or default_rgb, args.depth or default_depth
+    if rgb_path is None or depth_path is None:
+        raise ValueError("the neural resolver needs --rgb and --depth")
+    return image_io.read_rgb(rgb_path), image_io.read_depth(depth_path)

@@ -1,0 +1,223 @@
+"""Lightning training of Language-Grasp in 002's two stages (§3.3) and an optional joint stage.
+
+Epochs `[0, grounding_epochs)` train the grounding (text projection, visual branch, fusion, box
+head) with L1 + GIoU; the next `grasp_epochs` train the grasp decoder alone on ground-truth
+boxes with the heatmap MSE; `joint_epochs` then train everything with both losses.  AdamW with
+lower learning rates for the pretrained parts (BERT, and a pretrained backbone), linear warm-up
+and a cosine decay restarted at each stage, gradient clipping from the Trainer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+
+import lightning as L
+import numpy as np
+import torch
+
+from vlgrasp.data.grasp_maps import draw_grasp_maps
+from vlgrasp.lit.text_cache import TextFeatureCache
+from vlgrasp.losses import DEFAULT_WEIGHTS, LanguageGraspCriterion
+from vlgrasp.metrics import GraspMeter, GroundingMeter
+from vlgrasp.models.config import ModelConfig, build_language_grasp, normalize_config
+from vlgrasp.postprocess import BoxPostProcessor, GraspPostProcessor
+
+STAGES = ("grounding", "grasp", "joint")
+
+
+class LanguageGraspModule(L.LightningModule):
+    """Trains and validates `LanguageGrasp`.
+
+    Args:
+        model: the model's configuration (parts, widths, depths, BERT path).
+        grounding_epochs / grasp_epochs / joint_epochs: length of each stage.
+        lr: learning rate of the parts trained from scratch.
+        lr_text: learning rate of BERT (ignored when `model.text.freeze`).
+        lr_backbone: learning rate of the CNN backbone (lower for a pretrained one).
+        weight_decay: AdamW weight decay.
+        warmup_steps: linear warm-up at the start of each stage.
+        loss_weights: λ of each loss term (`loss_l1`, `loss_giou`, `loss_quality`,
+            `loss_angle`, `loss_width`); defaults λ1 = 5, λ2 = 2, grasp terms 1.
+        grasp_queries: at most this many queries per batch train the decoder.
+        cache_text: keep frozen-BERT features per sentence (a frozen text branch only).
+    """
+
+    def __init__(self, model: ModelConfig | None = None, grounding_epochs: int = 10,
+                 grasp_epochs: int = 3, joint_epochs: int = 0, lr: float = 2e-4,
+                 lr_text: float = 1e-5, lr_backbone: float = 2e-4, weight_decay: float = 1e-4,
+                 warmup_steps: int = 100, loss_weights: dict[str, float] | None = None,
+                 grasp_queries: int = 32, cache_text: bool = True):
+        super().__init__()
+        cfg = normalize_config(model or ModelConfig())
+        # Plain values only, so checkpoints load with torch.load(weights_only=True).
+        self.save_hyperparameters({
+            "model": asdict(cfg), "grounding_epochs": grounding_epochs,
+            "grasp_epochs": grasp_epochs, "joint_epochs": joint_epochs, "lr": lr,
+            "lr_text": lr_text, "lr_backbone": lr_backbone, "weight_decay": weight_decay,
+            "warmup_steps": warmup_steps, "loss_weights": dict(loss_weights or DEFAULT_WEIGHTS),
+            "grasp_queries": grasp_queries, "cache_text": cache_text})
+        self.net = build_language_grasp(cfg)
+        self.criterion = LanguageGraspCriterion(self.hparams.loss_weights)
+        self.text_cache = TextFeatureCache() if cache_text and cfg.text.freeze else None
+        self.box_post = BoxPostProcessor()
+        self.grasp_post = GraspPostProcessor()
+        self._meters: dict[str, object] = {}
+
+    def train(self, mode: bool = True):
+        """Train mode everywhere but a frozen BERT, which stays in eval (no dropout), so its
+        cached features are the features it would compute."""
+        super().train(mode)
+        if self.net.text_encoder.frozen:
+            self.net.text_encoder.bert.eval()
+        return self
+
+    # -- stages ------------------------------------------------------------------------------
+    def stage_of(self, epoch: int) -> str:
+        h = self.hparams
+        if epoch < h.grounding_epochs:
+            return "grounding"
+        if epoch < h.grounding_epochs + h.grasp_epochs:
+            return "grasp"
+        return "joint"
+
+    def _stage_bounds(self, epoch: int) -> tuple[int, int]:
+        h = self.hparams
+        edges = np.cumsum([0, h.grounding_epochs, h.grasp_epochs, h.joint_epochs])
+        k = STAGES.index(self.stage_of(epoch))
+        return int(edges[k]), int(edges[k + 1])
+
+    # -- forward pieces ----------------------------------------------------------------------
+    def encode_text(self, sentences: list[str]) -> dict:
+        enc = self.net.text_encoder
+        if self.text_cache is not None:
+            return self.text_cache(enc, sentences, self.device)
+        tok = enc.tokenize(sentences)
+        return enc(tok["input_ids"].to(self.device), tok["attention_mask"].to(self.device))
+
+    def ground(self, batch: dict, need_attention: bool = False) -> dict:
+        visual = self.net.visual_encoder(batch["images"])
+        out = self.net.ground(visual, self.encode_text(batch["sentences"]),
+                              batch["image_index"], need_attention)
+        out["grid"] = visual["grid"]
+        return out
+
+    def grasp_targets(self, batch: dict, keep: list[int]) -> dict:
+        """Q / angle / width target maps of the queries `keep` (their objects' rectangles).
+
+        Each rectangle is drawn with a jaw of at least half its opening — the post-processor's
+        h = w / 2 habit (GR-ConvNet) — so that thin jaw labels (a 2 cm Panda finger is ~8 px
+        here) still give the heads enough pixels to learn from.
+        """
+        H, W = batch["depth"].shape[-2:]
+        maps = []
+        for i in keep:
+            rects = np.asarray(batch["grasps"][i], dtype=np.float64).reshape(-1, 5).copy()
+            rects[:, 4] = np.maximum(rects[:, 4], rects[:, 3] / 2)
+            maps.append(draw_grasp_maps(rects, (H, W)))
+        return {k: torch.from_numpy(np.stack([m[k] for m in maps]))[:, None].to(self.device)
+                for k in ("quality", "cos2", "sin2", "width")}
+
+    def _grasp_rows(self, batch: dict) -> list[int]:
+        rows = [i for i, g in enumerate(batch["grasps"]) if len(g)]
+        if len(rows) > self.hparams.grasp_queries:
+            rows = sorted(np.random.default_rng(self.global_step).choice(
+                rows, self.hparams.grasp_queries, replace=False).tolist())
+        return rows
+
+    # -- training ----------------------------------------------------------------------------
+    def training_step(self, batch: dict, batch_idx: int):
+        stage = self.stage_of(self.current_epoch)
+        outputs, targets = {}, {}
+        if stage in ("grounding", "joint"):
+            outputs.update(self.ground(batch))
+            targets["boxes"] = batch["boxes"]
+        if stage in ("grasp", "joint") and batch["depth"] is not None:
+            rows = self._grasp_rows(batch)
+            if rows:
+                idx = batch["image_index"][rows]
+                maps = self.net.grasp(batch["depth"][idx], batch["boxes"][rows])
+                outputs.update(maps)
+                targets.update(self.grasp_targets(batch, rows))
+        if not targets or (stage == "grasp" and "quality" not in targets):
+            return None  # nothing to learn from in this batch (no grasp labels)
+        losses = self.criterion(outputs, targets)
+        n = len(batch["sentences"])
+        self.log_dict({f"train/{k}": v for k, v in losses.items() if k != "loss"},
+                      batch_size=n)
+        self.log("train/loss", losses["loss"], prog_bar=True, batch_size=n)
+        self.log("stage", float(STAGES.index(stage)), prog_bar=True, batch_size=n)
+        return losses["loss"]
+
+    # -- validation --------------------------------------------------------------------------
+    def on_validation_epoch_start(self) -> None:
+        self._meters = {"grounding": GroundingMeter(), "grasp": GraspMeter(),
+                        "refgrasp": GraspMeter()}
+
+    @torch.no_grad()
+    def evaluate_batch(self, batch: dict, grasps: bool = True,
+                       need_attention: bool = False) -> dict:
+        """Predicted boxes (Q, 4) xywh px, and grasps (lists of (N, 6)) in the ground-truth
+        box and in the predicted box, for a collated batch."""
+        out = self.ground(batch, need_attention)
+        H, W = batch["images"].shape[-2:]
+        sizes = torch.tensor([[W, H]] * len(out["pred_boxes"]), device=self.device)
+        result = {"box_xywh": self.box_post(out["pred_boxes"].float(), sizes), "out": out}
+        if grasps and batch["depth"] is not None:
+            depth = batch["depth"][batch["image_index"]]
+            for key, boxes in (("grasps_gt_box", batch["boxes"]),
+                               ("grasps_pred_box", out["pred_boxes"])):
+                maps = self.net.grasp(depth, boxes)
+                result[key] = self.grasp_post(maps["quality"], maps["cos2"], maps["sin2"],
+                                              maps["width"])
+        return result
+
+    def validation_step(self, batch: dict, batch_idx: int) -> None:
+        # The decoder is untrained during the grounding stage: its maps are not worth scoring.
+        trained = self.current_epoch >= self.hparams.grounding_epochs
+        res = self.evaluate_batch(batch, grasps=trained)
+        self._meters["grounding"].update(res["box_xywh"].cpu().numpy(),
+                                         batch["box_xywh"].numpy())
+        if "grasps_gt_box" in res:
+            for i, gts in enumerate(batch["grasps"]):
+                if len(gts):
+                    self._meters["grasp"].update(res["grasps_gt_box"][i].cpu().numpy(), gts)
+                    self._meters["refgrasp"].update(res["grasps_pred_box"][i].cpu().numpy(),
+                                                    gts)
+
+    def on_validation_epoch_end(self) -> None:
+        g = self._meters["grounding"].compute()
+        values = {"val/acc": g["acc"], "val/miou": g["miou"]}
+        if self._meters["grasp"].compute()["n"]:
+            values["val/j1"] = self._meters["grasp"].compute()["j1"]
+            values["val/refgrasp"] = self._meters["refgrasp"].compute()["j1"]
+        values = {k: float(np.nan_to_num(v)) for k, v in values.items()}
+        values["val/score"] = values["val/acc"] + values.get("val/refgrasp", 0.0)
+        self.log_dict(values, prog_bar=True, sync_dist=True)
+
+    # -- optimisation ------------------------------------------------------------------------
+    def param_groups(self) -> list[dict]:
+        h = self.hparams
+        bert = [p for p in self.net.text_encoder.bert.parameters() if p.requires_grad]
+        backbone = [p for p in self.net.visual_encoder.backbone.parameters() if p.requires_grad]
+        taken = {id(p) for p in bert + backbone}
+        rest = [p for p in self.parameters() if p.requires_grad and id(p) not in taken]
+        groups = [{"params": rest, "lr": h.lr}, {"params": backbone, "lr": h.lr_backbone}]
+        if bert and h.lr_text > 0:
+            groups.append({"params": bert, "lr": h.lr_text})
+        return [g for g in groups if g["params"]]
+
+    def lr_factor(self, step: int) -> float:
+        """Warm-up then cosine to 5 %, restarted at each stage's first step."""
+        n = self.trainer.num_training_batches  # inf until the train loader exists
+        per_epoch = max(int(n), 1) if math.isfinite(n) else 1
+        first, last = self._stage_bounds(step // per_epoch)
+        local = step - first * per_epoch
+        total = max((last - first) * per_epoch, 1)
+        warm = min(1.0, (local + 1) / max(self.hparams.warmup_steps, 1))
+        return warm * (0.05 + 0.95 * 0.5 * (1 + math.cos(math.pi * min(local / total, 1.0))))
+
+    def configure_optimizers(self):
+        opt = torch.optim.AdamW(self.param_groups(), weight_decay=self.hparams.weight_decay)
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, self.lr_factor)
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}

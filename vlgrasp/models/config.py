@@ -1,0 +1,106 @@
+"""Typed configuration of the model parts, the shape LightningCLI YAML takes.
+
+The parts that hold pretrained weights (BERT, a DETR backbone) are loaded from disk by their
+`build_*` factories, so YAML names paths and sizes and the factories build the modules; the
+modules themselves keep explicit constructor arguments and are buildable without any config.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from vlgrasp.models.box_head import build_box_head
+from vlgrasp.models.fusion import build_fusion
+from vlgrasp.models.grasp_decoder import build_grasp_decoder
+from vlgrasp.models.language_grasp import LanguageGrasp
+from vlgrasp.models.text_encoder import build_text_encoder
+from vlgrasp.models.visual_encoder import build_visual_encoder
+
+
+@dataclass
+class TextConfig:
+    """Text branch. `bert_path` None = the shipped MiniLM-L6-H384 (a local BERT directory
+    such as bert-base-uncased for the paper configs)."""
+
+    bert_path: str | None = None
+    max_len: int = 40
+    max_segments: int = 16
+    freeze: bool = False
+
+
+@dataclass
+class VisualConfig:
+    """Visual branch: `backbone` tiny | resnet18 | resnet34 | resnet50 | resnet101."""
+
+    backbone: str = "tiny"
+    num_layers: int = 4
+    nhead: int = 8
+    dim_feedforward: int = 2048
+    norm: str | None = None
+    dilation: bool = False
+    widths: list[int] | None = None
+    weights_path: str | None = None
+
+
+@dataclass
+class FusionConfig:
+    num_blocks: int = 6
+    nhead: int = 8
+    ffn_text: int = 512
+    ffn_visual: int = 2048
+    visual_self_attention: bool = True
+
+
+@dataclass
+class DecoderConfig:
+    widths: list[int] = field(default_factory=lambda: [16, 32])
+    d_model: int = 64
+    num_layers: int = 6
+    nhead: int = 4
+    dim_feedforward: int = 256
+
+
+@dataclass
+class ModelConfig:
+    """The whole model; `d_model` is the fusion width shared by both branches."""
+
+    d_model: int = 256
+    dropout: float = 0.1
+    text: TextConfig = field(default_factory=TextConfig)
+    visual: VisualConfig = field(default_factory=VisualConfig)
+    fusion: FusionConfig = field(default_factory=FusionConfig)
+    decoder: DecoderConfig = field(default_factory=DecoderConfig)
+    box_hidden: int = 256
+
+
+def _as(cls, value):
+    return value if isinstance(value, cls) else cls(**(value or {}))
+
+
+def normalize_config(cfg: ModelConfig | dict) -> ModelConfig:
+    """A `ModelConfig` from itself or from a plain dict (as stored in checkpoints)."""
+    if isinstance(cfg, dict):
+        cfg = dict(cfg)
+        parts = {"text": TextConfig, "visual": VisualConfig, "fusion": FusionConfig,
+                 "decoder": DecoderConfig}
+        for key, cls in parts.items():
+            cfg[key] = _as(cls, cfg.get(key))
+        return ModelConfig(**cfg)
+    return cfg
+
+
+def build_language_grasp(cfg: ModelConfig | dict) -> LanguageGrasp:
+    """Build every part from `cfg` (loads BERT from its local directory)."""
+    cfg = normalize_config(cfg)
+    d = cfg.d_model
+    t, v, f, g = cfg.text, cfg.visual, cfg.fusion, cfg.decoder
+    text = build_text_encoder(t.bert_path, d, t.max_len, t.max_segments, t.freeze)
+    visual = build_visual_encoder(v.backbone, d, v.num_layers, v.nhead, v.dim_feedforward,
+                                  cfg.dropout, v.norm, v.dilation,
+                                  tuple(v.widths) if v.widths else None, v.weights_path)
+    fusion = build_fusion(d, f.num_blocks, f.nhead, f.ffn_text, f.ffn_visual, cfg.dropout,
+                          f.visual_self_attention)
+    box_head = build_box_head(d, cfg.box_hidden)
+    decoder = build_grasp_decoder(2, tuple(g.widths), g.d_model, g.num_layers, g.nhead,
+                                  g.dim_feedforward, cfg.dropout)
+    return LanguageGrasp(text, visual, fusion, box_head, decoder)

@@ -1,0 +1,86 @@
+"""Language-Grasp (002): text and visual branches → fusion → referred box; depth + box region
+→ grasp decoder → Q, Θ, W maps.
+
+Queries and images are decoupled: a batch holds B images and Q ≥ B queries (sentences), with
+`image_index` (Q,) naming each query's image, so the visual branch runs once per image however
+many sentences refer into it.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from vlgrasp.models.box_head import PooledBoxHead
+from vlgrasp.models.fusion import Fusion
+from vlgrasp.models.grasp_decoder import GraspDecoder
+from vlgrasp.models.text_encoder import TextEncoder
+from vlgrasp.models.visual_encoder import VisualEncoder
+
+REGION_MARGIN = 0.1  # the coarse region: the box grown by 10 % of its size on each side
+
+
+def box_region(boxes: torch.Tensor, height: int, width: int,
+               margin: float = REGION_MARGIN) -> torch.Tensor:
+    """Normalised (cx, cy, w, h) boxes (Q, 4) → region masks (Q, 1, H, W) in {0, 1}."""
+    boxes = boxes.detach().float()
+    cx, cy, w, h = boxes.unbind(-1)
+    w, h = w * (1 + 2 * margin), h * (1 + 2 * margin)
+    xs = (torch.arange(width, device=boxes.device) + 0.5) / width  # (W,)
+    ys = (torch.arange(height, device=boxes.device) + 0.5) / height  # (H,)
+    inside_x = (xs[None] - cx[:, None]).abs() <= w[:, None] / 2  # (Q, W)
+    inside_y = (ys[None] - cy[:, None]).abs() <= h[:, None] / 2  # (Q, H)
+    return (inside_y[:, :, None] & inside_x[:, None, :]).unsqueeze(1).float()  # (Q, 1, H, W)
+
+
+class LanguageGrasp(nn.Module):
+    """The whole model; each part is an explicit argument (see `build_language_grasp`)."""
+
+    def __init__(self, text_encoder: TextEncoder, visual_encoder: VisualEncoder, fusion: Fusion,
+                 box_head: PooledBoxHead, grasp_decoder: GraspDecoder):
+        super().__init__()
+        self.text_encoder = text_encoder
+        self.visual_encoder = visual_encoder
+        self.fusion = fusion
+        self.box_head = box_head
+        self.grasp_decoder = grasp_decoder
+
+    def ground(self, visual: dict, text: dict, image_index: torch.Tensor | None = None,
+               need_attention: bool = False) -> dict:
+        """Fuse per query. `visual` from the visual encoder (B images), `text` from the text
+        encoder (Q queries); returns `pred_boxes` (Q, 4), `box_attention` (Q, N) and, when
+        asked, `text_attention` (Q, N)."""
+        tokens, pos = visual["tokens"], visual["pos"]
+        if image_index is not None:
+            tokens, pos = tokens[image_index], pos[image_index]  # (Q, N, D)
+        fused = self.fusion(tokens, pos, text["features"], text["mask"], need_attention)
+        out = self.box_head(fused["visual"], visual["grid"])
+        if "text_attention" in fused:
+            out["text_attention"] = fused["text_attention"]
+        return out
+
+    def grasp(self, depth: torch.Tensor, boxes: torch.Tensor) -> dict:
+        """Grasp maps for each query: `depth` (Q, 1, H, W) normalised, `boxes` (Q, 4)."""
+        region = box_region(boxes, depth.shape[-2], depth.shape[-1]).to(depth.dtype)
+        return self.grasp_decoder(depth, region)
+
+    def forward(self, images: torch.Tensor, input_ids: torch.Tensor,
+                attention_mask: torch.Tensor, depth: torch.Tensor | None = None,
+                image_index: torch.Tensor | None = None,
+                grasp_boxes: torch.Tensor | None = None, need_attention: bool = False) -> dict:
+        """images (B, 3, H, W), input_ids / attention_mask (Q, L), depth (B, 1, H, W).
+
+        Returns `pred_boxes` (Q, 4) normalised cxcywh, `box_attention` (Q, Hz·Wz) and, with
+        depth, `quality`, `cos2`, `sin2`, `width` (Q, 1, H, W) computed in the region of
+        `grasp_boxes` (Q, 4) when given (stage-2 training on ground truth), else of the
+        predicted box (detached: the decoder does not train the grounding).
+        """
+        visual = self.visual_encoder(images)
+        text = self.text_encoder(input_ids, attention_mask)
+        out = self.ground(visual, text, image_index, need_attention)
+        out["grid"] = visual["grid"]
+        if depth is not None:
+            q_depth = depth if image_index is None else depth[image_index]
+            boxes = out["pred_boxes"] if grasp_boxes is None else grasp_boxes
+            out.update(self.grasp(q_depth, boxes))
+        return out

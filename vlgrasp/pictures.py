@@ -1,0 +1,68 @@
+"""Evaluation pictures: true vs predicted box, the Q / angle / width maps over the image, and
+the language-conditioned attention heatmap (002 Fig. 7), one row per query."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from vlgrasp.data.image_io import read_depth, read_rgb  # noqa: E402
+from vlgrasp.data.visualize import GREEN, RED, draw_box, draw_grasps  # noqa: E402
+from vlgrasp.evaluation import rgb_batch  # noqa: E402
+
+
+@torch.no_grad()
+def query_maps(module, rgb: np.ndarray, depth: np.ndarray, sentence: str) -> dict:
+    """Everything a picture shows for one query: box, grasps, maps (H, W) and attention."""
+    batch = rgb_batch(rgb, depth, [sentence])
+    out = module.ground(batch, need_attention=True)
+    maps = module.net.grasp(batch["depth"], out["pred_boxes"].float())
+    grasps = module.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])[0]
+    Hz, Wz = out["grid"]
+    attention = out.get("text_attention", out["box_attention"])[0].float().view(Hz, Wz)
+    H, W = rgb.shape[:2]
+    box = module.box_post(out["pred_boxes"].float(), torch.tensor([[W, H]]))[0]
+    angle = 0.5 * torch.atan2(maps["sin2"], maps["cos2"])
+    return {"box": box.numpy(), "grasps": grasps.numpy(),
+            "quality": maps["quality"][0, 0].float().numpy(),
+            "angle": angle[0, 0].float().numpy(), "width": maps["width"][0, 0].float().numpy(),
+            "attention": attention.numpy()}
+
+
+def draw_queries(module, samples: list[dict], path: str | Path) -> Path:
+    """One row per sample: boxes + grasp, Q, angle, width, attention. Returns the PNG path."""
+    rows = len(samples)
+    fig, axes = plt.subplots(rows, 5, figsize=(15, 3.2 * rows), squeeze=False)
+    for r, s in enumerate(samples):
+        rgb = read_rgb(s["image_path"])
+        depth = read_depth(s["depth_path"])
+        q = query_maps(module, rgb, depth, s["sentence"])
+        shown = draw_box(draw_box(rgb, s["true_box"], GREEN), q["box"], RED)
+        shown = draw_grasps(shown, q["grasps"][:1, :5])
+        panels = [(shown, None, f"{s['sentence']}\ngreen true, red predicted"),
+                  (q["quality"], "viridis", "quality Q"), (q["angle"], "hsv", "angle Θ"),
+                  (q["width"], "magma", "width W / 150 px"),
+                  (q["attention"], "inferno", "text → image attention")]
+        for ax, (img, cmap, title) in zip(axes[r], panels, strict=True):
+            if cmap is None:
+                ax.imshow(img)
+            else:
+                ax.imshow(rgb, alpha=1.0)
+                ax.imshow(img, cmap=cmap, alpha=0.6,
+                          extent=(-0.5, rgb.shape[1] - 0.5, rgb.shape[0] - 0.5, -0.5))
+            ax.set_title(title, fontsize=8)
+            ax.axis("off")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=80)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
