@@ -57,7 +57,7 @@ def gaussian_blur(maps: torch.Tensor, sigma: float) -> torch.Tensor:
     return x.reshape(b, c, h, w)
 
 
-def _plateau(q: torch.Tensor, row: int, col: int) -> torch.Tensor:
+def _plateau(q: np.ndarray, row: int, col: int) -> np.ndarray:
     """``(H, W)`` bool: pixels 8-connected to ``(row, col)`` within ``_PLATEAU_TOL`` of its value.
 
     Connected components come from ``scipy.ndimage.label`` (one C pass over the map), so even
@@ -65,17 +65,16 @@ def _plateau(q: torch.Tensor, row: int, col: int) -> torch.Tensor:
     """
     from scipy import ndimage
 
-    inside = (q >= q[row, col] - _PLATEAU_TOL).cpu().numpy()
-    labels, _ = ndimage.label(inside, structure=np.ones((3, 3), dtype=bool))
-    return torch.from_numpy(labels == labels[row, col]).to(q.device)
+    labels, _ = ndimage.label(q >= q[row, col] - _PLATEAU_TOL, structure=np.ones((3, 3), bool))
+    return labels == labels[row, col]
 
 
-def _middle(comp: torch.Tensor) -> tuple[int, int]:
+def _middle(comp: np.ndarray) -> tuple[int, int]:
     """The pixel of ``comp`` nearest its centroid (inside it even when ``comp`` is not convex)."""
-    pts = comp.nonzero().to(torch.float64)  # (P, 2) (row, col)
-    d = (pts - pts.mean(dim=0)).square().sum(dim=1)  # (P,)
-    row, col = pts[int(d.argmin())].long().tolist()
-    return row, col
+    rows, cols = np.nonzero(comp)  # (P,), (P,)
+    d = (rows - rows.mean()) ** 2 + (cols - cols.mean()) ** 2  # (P,)
+    k = int(d.argmin())
+    return int(rows[k]), int(cols[k])
 
 
 def find_peaks(q: torch.Tensor, top_n: int, min_distance: int,
@@ -85,18 +84,22 @@ def find_peaks(q: torch.Tensor, top_n: int, min_distance: int,
     A candidate is a pixel equal to the maximum of its ``(2d + 1)²`` window (``d`` =
     ``min_distance``) with value ``> min_quality``. Accepted peaks sit in the middle of their
     flat tops, and any two are more than ``min_distance`` apart (Chebyshev distance).
+    Candidates are found with torch; the bookkeeping runs in numpy (torch's CPU `nonzero` on
+    large boolean maps was most of the evaluation time).
     """
     d = int(min_distance)
     pooled = F.max_pool2d(q[None, None], 2 * d + 1, stride=1, padding=d)[0, 0]  # (H, W)
-    rows, cols = ((q == pooled) & (q > min_quality)).nonzero(as_tuple=True)  # (C,), (C,)
-    order = torch.argsort(q[rows, cols], descending=True, stable=True)
+    qn = q.detach().float().cpu().numpy()
+    cand = ((q == pooled) & (q > min_quality)).cpu().numpy()
+    rows, cols = np.nonzero(cand)  # (C,), (C,)
+    order = np.argsort(-qn[rows, cols], kind="stable")
     rows, cols = rows[order], cols[order]
     peaks: list[tuple[int, int]] = []
-    while rows.numel() and len(peaks) < top_n:
-        comp = _plateau(q, int(rows[0]), int(cols[0]))  # (H, W)
+    while rows.size and len(peaks) < top_n:
+        comp = _plateau(qn, int(rows[0]), int(cols[0]))  # (H, W)
         row, col = _middle(comp)
         peaks.append((row, col))
-        far = torch.maximum((rows - row).abs(), (cols - col).abs()) > d  # (C,)
+        far = np.maximum(np.abs(rows - row), np.abs(cols - col)) > d  # (C,)
         keep = far & ~comp[rows, cols]
         rows, cols = rows[keep], cols[keep]
     return peaks
