@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
-from vlgrasp.data.transforms import depth_to_tensor, rgb_to_tensor
+from vlgrasp.data.transforms import check_pair, depth_to_tensor, rgb_to_tensor
 from vlgrasp.metrics import GraspMeter, GroundingMeter
 
 
@@ -113,9 +113,13 @@ def _rescale(preds: np.ndarray, sx: float, sy: float) -> np.ndarray:
 
 
 def rgb_batch(rgb: np.ndarray, depth: np.ndarray | None, sentences: list[str]) -> dict:
-    """A one-image batch for `module.evaluate_batch` from raw arrays."""
+    """A one-image batch for `module.evaluate_batch` from raw arrays; `inpainted` counts the
+    depth pixels that had to be filled (0 without depth)."""
     batch = {"images": rgb_to_tensor(rgb)[None], "sentences": sentences,
-             "image_index": torch.zeros(len(sentences), dtype=torch.long), "depth": None}
+             "image_index": torch.zeros(len(sentences), dtype=torch.long), "depth": None,
+             "inpainted": 0}
     if depth is not None:
-        batch["depth"] = depth_to_tensor(depth)[0][None]
+        check_pair(rgb, depth)
+        d, batch["inpainted"] = depth_to_tensor(depth)
+        batch["depth"] = d[None]
     return batch

@@ -14,8 +14,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from vlgrasp.data.transforms import check_pair, depth_to_tensor, rgb_to_tensor
-
 
 class CheckpointError(ValueError):
     """A checkpoint file is missing, unreadable or not a Language-Grasp checkpoint."""
@@ -50,7 +48,6 @@ class Predictor:
     def __init__(self, module, bf16: bool = False):
         self.module = module.eval()
         self.bf16 = bf16
-        self.inpainted = 0
 
     @torch.no_grad()
     def predict(self, rgb: np.ndarray, depth: np.ndarray | None, text: str,
@@ -60,15 +57,10 @@ class Predictor:
         Returns `box` [x, y, w, h] px, `grasp` {x, y, theta, width, quality} (None without
         depth), `grasps` (top_n of them), `inpainted` depth pixels and `ms`.
         """
+        from vlgrasp.evaluation import rgb_batch
+
         start = time.perf_counter()
-        if depth is not None:
-            check_pair(rgb, depth)
-        batch = {"images": rgb_to_tensor(rgb)[None], "sentences": [text],
-                 "image_index": torch.zeros(1, dtype=torch.long)}
-        if depth is not None:
-            d, n_bad = depth_to_tensor(depth)
-            batch["depth"] = d[None]
-            self.inpainted = n_bad
+        batch = rgb_batch(rgb, depth, [text])
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.bf16):
             out = self.module.ground(batch)
             H, W = rgb.shape[:2]
@@ -80,7 +72,7 @@ class Predictor:
                 grasps = post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])[0]
                 result["grasps"] = [_grasp_dict(g) for g in grasps[:max(top_n, 1)].tolist()]
                 result["grasp"] = result["grasps"][0] if result["grasps"] else None
-        result["inpainted"] = int(self.inpainted) if depth is not None else 0
+        result["inpainted"] = int(batch["inpainted"])
         result["ms"] = round((time.perf_counter() - start) * 1000.0, 2)
         return result
 

@@ -180,7 +180,7 @@ def _object_record(obj: WorldObject, mask: np.ndarray, g: GraspLabels) -> dict:
             "grasps": [_round(r) for r in g.positive]}
 
 
-def _single_object(scene: TableScene, index: int, rng, size: tuple[int, int], eye_height: float,
+def _single_object(scene: TableScene, rng, size: tuple[int, int], eye_height: float,
                    fov: float):
     """Rebuild one of the scene's objects alone at the workspace centre and render it."""
     spec = scene.objects[int(rng.integers(len(scene.objects)))].spec
@@ -198,7 +198,7 @@ def _jacquard(cfg: GeneratorConfig, index: int, rng, scene: TableScene, out: Pat
     if cfg.jacquard_every <= 0 or index % cfg.jacquard_every:
         return None
     s = cfg.jacquard_size
-    _, rgb, depth, labels, g = _single_object(scene, index, rng, (s, s), 0.45, 30.0)
+    _, rgb, depth, labels, g = _single_object(scene, rng, (s, s), 0.45, 30.0)
     name = f"s{index:06d}"
     write_jacquard_sample(out / "jacquard", name, 0, rgb, depth,
                           ((labels == 0) * 255).astype(np.uint8), g.positive)
@@ -208,7 +208,7 @@ def _jacquard(cfg: GeneratorConfig, index: int, rng, scene: TableScene, out: Pat
 def _cornell(cfg: GeneratorConfig, index: int, rng, scene: TableScene, out: Path):
     if cfg.cornell_every <= 0 or index % cfg.cornell_every:
         return None
-    camera, rgb, depth, labels, g = _single_object(scene, index, rng, (640, 480), 0.55, 40.0)
+    camera, rgb, depth, labels, g = _single_object(scene, rng, (640, 480), 0.55, 40.0)
     p_cam = depth_to_points_cam(camera.K_array(), depth).reshape(-1, 3)
     valid = np.isfinite(p_cam).all(axis=1) & (depth.reshape(-1) > 0)
     j = index // cfg.cornell_every
