@@ -1,10 +1,10 @@
-# CPU default: the demo's model, trained from scratch on the synthetic dataset in ~20 min on
+# CPU default: the demo's model, trained from scratch on the synthetic dataset in ~22 min on
 # 2 cores. Text branch: the shipped MiniLM-L6-H384 BERT, frozen (its features are cached).
 seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_epochs: 22             # = grounding_epochs + grasp_epochs + joint_epochs
+  max_epochs: 43             # = attribute + grounding + grasp + joint epochs
   precision: bf16-mixed
   gradient_clip_val: 0.5
   default_root_dir: runs/demo/train
@@ -34,13 +34,17 @@ model:
     # (stands in for the detection pre-training of 002's DETR branch; training only):
     # 11 synthetic categories + background, the 8 colours and 2 sizes of the world schema.
     attributes: {category: 12, color: 8, size: 2}
-  grounding_epochs: 19
+  # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
+  # and mirrored images, ~9 s an epoch; then 002's two stages.
+  attribute_epochs: 24
+  grounding_epochs: 16
   grasp_epochs: 3
   joint_epochs: 0
   lr: 0.001
   lr_backbone: 0.001
   warmup_steps: 100
   grasp_queries: 48
+  balanced_grasp_maps: true  # Q balanced between grasp and background pixels, Θ / W on grasps
   loss_weights: {loss_l1: 5.0, loss_giou: 2.0, loss_center: 1.0, loss_attributes: 1.0,
                  loss_quality: 1.0, loss_angle: 2.0, loss_width: 5.0}
 data:

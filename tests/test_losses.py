@@ -16,6 +16,8 @@ def _targets(batch=2, shape=(24, 32)):
     drawn = [draw_grasp_maps(r, shape) for r in rects]
     t = {k: torch.from_numpy(np.stack([d[k] for d in drawn]))[:, None] for k in MAPS}
     t["boxes"] = torch.tensor([[0.3, 0.4, 0.2, 0.3], [0.6, 0.5, 0.4, 0.2]])[:batch]
+    labels = torch.stack([torch.arange(12) % 3, torch.arange(12) % 8, torch.arange(12) % 2])
+    t["token_labels"] = labels.expand(batch, 3, 12).clone()  # (B, 3, N); category 2 = none
     return t
 
 
@@ -24,10 +26,12 @@ def _outputs(batch=2, shape=(24, 32), seed=0):
     raw = {k: torch.randn(batch, 1, *shape, generator=gen, requires_grad=True) for k in MAPS}
     raw["pred_boxes"] = torch.randn(batch, 4, generator=gen, requires_grad=True)
     raw["box_logits"] = torch.randn(batch, 12, generator=gen, requires_grad=True)
+    for name, classes in (("category", 3), ("color", 8), ("size", 2)):
+        raw[f"attr_{name}"] = torch.randn(batch, 12, classes, generator=gen, requires_grad=True)
     out = {"quality": raw["quality"].sigmoid(), "cos2": raw["cos2"].tanh(),
            "sin2": raw["sin2"].tanh(), "width": raw["width"].sigmoid(),
            "pred_boxes": raw["pred_boxes"].sigmoid(), "box_logits": raw["box_logits"] * 1.0,
-           "grid": (3, 4)}
+           "grid": (3, 4), **{k: v * 1.0 for k, v in raw.items() if k.startswith("attr_")}}
     return raw, out
 
 
@@ -65,10 +69,10 @@ def test_zero_when_prediction_equals_target():
     out = {k: t[k].clone().requires_grad_() for k in MAPS}
     out["pred_boxes"] = t["boxes"].clone().requires_grad_()
     losses = LanguageGraspCriterion(DEFAULT_WEIGHTS)(out, t)
-    for key in DEFAULT_WEIGHTS:  # no box_logits given: the centre term is skipped
-        if key != "loss_center":
-            assert losses[key].item() == pytest.approx(0.0, abs=1e-6), key
-    assert "loss_center" not in losses
+    skipped = {"loss_center", "loss_attributes"}  # no box_logits, no attribute logits given
+    for key in set(DEFAULT_WEIGHTS) - skipped:
+        assert losses[key].item() == pytest.approx(0.0, abs=1e-6), key
+    assert not skipped & set(losses)
     losses["loss"].backward()  # still a graph to step through
 
 
@@ -123,3 +127,16 @@ def test_center_term_prefers_scores_peaked_at_the_true_centre():
         return crit.loss_center(out, {"boxes": boxes})["loss_center"].item()
     at_centre = loss_with_peak(4)
     assert all(at_centre < loss_with_peak(c) for c in range(12) if c != 4)
+
+
+def test_box_terms_average_the_global_and_local_boxes():
+    """In training the box head also gives its evaluation-mode box; each box term is then
+    the mean of the two boxes' terms."""
+    _, out = _outputs()
+    t = _targets()
+    crit = LanguageGraspCriterion({"loss_l1": 1.0, "loss_giou": 1.0})
+    alone = crit({"pred_boxes": out["pred_boxes"]}, t)
+    local = crit({"pred_boxes": t["boxes"] + 0.05}, t)
+    both = crit({"pred_boxes": out["pred_boxes"], "pred_boxes_local": t["boxes"] + 0.05}, t)
+    for key in ("loss_l1", "loss_giou"):
+        torch.testing.assert_close(both[key], (alone[key] + local[key]) / 2)

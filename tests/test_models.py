@@ -82,6 +82,35 @@ def test_fusion_and_box_head_contracts():
     assert torch.allclose(boxes["box_attention"].sum(-1), torch.ones(3), atol=1e-5)
 
 
+def test_evaluation_box_frames_the_likelier_of_two_objects():
+    """Scores split 60/40 between two far-apart cells: the training-mode (global) mean lands
+    between the objects, the evaluation-mode (5×5 window) box on the likelier one."""
+    head = PooledBoxHead(4, 8)
+    grid, n = (7, 7), 49
+    logits = torch.full((1, n), -30.0)
+    logits[0, 8], logits[0, 48] = 0.4, 0.0  # cells (1, 1) and (6, 6)
+    # A head whose MLP outputs these scores, zero offsets and a 0.1 box everywhere.
+    with torch.no_grad():
+        for layer in head.mlp:
+            if isinstance(layer, torch.nn.Linear):
+                layer.weight.zero_()
+                layer.bias.zero_()
+        head.mlp[-1].bias[3:] = torch.logit(torch.tensor(0.1))
+    tokens = torch.zeros(1, n, 4)
+    head.mlp[-1].register_forward_hook(
+        lambda m, i, o: o + logits.unsqueeze(-1) * torch.tensor([1.0, 0, 0, 0, 0]))
+    head.train()
+    between = head(tokens, grid)["pred_boxes"][0]
+    head.eval()
+    local = head(tokens, grid)["pred_boxes"][0]
+    centre = torch.tensor([1.5 / 7, 1.5 / 7])
+    assert torch.allclose(local[:2], centre, atol=1e-4)
+    assert torch.allclose(local[2:], torch.tensor([0.1, 0.1]), atol=1e-5)
+    assert (between[:2] - centre).norm() > 0.15  # pulled toward the other object
+    head.window = None  # every token: the training-mode mean again
+    assert torch.allclose(head(tokens, grid)["pred_boxes"][0], between, atol=1e-6)
+
+
 @pytest.mark.parametrize("widths", [(8, 16), (8, 16, 32)])
 def test_grasp_decoder_maps_match_the_input_size(widths):
     dec = GraspDecoder(widths=widths, d_model=32, num_layers=2, nhead=4, dim_feedforward=64)

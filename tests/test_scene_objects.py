@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 import torch
 
 from vlgrasp.data.datamodules import SceneQueryDataset
@@ -57,3 +58,24 @@ def test_attribute_loss_is_low_for_right_labels_and_ignores_unlabelled_tokens():
     bad = dict(good, attr_category=-good["attr_category"])
     high = crit(bad, {"token_labels": labels})["loss_attributes"]
     assert float(low) < 1e-6 < 1.0 < float(high)
+
+
+def test_category_loss_weighs_objects_as_much_as_background():
+    """With 1 object token among 99 background tokens, a wrong object costs as much as a wrong
+    background (a plain mean would make it 99 times cheaper)."""
+    labels = torch.full((1, 3, 100), IGNORE)
+    labels[0, 0] = 2  # background (the last of 3 classes)
+    labels[0, 0, 0] = 0  # one object token
+    right = torch.full((1, 100, 3), -20.0)
+    right[0, :, 2] = 20.0
+    right[0, 0] = torch.tensor([20.0, -20.0, -20.0])
+    crit = LanguageGraspCriterion({"loss_attributes": 1.0})
+    wrong_object = right.clone()
+    wrong_object[0, 0] = torch.tensor([-20.0, -20.0, 20.0])
+    wrong_background = right.clone()
+    wrong_background[0, 1:] = torch.tensor([20.0, -20.0, -20.0])
+    loss = {name: float(crit({"attr_category": x}, {"token_labels": labels})["loss_attributes"])
+            for name, x in (("right", right), ("object", wrong_object),
+                            ("background", wrong_background))}
+    assert loss["right"] < 1e-6
+    assert loss["object"] == pytest.approx(loss["background"], rel=1e-6)

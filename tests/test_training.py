@@ -52,6 +52,40 @@ def test_tiny_model_overfits_eight_boxes(tiny_synthetic):
     assert ious.min() > 0.9, ious
 
 
+def test_attribute_stage_trains_the_visual_branch_alone(tiny_synthetic):
+    """The visual pre-training stage comes first, reaches only the visual branch and the
+    attribute head, and teaches the object tokens their categories."""
+    torch.manual_seed(0)
+    cfg = tiny_config()
+    cfg.attributes = {"category": 12, "color": 8, "size": 2}
+    module = LanguageGraspModule(model=cfg, attribute_epochs=2, grounding_epochs=1,
+                                 grasp_epochs=1, joint_epochs=1)
+    assert [module.stage_of(e) for e in range(6)] == [
+        "attributes", "attributes", "grounding", "grasp", "joint", "joint"]
+    batch = eight_queries(tiny_synthetic)
+    module.train()
+    opt = torch.optim.AdamW(module.parameters(), lr=3e-3, weight_decay=0.0)
+    before, n = module.category_hits(batch)
+    turns = torch.Generator().manual_seed(0)  # a new turn / mirror every step
+    for _ in range(80):
+        outputs, targets = module.attribute_step(batch, turns)
+        loss = module.criterion(outputs, targets)["loss"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    reached = {name for name, p in module.net.named_parameters() if p.grad is not None}
+    assert reached and all(name.startswith(("visual_encoder.", "attribute_head."))
+                           for name in reached)
+    module.eval()
+    after, n_after = module.category_hits(batch)
+    assert n == n_after > 0 and after / n > 0.9 > before / n
+
+
+def test_attribute_stage_needs_the_attribute_head():
+    with pytest.raises(ValueError, match="model.attributes"):
+        LanguageGraspModule(model=tiny_config(), attribute_epochs=1)
+
+
 @pytest.mark.slow
 def test_tiny_decoder_overfits_eight_grasps(tiny_synthetic):
     """Stage 2 learns: on the true boxes of 8 queries the decoder's top grasp is correct

@@ -30,8 +30,8 @@ LOSS_TERMS = ("loss_l1", "loss_giou", "loss_center", "loss_attributes", "loss_qu
               "loss_angle", "loss_width")
 # 002 gives no λ values; λ1 = 5, λ2 = 2 are DETR's / TransVG's, Eq. 6 weights its terms 1.
 # loss_center and loss_attributes are ours, not 002's: see their methods.
-DEFAULT_WEIGHTS = {"loss_l1": 5.0, "loss_giou": 2.0, "loss_center": 1.0, "loss_quality": 1.0,
-                   "loss_angle": 1.0, "loss_width": 1.0}
+DEFAULT_WEIGHTS = {"loss_l1": 5.0, "loss_giou": 2.0, "loss_center": 1.0, "loss_attributes": 1.0,
+                   "loss_quality": 1.0, "loss_angle": 1.0, "loss_width": 1.0}
 _MAP_KEYS = ("quality", "cos2", "sin2", "width")
 
 
@@ -50,6 +50,16 @@ def _present(outputs: dict, targets: dict, *keys: str, target_keys=None) -> bool
     target_keys = keys if target_keys is None else target_keys
     return (all(outputs.get(k) is not None for k in keys)
             and all(targets.get(k) is not None for k in target_keys))
+
+
+def _balanced_ce(logits: torch.Tensor, target: torch.Tensor, background: int) -> torch.Tensor:
+    """Mean cross-entropy over the non-background labels plus the mean over the background
+    ones; `logits` (N, C), `target` (N,) with IGNORE skipped.  Either group may be empty."""
+    ce = F.cross_entropy(logits, target, ignore_index=IGNORE, reduction="none")  # (N,)
+    terms = [ce[where].mean() for where in (target == background,
+                                            (target != background) & (target != IGNORE))
+             if where.any()]
+    return torch.stack(terms).sum()
 
 
 class LanguageGraspCriterion(nn.Module):
@@ -77,12 +87,16 @@ class LanguageGraspCriterion(nn.Module):
 
     def loss_boxes(self, outputs: dict, targets: dict) -> dict[str, torch.Tensor]:
         """``outputs["pred_boxes"]``, ``targets["boxes"]``: ``(B, 4)`` normalised cxcywh →
-        ``{"loss_l1", "loss_giou"}`` scalars."""
-        pred = outputs["pred_boxes"]  # (B, 4)
-        target = _aligned(pred, targets["boxes"], "boxes")  # (B, 4)
-        giou = generalized_box_iou_pairs(box_cxcywh_to_xyxy(pred),
-                                         box_cxcywh_to_xyxy(target))  # (B,)
-        return {"loss_l1": F.l1_loss(pred, target), "loss_giou": (1 - giou).mean()}
+        ``{"loss_l1", "loss_giou"}`` scalars.  When the box head also gives
+        ``pred_boxes_local`` (its evaluation-mode box, in training), each term is the mean of
+        the two boxes' terms."""
+        preds = [outputs[k] for k in ("pred_boxes", "pred_boxes_local") if k in outputs]
+        target = _aligned(preds[0], targets["boxes"], "boxes")  # (B, 4)
+        l1 = torch.stack([F.l1_loss(p, target) for p in preds]).mean()
+        giou = torch.stack([generalized_box_iou_pairs(box_cxcywh_to_xyxy(p),
+                                                      box_cxcywh_to_xyxy(target))
+                            for p in preds])  # (boxes, B)
+        return {"loss_l1": l1, "loss_giou": (1 - giou).mean()}
 
     def loss_center(self, outputs: dict, targets: dict) -> dict[str, torch.Tensor]:
         """Cross-entropy of the box head's token scores against the true box (ours, not 002's).
@@ -112,7 +126,10 @@ class LanguageGraspCriterion(nn.Module):
 
         ``outputs["attr_<name>"]`` (B, N, classes) logits; ``targets["token_labels"]``
         (B, len(ATTRIBUTES), N) long, IGNORE (-100) where a token has no label.  The term is
-        the sum over the attributes present of their mean cross-entropy.
+        the sum over the attributes present of their mean cross-entropy; the category's is the
+        mean over object tokens plus the mean over background tokens (the last class), because
+        objects cover a few percent of the tokens and a plain mean let the background swamp
+        them: category accuracy on object tokens stayed near 0.2.
         """
         labels = targets["token_labels"]
         total = None
@@ -120,8 +137,11 @@ class LanguageGraspCriterion(nn.Module):
             logits = outputs.get(f"attr_{name}")
             if logits is None or not (labels[:, k] != IGNORE).any():
                 continue
-            ce = F.cross_entropy(logits.float().flatten(0, 1), labels[:, k].flatten(),
-                                 ignore_index=IGNORE)
+            logits, target = logits.float().flatten(0, 1), labels[:, k].flatten()
+            if name == "category":
+                ce = _balanced_ce(logits, target, background=logits.shape[-1] - 1)
+            else:
+                ce = F.cross_entropy(logits, target, ignore_index=IGNORE)
             total = ce if total is None else total + ce
         return {} if total is None else {"loss_attributes": total}
 

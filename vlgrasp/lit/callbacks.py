@@ -18,7 +18,8 @@ class EpochSummary(L.Callback):
         m = trainer.callback_metrics
         parts = [f"epoch {trainer.current_epoch}",
                  f"[{pl_module.stage_of(trainer.current_epoch)}]"]
-        for key in ("train/loss", "val/acc", "val/miou", "val/j1", "val/refgrasp"):
+        for key in ("train/loss", "val/category_acc", "val/acc", "val/miou", "val/j1",
+                    "val/refgrasp"):
             if key in m:
                 parts.append(f"{key} {float(m[key]):.4f}")
         parts.append(f"({time.perf_counter() - self.start:.0f} s)")

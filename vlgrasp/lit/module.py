@@ -1,6 +1,10 @@
-"""Lightning training of Language-Grasp in 002's two stages (§3.3) and an optional joint stage.
+"""Lightning training of Language-Grasp in 002's two stages (§3.3), an optional visual
+pre-training stage before them and an optional joint stage after.
 
-Epochs `[0, grounding_epochs)` train the grounding (text projection, visual branch, fusion, box
+The first `attribute_epochs` (ours, 0 = off) train the visual branch and the token attribute
+head alone, on dense per-token labels of every object and with the image turned and mirrored at
+random: our stand-in for the COCO detection pre-training that 002's DETR branch starts from.
+The next `grounding_epochs` train the grounding (text projection, visual branch, fusion, box
 head) with L1 + GIoU; the next `grasp_epochs` train the grasp decoder alone on ground-truth
 boxes with the heatmap MSE; `joint_epochs` then train everything with both losses.  AdamW with
 lower learning rates for the pretrained parts (BERT, and a pretrained backbone), linear warm-up
@@ -16,16 +20,17 @@ import lightning as L
 import numpy as np
 import torch
 
+from vlgrasp.data.dihedral import random_dihedral
 from vlgrasp.data.grasp_maps import draw_grasp_maps
 from vlgrasp.data.scene_objects import token_labels
-from vlgrasp.distributed import is_distributed
+from vlgrasp.distributed import all_reduce_sums, is_distributed
 from vlgrasp.lit.text_cache import TextFeatureCache
 from vlgrasp.losses import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.metrics import GraspMeter, GroundingMeter
 from vlgrasp.models.config import ModelConfig, build_language_grasp, normalize_config
 from vlgrasp.postprocess import BoxPostProcessor, GraspPostProcessor
 
-STAGES = ("grounding", "grasp", "joint")
+STAGES = ("attributes", "grounding", "grasp", "joint")
 
 
 class LanguageGraspModule(L.LightningModule):
@@ -33,7 +38,8 @@ class LanguageGraspModule(L.LightningModule):
 
     Args:
         model: the model's configuration (parts, widths, depths, BERT path).
-        grounding_epochs / grasp_epochs / joint_epochs: length of each stage.
+        attribute_epochs / grounding_epochs / grasp_epochs / joint_epochs: length of each
+            stage (`attribute_epochs` needs `model.attributes`).
         lr: learning rate of the parts trained from scratch.
         lr_text: learning rate of BERT (ignored when `model.text.freeze`).
         lr_backbone: learning rate of the CNN backbone (lower for a pretrained one).
@@ -52,7 +58,8 @@ class LanguageGraspModule(L.LightningModule):
             keys); the first steps pay for compilation.  Off by default.
     """
 
-    def __init__(self, model: ModelConfig | None = None, grounding_epochs: int = 10,
+    def __init__(self, model: ModelConfig | None = None, attribute_epochs: int = 0,
+                 grounding_epochs: int = 10,
                  grasp_epochs: int = 3, joint_epochs: int = 0, lr: float = 2e-4,
                  lr_text: float = 1e-5, lr_backbone: float = 2e-4, weight_decay: float = 1e-4,
                  warmup_steps: int = 100, loss_weights: dict[str, float] | None = None,
@@ -60,9 +67,16 @@ class LanguageGraspModule(L.LightningModule):
                  compile: bool = False, balanced_grasp_maps: bool = False):
         super().__init__()
         cfg = normalize_config(model or ModelConfig())
+        if attribute_epochs and not cfg.attributes:
+            raise ValueError("attribute_epochs > 0 trains the token attribute head: set "
+                             "model.attributes (e.g. {category: 12, color: 8, size: 2})")
+        if attribute_epochs and "loss_attributes" not in (loss_weights or DEFAULT_WEIGHTS):
+            raise ValueError("attribute_epochs > 0 trains with loss_attributes: give it a weight "
+                             "in loss_weights")
         # Plain values only, so checkpoints load with torch.load(weights_only=True).
         self.save_hyperparameters({
-            "model": asdict(cfg), "grounding_epochs": grounding_epochs,
+            "model": asdict(cfg), "attribute_epochs": attribute_epochs,
+            "grounding_epochs": grounding_epochs,
             "grasp_epochs": grasp_epochs, "joint_epochs": joint_epochs, "lr": lr,
             "lr_text": lr_text, "lr_backbone": lr_backbone, "weight_decay": weight_decay,
             "warmup_steps": warmup_steps, "loss_weights": dict(loss_weights or DEFAULT_WEIGHTS),
@@ -94,17 +108,17 @@ class LanguageGraspModule(L.LightningModule):
         return self
 
     # -- stages ------------------------------------------------------------------------------
-    def stage_of(self, epoch: int) -> str:
+    def _stage_edges(self) -> np.ndarray:
         h = self.hparams
-        if epoch < h.grounding_epochs:
-            return "grounding"
-        if epoch < h.grounding_epochs + h.grasp_epochs:
-            return "grasp"
-        return "joint"
+        return np.cumsum([0, h.get("attribute_epochs", 0), h.grounding_epochs, h.grasp_epochs,
+                          h.joint_epochs])
+
+    def stage_of(self, epoch: int) -> str:
+        ends = self._stage_edges()[1:-1]  # where attributes, grounding and grasp end
+        return STAGES[int(np.searchsorted(ends, epoch, side="right"))]
 
     def _stage_bounds(self, epoch: int) -> tuple[int, int]:
-        h = self.hparams
-        edges = np.cumsum([0, h.grounding_epochs, h.grasp_epochs, h.joint_epochs])
+        edges = self._stage_edges()
         k = STAGES.index(self.stage_of(epoch))
         return int(edges[k]), int(edges[k + 1])
 
@@ -156,8 +170,39 @@ class LanguageGraspModule(L.LightningModule):
         labels = [token_labels(o, grid, size, num_categories) for o in objects]
         return torch.from_numpy(np.stack(labels)).to(self.device)
 
+    def attribute_step(self, batch: dict, generator: torch.Generator | None = None
+                       ) -> tuple[dict, dict]:
+        """Outputs and targets of the visual pre-training stage: the visual branch and the
+        attribute head on the batch's images, turned and mirrored at random with their token
+        labels (`vlgrasp.data.dihedral`; drawn from `generator`, by default one seeded with
+        the global step); no sentence, no fusion."""
+        images = batch["images"]
+        grid = self._grid_of(images)
+        labels = self.token_labels(batch, grid)
+        if labels is None:
+            raise ValueError("the attributes stage needs a layout with an object table "
+                             "(the synthetic or a refer layout)")
+        if generator is None:
+            generator = torch.Generator().manual_seed(int(self.global_step))
+        images, labels = random_dihedral(images, labels.unflatten(-1, grid), generator)
+        visual = self.net.visual_encoder(images.contiguous())
+        outputs = self.net.attribute_head(visual["tokens"])  # (B, N, classes) each
+        return outputs, {"token_labels": labels.flatten(-2).contiguous()}
+
+    def _grid_of(self, images: torch.Tensor) -> tuple[int, int]:
+        stride = self.net.visual_encoder.backbone.stride
+        return -(-images.shape[-2] // stride), -(-images.shape[-1] // stride)
+
     def _grasp_rows(self, batch: dict) -> list[int]:
-        rows = [i for i, g in enumerate(batch["grasps"]) if len(g)]
+        """The queries whose grasps train the decoder: one per referred object with grasp
+        labels (the decoder sees the depth and the box region, not the sentence, so two
+        sentences about one object would be the same sample twice), at most `grasp_queries`."""
+        seen, rows = set(), []
+        for i, g in enumerate(batch["grasps"]):
+            key = (int(batch["image_index"][i]), tuple(batch["boxes"][i].tolist()))
+            if len(g) and key not in seen:
+                seen.add(key)
+                rows.append(i)
         if len(rows) > self.hparams.grasp_queries:
             rows = sorted(np.random.default_rng(self.global_step).choice(
                 rows, self.hparams.grasp_queries, replace=False).tolist())
@@ -167,6 +212,8 @@ class LanguageGraspModule(L.LightningModule):
     def training_step(self, batch: dict, batch_idx: int):
         stage = self.stage_of(self.current_epoch)
         outputs, targets = {}, {}
+        if stage == "attributes":
+            outputs, targets = self.attribute_step(batch)
         if stage in ("grounding", "joint"):
             outputs.update(self.ground(batch))
             targets["boxes"] = batch["boxes"]
@@ -200,7 +247,7 @@ class LanguageGraspModule(L.LightningModule):
     # -- validation --------------------------------------------------------------------------
     def on_validation_epoch_start(self) -> None:
         self._meters = {"grounding": GroundingMeter(), "grasp": GraspMeter(),
-                        "refgrasp": GraspMeter()}
+                        "refgrasp": GraspMeter(), "category": {"hits": 0, "n": 0}}
 
     @torch.no_grad()
     def evaluate_batch(self, batch: dict, grasps: bool = True,
@@ -220,9 +267,27 @@ class LanguageGraspModule(L.LightningModule):
                                               maps["width"])
         return result
 
+    @torch.no_grad()
+    def category_hits(self, batch: dict) -> tuple[int, int]:
+        """(right, total) category predictions of the attribute head on the object tokens."""
+        visual = self.net.visual_encoder(batch["images"])
+        labels = self.token_labels(batch, visual["grid"])
+        if labels is None:
+            return 0, 0
+        logits = self.net.attribute_head(visual["tokens"])["attr_category"]  # (B, N, C)
+        target = labels[:, 0]  # (B, N)
+        objects = (target != logits.shape[-1] - 1) & (target >= 0)
+        return int((logits.argmax(-1)[objects] == target[objects]).sum()), int(objects.sum())
+
     def validation_step(self, batch: dict, batch_idx: int) -> None:
+        stage = self.stage_of(self.current_epoch)
+        if stage == "attributes":  # no sentence has been learnt yet: score the tokens only
+            hits, n = self.category_hits(batch)
+            self._meters["category"]["hits"] += hits
+            self._meters["category"]["n"] += n
+            return
         # The decoder is untrained during the grounding stage: its maps are not worth scoring.
-        trained = self.current_epoch >= self.hparams.grounding_epochs
+        trained = STAGES.index(stage) > STAGES.index("grounding")
         res = self.evaluate_batch(batch, grasps=trained)
         self._meters["grounding"].update(res["box_xywh"].cpu().numpy(),
                                          batch["box_xywh"].numpy())
@@ -236,7 +301,12 @@ class LanguageGraspModule(L.LightningModule):
     def on_validation_epoch_end(self) -> None:
         # Raw counts summed over ranks under DDP (not a mean of per-rank ratios), so every
         # rank logs the whole split's metric and no further sync is needed.
+        category = all_reduce_sums(self._meters.pop("category"))
         meters = {k: m.synced() for k, m in self._meters.items()}
+        if self.stage_of(self.current_epoch) == "attributes":
+            acc = category["hits"] / max(category["n"], 1)
+            self.log_dict({"val/category_acc": acc, "val/score": 0.0}, prog_bar=True)
+            return
         g = meters["grounding"].compute()
         values = {"val/acc": g["acc"], "val/miou": g["miou"]}
         if meters["grasp"].compute()["n"]:

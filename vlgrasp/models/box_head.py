@@ -5,6 +5,13 @@ Each fused visual token scores how much it belongs to the referred object and pr
 softmax-weighted mean of the proposals.  We chose pooling over a learned [REG] token (TransVG):
 it localises to a fraction of a cell from few examples, and its weights are the grounding
 heatmap drawn in the evaluation pictures.
+
+In training the mean runs over every token, which gives every score a gradient.  In evaluation
+it runs over the (2k+1)² tokens around the top score (`window` = k, default 2; None = every
+token): when the scores are split between two objects, the global mean lands between them on
+neither, while the local one frames the likelier.  On a demo checkpoint trained with the global
+mean only, val accuracy was 0.68 global, 0.74 with k = 1, 0.80 with k = 2, 0.79 with k = 3 (k = 1
+also cuts an object that straddles two cells when the top score hops between them).
 """
 
 from __future__ import annotations
@@ -16,10 +23,13 @@ from torch import nn
 class PooledBoxHead(nn.Module):
     """`forward(tokens (B, Hz·Wz, D), grid (Hz, Wz))` → dict `pred_boxes` (B, 4) normalised
     (cx, cy, w, h) in [0, 1], `box_attention` (B, Hz·Wz) (sums to 1) and the token scores
-    `box_logits` (B, Hz·Wz) before the softmax."""
+    `box_logits` (B, Hz·Wz) before the softmax.  `box_attention` is over every token; the
+    evaluation-mode box pools the `window` neighbourhood of the top score (see above), and in
+    training mode that box is `pred_boxes_local` (B, 4) beside the global `pred_boxes`."""
 
-    def __init__(self, d_model: int = 256, hidden: int = 256):
+    def __init__(self, d_model: int = 256, hidden: int = 256, window: int | None = 2):
         super().__init__()
+        self.window = window
         self.mlp = nn.Sequential(nn.Linear(d_model, hidden), nn.ReLU(inplace=True),
                                  nn.Linear(hidden, hidden), nn.ReLU(inplace=True),
                                  nn.Linear(hidden, 5))
@@ -36,8 +46,27 @@ class PooledBoxHead(nn.Module):
         size = out[..., 3:5].sigmoid()  # (B, N, 2)
         proposals = torch.stack([cx, cy, size[..., 0], size[..., 1]], dim=-1)  # (B, N, 4)
         boxes = (weights.unsqueeze(-1) * proposals).sum(dim=1).clamp(0.0, 1.0)  # (B, 4)
-        return {"pred_boxes": boxes, "box_attention": weights, "box_logits": out[..., 0]}
+        result = {"pred_boxes": boxes, "box_attention": weights, "box_logits": out[..., 0]}
+        if self.window is not None:
+            local = _local_softmax(out[..., 0], grid, self.window)  # (B, N)
+            local_boxes = (local.unsqueeze(-1) * proposals).sum(dim=1).clamp(0.0, 1.0)
+            # Training scores both boxes (the loss averages them), so that the proposals
+            # near the peak are right on their own; evaluation answers with the local one.
+            result["pred_boxes" if not self.training else "pred_boxes_local"] = local_boxes
+        return result
 
 
-def build_box_head(d_model: int = 256, hidden: int = 256) -> PooledBoxHead:
-    return PooledBoxHead(d_model, hidden)
+def _local_softmax(logits: torch.Tensor, grid: tuple[int, int], k: int) -> torch.Tensor:
+    """Softmax of `logits` (B, Hz·Wz) over the (2k+1)² cells around each row's maximum (cells
+    off the grid left out); zero elsewhere."""
+    Hz, Wz = grid
+    top = logits.argmax(dim=-1)  # (B,)
+    cells = torch.arange(Hz * Wz, device=logits.device)
+    near = (((cells // Wz)[None] - (top // Wz)[:, None]).abs() <= k) & \
+        (((cells % Wz)[None] - (top % Wz)[:, None]).abs() <= k)  # (B, N)
+    return logits.masked_fill(~near, float("-inf")).softmax(dim=-1)
+
+
+def build_box_head(d_model: int = 256, hidden: int = 256,
+                   window: int | None = 2) -> PooledBoxHead:
+    return PooledBoxHead(d_model, hidden, window)

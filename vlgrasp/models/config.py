@@ -88,6 +88,8 @@ class ModelConfig:
     fusion: FusionConfig = field(default_factory=FusionConfig)
     decoder: DecoderConfig = field(default_factory=DecoderConfig)
     box_hidden: int = 256
+    # Evaluation-mode box pooling over the (2k+1)² tokens around the top score; None = all.
+    box_window: int | None = 2
     # Auxiliary token attribute head (training only; see vlgrasp.models.attribute_head):
     # classes per attribute, e.g. {category: 12, color: 8, size: 2}; None = off.
     attributes: dict[str, int] | None = None
@@ -127,7 +129,7 @@ def build_language_grasp(cfg: ModelConfig | dict,
         _log.info(load_detr_weights(visual, v.detr_path).summary())
     fusion = build_fusion(d, f.num_blocks, f.nhead, f.ffn_text, f.ffn_visual, cfg.dropout,
                           f.visual_self_attention)
-    box_head = build_box_head(d, cfg.box_hidden)
+    box_head = build_box_head(d, cfg.box_hidden, cfg.box_window)
     decoder = build_grasp_decoder(2, tuple(g.widths), g.d_model, g.num_layers, g.nhead,
                                   g.dim_feedforward, cfg.dropout)
     attributes = build_attribute_head(d, cfg.attributes)
