@@ -4,7 +4,7 @@ seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_epochs: 43             # = attribute + grounding + grasp + joint epochs
+  max_epochs: 49             # = attribute + grounding + grasp + joint epochs
   precision: bf16-mixed
   gradient_clip_val: 0.5
   default_root_dir: runs/demo/train
@@ -37,14 +37,14 @@ model:
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
   # and mirrored images, ~9 s an epoch; then 002's two stages.
   attribute_epochs: 24
-  grounding_epochs: 16
-  grasp_epochs: 3
+  grounding_epochs: 19
+  grasp_epochs: 6
   joint_epochs: 0
   lr: 0.001
   lr_backbone: 0.001
+  lr_decoder: 0.002
   warmup_steps: 100
   grasp_queries: 48
-  balanced_grasp_maps: true  # Q balanced between grasp and background pixels, Θ / W on grasps
   loss_weights: {loss_l1: 5.0, loss_giou: 2.0, loss_center: 1.0, loss_attributes: 1.0,
                  loss_quality: 1.0, loss_angle: 2.0, loss_width: 5.0}
 data:

@@ -81,6 +81,19 @@ def test_attribute_stage_trains_the_visual_branch_alone(tiny_synthetic):
     assert n == n_after > 0 and after / n > 0.9 > before / n
 
 
+def test_each_part_gets_its_learning_rate():
+    module = LanguageGraspModule(model=tiny_config(), lr=1e-3, lr_backbone=5e-4,
+                                 lr_decoder=2e-3)
+    groups = {g["lr"]: {id(p) for p in g["params"]} for g in module.param_groups()}
+    net = module.net
+    assert {id(p) for p in net.grasp_decoder.parameters()} == groups[2e-3]
+    assert {id(p) for p in net.visual_encoder.backbone.parameters()} == groups[5e-4]
+    assert {id(p) for p in net.fusion.parameters()} <= groups[1e-3]
+    trainable = {id(p) for p in module.parameters() if p.requires_grad}
+    assert set().union(*groups.values()) == trainable  # every trainable weight, once
+    assert sum(map(len, groups.values())) == len(trainable)
+
+
 def test_attribute_stage_needs_the_attribute_head():
     with pytest.raises(ValueError, match="model.attributes"):
         LanguageGraspModule(model=tiny_config(), attribute_epochs=1)

@@ -43,6 +43,7 @@ class LanguageGraspModule(L.LightningModule):
         lr: learning rate of the parts trained from scratch.
         lr_text: learning rate of BERT (ignored when `model.text.freeze`).
         lr_backbone: learning rate of the CNN backbone (lower for a pretrained one).
+        lr_decoder: learning rate of the grasp decoder (None: `lr`).
         weight_decay: AdamW weight decay.
         warmup_steps: linear warm-up at the start of each stage.
         loss_weights: λ of each loss term (`loss_l1`, `loss_giou`, `loss_quality`,
@@ -61,7 +62,8 @@ class LanguageGraspModule(L.LightningModule):
     def __init__(self, model: ModelConfig | None = None, attribute_epochs: int = 0,
                  grounding_epochs: int = 10,
                  grasp_epochs: int = 3, joint_epochs: int = 0, lr: float = 2e-4,
-                 lr_text: float = 1e-5, lr_backbone: float = 2e-4, weight_decay: float = 1e-4,
+                 lr_text: float = 1e-5, lr_backbone: float = 2e-4,
+                 lr_decoder: float | None = None, weight_decay: float = 1e-4,
                  warmup_steps: int = 100, loss_weights: dict[str, float] | None = None,
                  grasp_queries: int = 32, cache_text: bool = True, channels_last: bool = False,
                  compile: bool = False, balanced_grasp_maps: bool = False):
@@ -78,7 +80,8 @@ class LanguageGraspModule(L.LightningModule):
             "model": asdict(cfg), "attribute_epochs": attribute_epochs,
             "grounding_epochs": grounding_epochs,
             "grasp_epochs": grasp_epochs, "joint_epochs": joint_epochs, "lr": lr,
-            "lr_text": lr_text, "lr_backbone": lr_backbone, "weight_decay": weight_decay,
+            "lr_text": lr_text, "lr_backbone": lr_backbone, "lr_decoder": lr_decoder,
+            "weight_decay": weight_decay,
             "warmup_steps": warmup_steps, "loss_weights": dict(loss_weights or DEFAULT_WEIGHTS),
             "grasp_queries": grasp_queries, "cache_text": cache_text,
             "channels_last": channels_last, "compile": compile,
@@ -321,9 +324,13 @@ class LanguageGraspModule(L.LightningModule):
         h = self.hparams
         bert = [p for p in self.net.text_encoder.bert.parameters() if p.requires_grad]
         backbone = [p for p in self.net.visual_encoder.backbone.parameters() if p.requires_grad]
-        taken = {id(p) for p in bert + backbone}
+        decoder = ([p for p in self.net.grasp_decoder.parameters() if p.requires_grad]
+                   if h.get("lr_decoder") is not None else [])
+        taken = {id(p) for p in bert + backbone + decoder}
         rest = [p for p in self.parameters() if p.requires_grad and id(p) not in taken]
         groups = [{"params": rest, "lr": h.lr}, {"params": backbone, "lr": h.lr_backbone}]
+        if decoder:
+            groups.append({"params": decoder, "lr": h.lr_decoder})
         if bert and h.lr_text > 0:
             groups.append({"params": bert, "lr": h.lr_text})
         return [g for g in groups if g["params"]]
