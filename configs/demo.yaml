@@ -4,7 +4,7 @@ seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_epochs: 49             # = attribute + grounding + grasp + joint epochs
+  max_epochs: 46             # = attribute + grounding + grasp + joint epochs
   precision: bf16-mixed
   gradient_clip_val: 0.5
   default_root_dir: runs/demo/train
@@ -37,7 +37,7 @@ model:
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
   # and mirrored images, ~9 s an epoch; then 002's two stages.
   attribute_epochs: 24
-  grounding_epochs: 19
+  grounding_epochs: 16
   grasp_epochs: 6
   joint_epochs: 0
   lr: 0.001
