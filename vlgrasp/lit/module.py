@@ -304,12 +304,14 @@ class LanguageGraspModule(L.LightningModule):
     def on_validation_epoch_end(self) -> None:
         # Raw counts summed over ranks under DDP (not a mean of per-rank ratios), so every
         # rank logs the whole split's metric and no further sync is needed.
-        category = all_reduce_sums(self._meters.pop("category"))
-        meters = {k: m.synced() for k, m in self._meters.items()}
+        # Every rank is in the same stage, so each takes the same collectives.
+        category = self._meters.pop("category")
         if self.stage_of(self.current_epoch) == "attributes":
+            category = all_reduce_sums(category)
             acc = category["hits"] / max(category["n"], 1)
             self.log_dict({"val/category_acc": acc, "val/score": 0.0}, prog_bar=True)
             return
+        meters = {k: m.synced() for k, m in self._meters.items()}
         g = meters["grounding"].compute()
         values = {"val/acc": g["acc"], "val/miou": g["miou"]}
         if meters["grasp"].compute()["n"]:
