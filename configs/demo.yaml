@@ -1,15 +1,16 @@
-# CPU default: the demo's model, trained from scratch on the synthetic dataset in ~22 min on
+# CPU default: the demo's model, trained from scratch on the synthetic dataset in ~21 min on
 # 2 cores. Text branch: the shipped MiniLM-L6-H384 BERT, frozen (its features are cached).
 seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_epochs: 46             # = attribute + grounding + grasp + joint epochs
+  max_epochs: 23             # = attribute + grounding + grasp + joint epochs
   precision: bf16-mixed
   gradient_clip_val: 0.5
   default_root_dir: runs/demo/train
   log_every_n_steps: 10
   num_sanity_val_steps: 0
+  limit_val_batches: 4       # val batches per epoch: 32 of the 72 val scenes (batches of 8)
   enable_model_summary: false
   logger:
     - class_path: lightning.pytorch.loggers.CSVLogger
@@ -35,10 +36,10 @@ model:
     # 11 synthetic categories + background, the 8 colours and 2 sizes of the world schema.
     attributes: {category: 12, color: 8, size: 2}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
-  # and mirrored images, ~9 s an epoch; then 002's two stages.
-  attribute_epochs: 24
-  grounding_epochs: 16
-  grasp_epochs: 6
+  # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 896 train scenes).
+  attribute_epochs: 12
+  grounding_epochs: 8
+  grasp_epochs: 3
   joint_epochs: 0
   lr: 0.001
   lr_backbone: 0.001
