@@ -1,7 +1,7 @@
 # The default synthetic dataset that `make demo` generates into data/generated/demo/.
 # Keys are the generator's (python -m vlgrasp.data.synthetic --help explains each).
 seed: 0
-scenes: 1200         # 896 train scenes: twice the scenes at the same number of steps
+scenes: 1200         # 852 train scenes: twice the scenes at the same number of steps
                      # lifted testA/testB/J@1 over 600 (README, training)
 size: 224            # RefCOCO-layout image side, px
 max_objects: 8

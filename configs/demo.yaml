@@ -10,7 +10,7 @@ trainer:
   default_root_dir: runs/demo/train
   log_every_n_steps: 10
   num_sanity_val_steps: 0
-  limit_val_batches: 4       # val batches per epoch: 32 of the 72 val scenes (batches of 8)
+  limit_val_batches: 4       # val batches per epoch: 32 of the 77 val scenes (batches of 8)
   enable_model_summary: false
   logger:
     - class_path: lightning.pytorch.loggers.CSVLogger
@@ -36,7 +36,7 @@ model:
     # 11 synthetic categories + background, the 8 colours and 2 sizes of the world schema.
     attributes: {category: 12, color: 8, size: 2}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
-  # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 896 train scenes).
+  # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 852 train scenes).
   attribute_epochs: 12
   grounding_epochs: 8
   grasp_epochs: 3
