@@ -8,4 +8,4 @@ max_objects: 8
 expressions: 3       # sentences per referred object
 jacquard_every: 20   # one 1024² Jacquard render per 20 scenes (60 in all)
 jacquard_size: 1024
-cornell_every: 100   # one Cornell sample (640×480 + point cloud) per 100 scenes
+cornell_every: 100   # one Cornell sample (640×480 + point cloud) per 100 scenes (12 in all)
