@@ -35,6 +35,9 @@ model:
     # (stands in for the detection pre-training of 002's DETR branch; training only):
     # 11 synthetic categories + background, the 8 colours and 2 sizes of the world schema.
     attributes: {category: 12, color: 8, size: 2}
+    # Re-frame the box from a full-resolution RGB-D crop around it (ours; see
+    # vlgrasp.models.box_refiner): the stride-16 tokens choose the object, the crop frames it.
+    refiner: {crop: 48, scale: 2.5, min_px: 40.0, width: 32, hidden: 256}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
   # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 852 train scenes).
   attribute_epochs: 12
@@ -47,6 +50,7 @@ model:
   warmup_steps: 100
   grasp_queries: 48
   loss_weights: {loss_l1: 5.0, loss_giou: 2.0, loss_center: 1.0, loss_attributes: 1.0,
+                 loss_refine_l1: 5.0, loss_refine_giou: 2.0,
                  loss_quality: 1.0, loss_angle: 2.0, loss_width: 5.0}
 data:
   data_root: data/generated/demo/refcoco

@@ -149,3 +149,24 @@ def test_neural_resolver_answers_from_a_real_checkpoint(trained, tiny_synthetic)
     assert set(out) >= {"object_ids", "kind", "confidence", "action", "ms"}
     assert len(out["object_ids"]) <= 1
     assert all(i in {o.id for o in world.objects} for i in out["object_ids"])
+
+
+@pytest.mark.slow
+def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, tiny_synthetic):
+    from vlgrasp.data.datamodules import SceneQueryDataset
+    from vlgrasp.evaluation import _batches
+    from vlgrasp.inference import load_module
+    from vlgrasp.lit.module import object_rows
+
+    module = load_module(trained).eval()
+    ds = SceneQueryDataset(tiny_synthetic / "refcoco", "synthetic", "unc", "train")
+    batch = next(_batches(ds, 2))
+    rows, inverse = object_rows(batch)
+    assert len(rows) < len(batch["sentences"])  # some object has several sentences
+    res = module.evaluate_batch(batch)
+    assert "pred_boxes_coarse" in res["out"]  # the demo config refines its boxes
+    for i in range(len(batch["sentences"])):
+        assert torch.equal(batch["boxes"][i], batch["boxes"][rows[inverse[i]]])
+        alone = module._grasps(batch["depth"][batch["image_index"][i:i + 1]],
+                               batch["boxes"][i:i + 1])[0]
+        torch.testing.assert_close(res["grasps_gt_box"][i], alone)

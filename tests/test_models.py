@@ -8,7 +8,7 @@ from model_configs import tiny_config
 from transformers import BertModel, BertTokenizerFast
 
 from vlgrasp.models.box_head import PooledBoxHead
-from vlgrasp.models.config import build_language_grasp
+from vlgrasp.models.config import RefinerConfig, build_language_grasp
 from vlgrasp.models.fusion import Fusion
 from vlgrasp.models.grasp_decoder import GraspDecoder
 from vlgrasp.models.language_grasp import box_region
@@ -145,3 +145,25 @@ def test_whole_model_decouples_images_and_queries():
         alone = net(images[1:], tok["input_ids"][1:2], tok["attention_mask"][1:2], depth[1:])
     assert out["pred_boxes"].shape == (3, 4) and out["quality"].shape == (3, 1, 224, 224)
     assert torch.allclose(out["pred_boxes"][1], alone["pred_boxes"][0], atol=1e-5)
+
+
+def test_refiner_answers_with_its_box_and_keeps_the_coarse_one():
+    torch.manual_seed(0)
+    cfg = tiny_config()
+    plain = build_language_grasp(cfg).eval()
+    cfg.refiner = RefinerConfig(crop=32, width=16, hidden=64)
+    net = build_language_grasp(cfg).eval()
+    net.load_state_dict(plain.state_dict(), strict=False)  # same parts, plus the refiner
+    tok = net.text_encoder.tokenize(["the red cube", "the mug"])
+    images, depth = torch.randn(2, 3, 224, 224), torch.randn(2, 1, 224, 224)
+    index = torch.tensor([1, 1])
+    with torch.no_grad():
+        out = net(images, tok["input_ids"], tok["attention_mask"], depth, index)
+        ref = plain(images, tok["input_ids"], tok["attention_mask"], depth, index)
+        again = net.refine(images, depth, ref["pred_boxes"], index)
+    torch.testing.assert_close(out["pred_boxes_coarse"], ref["pred_boxes"])
+    torch.testing.assert_close(out["pred_boxes"], again)
+    assert not torch.allclose(out["pred_boxes"], ref["pred_boxes"])
+    # The grasp maps are computed in the refined box's region.
+    grasp = net.grasp(depth[index], out["pred_boxes"])
+    torch.testing.assert_close(out["quality"], grasp["quality"])

@@ -13,9 +13,16 @@ from vlgrasp.data.cornell import CornellDataset, read_pcd_depth
 from vlgrasp.data.image_io import read_depth
 from vlgrasp.data.jacquard import JacquardDataset
 from vlgrasp.data.refcoco import ReferDataset, load_refer
+from vlgrasp.data.synthetic.catalog import TYPES
 from vlgrasp.data.synthetic.dataset import DatasetError, generate_dataset
 from vlgrasp.data.synthetic.expressions import parse
-from vlgrasp.data.synthetic.generate import SPLITS, GeneratorConfig
+from vlgrasp.data.synthetic.generate import (
+    SPLITS,
+    GeneratorConfig,
+    generate_scene,
+    split_of,
+    stem_of,
+)
 from vlgrasp.grounding.semantics import denote
 from vlgrasp.world import load_world
 
@@ -149,3 +156,27 @@ def test_jacquard_and_cornell_exports_read_back(dataset):
     assert np.array_equal(read_pcd_depth(pcd), c["depth"])
     # Cornell depth is the range: a little more than the table's z-distance off the axis.
     assert 0.5 < float(np.median(c["depth"])) < 0.6
+
+
+def test_generic_sentences_join_train_scenes_only(tmp_path):
+    """`generic_expressions` adds "object"/"thing" sentences about known objects to train
+    scenes, after their usual ones and denoting exactly their targets; held-out scenes are
+    byte-for-byte what they were without it."""
+    base = GeneratorConfig(seed=3, scenes=40, jacquard_every=0, cornell_every=0)
+    more = GeneratorConfig(**{**base.to_dict(), "generic_expressions": 2})
+    train = next(i for i in range(40) if split_of(3, i) == "train")
+    held = next(i for i in range(40) if split_of(3, i) == "testB")
+    assert generate_scene(base, held, tmp_path / "a") == generate_scene(more, held, tmp_path / "b")
+    plain, extra = generate_scene(base, train, tmp_path / "a"), generate_scene(more, train,
+                                                                              tmp_path / "b")
+    world = load_world(tmp_path / "b/refcoco/worlds" / f"{stem_of(train)}.json")
+    added = 0
+    for a, b in zip(plain["refs"], extra["refs"], strict=True):
+        n = len(a["sentences"])
+        assert b["sentences"][:n] == a["sentences"]
+        for sent, _ in b["sentences"][n:]:
+            assert world.object(b["object_id"]).type in TYPES
+            assert {"object", "thing"} & set(sent.split()), sent
+            assert denote(parse(sent), world) == [b["object_id"]], sent
+            added += 1
+    assert added > 0

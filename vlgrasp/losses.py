@@ -9,6 +9,7 @@ Terms:
 
 * ``loss_l1``   mean |b̂ - b| over the 4 normalised ``(cx, cy, w, h)`` numbers of every box (λ1);
 * ``loss_giou`` mean(1 - GIoU(b̂, b)) (λ2);
+* ``loss_refine_l1``, ``loss_refine_giou`` the same two for the box refiner's box (ours);
 * ``loss_quality``, ``loss_width`` MSE of the Q and W maps; ``loss_angle`` MSE(cos 2θ) +
   MSE(sin 2θ). Eq. 6 sums them with weight 1; 002 writes a sum of squares but calls it the
   mean square error — the mean is used, so a term's size does not depend on the map size.
@@ -26,11 +27,12 @@ from vlgrasp.models.attribute_head import ATTRIBUTES
 
 __all__ = ["LOSS_TERMS", "DEFAULT_WEIGHTS", "LanguageGraspCriterion", "build_criterion"]
 
-LOSS_TERMS = ("loss_l1", "loss_giou", "loss_center", "loss_attributes", "loss_quality",
-              "loss_angle", "loss_width")
+LOSS_TERMS = ("loss_l1", "loss_giou", "loss_center", "loss_attributes", "loss_refine_l1",
+              "loss_refine_giou", "loss_quality", "loss_angle", "loss_width")
 # 002 gives no λ values; λ1 = 5, λ2 = 2 are DETR's / TransVG's, Eq. 6 weights its terms 1.
-# loss_center and loss_attributes are ours, not 002's: see their methods.
+# loss_center, loss_attributes and loss_refine_* are ours, not 002's: see their methods.
 DEFAULT_WEIGHTS = {"loss_l1": 5.0, "loss_giou": 2.0, "loss_center": 1.0, "loss_attributes": 1.0,
+                   "loss_refine_l1": 5.0, "loss_refine_giou": 2.0,
                    "loss_quality": 1.0, "loss_angle": 1.0, "loss_width": 1.0}
 _MAP_KEYS = ("quality", "cos2", "sin2", "width")
 
@@ -97,6 +99,15 @@ class LanguageGraspCriterion(nn.Module):
                                                       box_cxcywh_to_xyxy(target))
                             for p in preds])  # (boxes, B)
         return {"loss_l1": l1, "loss_giou": (1 - giou).mean()}
+
+    def loss_refined(self, outputs: dict, targets: dict) -> dict[str, torch.Tensor]:
+        """L1 and 1 - GIoU of the box refiner's ``outputs["pred_boxes_refined"]`` (B, 4)
+        against ``targets["boxes"]`` → ``{"loss_refine_l1", "loss_refine_giou"}`` (ours: the
+        refiner's own terms, so that it does not dilute the box head's)."""
+        pred = outputs["pred_boxes_refined"]
+        target = _aligned(pred, targets["boxes"], "boxes")  # (B, 4)
+        giou = generalized_box_iou_pairs(box_cxcywh_to_xyxy(pred), box_cxcywh_to_xyxy(target))
+        return {"loss_refine_l1": F.l1_loss(pred, target), "loss_refine_giou": (1 - giou).mean()}
 
     def loss_center(self, outputs: dict, targets: dict) -> dict[str, torch.Tensor]:
         """Cross-entropy of the box head's token scores against the true box (ours, not 002's).
@@ -189,6 +200,8 @@ class LanguageGraspCriterion(nn.Module):
         losses = {}
         if _present(outputs, targets, "pred_boxes", target_keys=("boxes",)):
             losses.update(self.loss_boxes(outputs, targets))
+        if _present(outputs, targets, "pred_boxes_refined", target_keys=("boxes",)):
+            losses.update(self.loss_refined(outputs, targets))
         if _present(outputs, targets, "box_logits", target_keys=("boxes",)):
             losses.update(self.loss_center(outputs, targets))
         if _present(outputs, targets, "attr_category", target_keys=("token_labels",)):

@@ -5,10 +5,11 @@ The first `attribute_epochs` (ours, 0 = off) train the visual branch and the tok
 head alone, on dense per-token labels of every object and with the image turned and mirrored at
 random: our stand-in for the COCO detection pre-training that 002's DETR branch starts from.
 The next `grounding_epochs` train the grounding (text projection, visual branch, fusion, box
-head) with L1 + GIoU; the next `grasp_epochs` train the grasp decoder alone on ground-truth
-boxes with the heatmap MSE; `joint_epochs` then train everything with both losses.  AdamW with
-lower learning rates for the pretrained parts (BERT, and a pretrained backbone), linear warm-up
-and a cosine decay restarted at each stage, gradient clipping from the Trainer.
+head, and the box refiner when there is one) with L1 + GIoU; the next `grasp_epochs` train
+the grasp decoder alone on ground-truth boxes with the heatmap MSE; `joint_epochs` then train
+everything with both losses.  AdamW with lower learning rates for the pretrained parts (BERT,
+and a pretrained backbone), linear warm-up and a cosine decay restarted at each stage,
+gradient clipping from the Trainer.
 """
 
 from __future__ import annotations
@@ -27,10 +28,24 @@ from vlgrasp.distributed import all_reduce_sums, is_distributed
 from vlgrasp.lit.text_cache import TextFeatureCache
 from vlgrasp.losses import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.metrics import GraspMeter, GroundingMeter
+from vlgrasp.models.box_refiner import refiner_inputs
 from vlgrasp.models.config import ModelConfig, build_language_grasp, normalize_config
 from vlgrasp.postprocess import BoxPostProcessor, GraspPostProcessor
 
 STAGES = ("attributes", "grounding", "grasp", "joint")
+
+
+def object_rows(batch: dict) -> tuple[list[int], list[int]]:
+    """(`rows`, `inverse`): the first query about each referred object of a batch (one image
+    and one true box) and, for every query, the position of its object's row in `rows`."""
+    first: dict[tuple, int] = {}
+    for i, (image, box) in enumerate(zip(batch["image_index"].tolist(),
+                                         batch["boxes"].tolist(), strict=True)):
+        first.setdefault((image, tuple(box)), i)
+    rows = sorted(first.values())
+    position = {q: j for j, q in enumerate(rows)}
+    keys = zip(batch["image_index"].tolist(), batch["boxes"].tolist(), strict=True)
+    return rows, [position[first[(image, tuple(box))]] for image, box in keys]
 
 
 class LanguageGraspModule(L.LightningModule):
@@ -143,7 +158,25 @@ class LanguageGraspModule(L.LightningModule):
         out["grid"] = visual["grid"]
         if self.net.attribute_head is not None and self.training:
             out.update(self.net.attribute_head(visual["tokens"]))  # (B, N, classes) each
+        if self.net.box_refiner is not None:
+            self._refine(batch, images, out)
         return out
+
+    def _refine(self, batch: dict, images: torch.Tensor, out: dict) -> None:
+        """Add the refiner's box to `out`: in training `pred_boxes_refined`, from the
+        evaluation-mode box where it lands on the true object and from a moved true box
+        elsewhere (`refiner_inputs`, drawn from a generator seeded with the global step); in
+        evaluation it replaces `pred_boxes`, the box head's staying as `pred_boxes_coarse`."""
+        if self.training:
+            generator = torch.Generator().manual_seed(int(self.global_step))
+            coarse = refiner_inputs(out.get("pred_boxes_local", out["pred_boxes"]),
+                                    batch["boxes"].to(self.device), generator)
+            out["pred_boxes_refined"] = self.net.refine(images, batch["depth"], coarse,
+                                                        batch["image_index"])
+            return
+        out["pred_boxes_coarse"] = out["pred_boxes"]
+        out["pred_boxes"] = self.net.refine(images, batch["depth"], out["pred_boxes"],
+                                            batch["image_index"])
 
     def grasp_targets(self, batch: dict, keep: list[int]) -> dict:
         """Q / angle / width target maps of the queries `keep` (their objects' rectangles).
@@ -200,12 +233,7 @@ class LanguageGraspModule(L.LightningModule):
         """The queries whose grasps train the decoder: one per referred object with grasp
         labels (the decoder sees the depth and the box region, not the sentence, so two
         sentences about one object would be the same sample twice), at most `grasp_queries`."""
-        seen, rows = set(), []
-        for i, g in enumerate(batch["grasps"]):
-            key = (int(batch["image_index"][i]), tuple(batch["boxes"][i].tolist()))
-            if len(g) and key not in seen:
-                seen.add(key)
-                rows.append(i)
+        rows = [i for i in object_rows(batch)[0] if len(batch["grasps"][i])]
         if len(rows) > self.hparams.grasp_queries:
             rows = sorted(np.random.default_rng(self.global_step).choice(
                 rows, self.hparams.grasp_queries, replace=False).tolist())
@@ -262,13 +290,18 @@ class LanguageGraspModule(L.LightningModule):
         sizes = torch.tensor([[W, H]] * len(out["pred_boxes"]), device=self.device)
         result = {"box_xywh": self.box_post(out["pred_boxes"].float(), sizes), "out": out}
         if grasps and batch["depth"] is not None:
-            depth = batch["depth"][batch["image_index"]]
-            for key, boxes in (("grasps_gt_box", batch["boxes"]),
-                               ("grasps_pred_box", out["pred_boxes"])):
-                maps = self.net.grasp(depth, boxes)
-                result[key] = self.grasp_post(maps["quality"], maps["cos2"], maps["sin2"],
-                                              maps["width"])
+            # The true box is the same for every sentence about one object: decode it once.
+            rows, inverse = object_rows(batch)
+            once = self._grasps(batch["depth"][batch["image_index"][rows]], batch["boxes"][rows])
+            result["grasps_gt_box"] = [once[j] for j in inverse]
+            result["grasps_pred_box"] = self._grasps(batch["depth"][batch["image_index"]],
+                                                     out["pred_boxes"])
         return result
+
+    def _grasps(self, depth: torch.Tensor, boxes: torch.Tensor) -> list[torch.Tensor]:
+        """Post-processed grasps (a (N, 6) tensor per row) in `boxes` (Q, 4) of `depth`."""
+        maps = self.net.grasp(depth, boxes)
+        return self.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])
 
     @torch.no_grad()
     def category_hits(self, batch: dict) -> tuple[int, int]:

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 from vlgrasp.models.attribute_head import build_attribute_head
 from vlgrasp.models.box_head import build_box_head
+from vlgrasp.models.box_refiner import build_box_refiner
 from vlgrasp.models.detr_import import load_detr_weights
 from vlgrasp.models.fusion import build_fusion
 from vlgrasp.models.grasp_decoder import build_grasp_decoder
@@ -78,6 +79,18 @@ class DecoderConfig:
 
 
 @dataclass
+class RefinerConfig:
+    """Box refiner (`vlgrasp.models.box_refiner`): crop side in cells, window scale and least
+    side in px, conv width and MLP width."""
+
+    crop: int = 48
+    scale: float = 2.5
+    min_px: float = 40.0
+    width: int = 32
+    hidden: int = 256
+
+
+@dataclass
 class ModelConfig:
     """The whole model; `d_model` is the fusion width shared by both branches."""
 
@@ -93,6 +106,8 @@ class ModelConfig:
     # Auxiliary token attribute head (training only; see vlgrasp.models.attribute_head):
     # classes per attribute, e.g. {category: 12, color: 8, size: 2}; None = off.
     attributes: dict[str, int] | None = None
+    # Box refiner from a full-resolution crop around the box head's box; None = off.
+    refiner: RefinerConfig | None = None
 
 
 def _as(cls, value):
@@ -107,6 +122,8 @@ def normalize_config(cfg: ModelConfig | dict) -> ModelConfig:
                  "decoder": DecoderConfig}
         for key, cls in parts.items():
             cfg[key] = _as(cls, cfg.get(key))
+        if cfg.get("refiner") is not None:
+            cfg["refiner"] = _as(RefinerConfig, cfg["refiner"])
         return ModelConfig(**cfg)
     return cfg
 
@@ -133,4 +150,7 @@ def build_language_grasp(cfg: ModelConfig | dict,
     decoder = build_grasp_decoder(2, tuple(g.widths), g.d_model, g.num_layers, g.nhead,
                                   g.dim_feedforward, cfg.dropout)
     attributes = build_attribute_head(d, cfg.attributes)
-    return LanguageGrasp(text, visual, fusion, box_head, decoder, attributes)
+    r = cfg.refiner
+    refiner = None if r is None else build_box_refiner(r.crop, r.scale, r.min_px, r.width,
+                                                       r.hidden)
+    return LanguageGrasp(text, visual, fusion, box_head, decoder, attributes, refiner)

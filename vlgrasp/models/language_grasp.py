@@ -13,6 +13,7 @@ from torch import nn
 
 from vlgrasp.models.attribute_head import TokenAttributeHead
 from vlgrasp.models.box_head import PooledBoxHead
+from vlgrasp.models.box_refiner import BoxRefiner
 from vlgrasp.models.fusion import Fusion
 from vlgrasp.models.grasp_decoder import GraspDecoder
 from vlgrasp.models.text_encoder import TextEncoder
@@ -37,13 +38,16 @@ def box_region(boxes: torch.Tensor, height: int, width: int,
 class LanguageGrasp(nn.Module):
     """The whole model; each part is an explicit argument (see `build_language_grasp`).
     `attribute_head`, when given, is the auxiliary token classifier that training uses
-    (`vlgrasp.models.attribute_head`); inference never calls it."""
+    (`vlgrasp.models.attribute_head`); inference never calls it.  `box_refiner`, when given,
+    re-frames the box head's box from a full-resolution crop (`vlgrasp.models.box_refiner`)."""
 
     def __init__(self, text_encoder: TextEncoder, visual_encoder: VisualEncoder, fusion: Fusion,
                  box_head: PooledBoxHead, grasp_decoder: GraspDecoder,
-                 attribute_head: TokenAttributeHead | None = None):
+                 attribute_head: TokenAttributeHead | None = None,
+                 box_refiner: BoxRefiner | None = None):
         super().__init__()
         self.attribute_head = attribute_head  # training aid only (None: off)
+        self.box_refiner = box_refiner
         self.text_encoder = text_encoder
         self.visual_encoder = visual_encoder
         self.fusion = fusion
@@ -64,6 +68,18 @@ class LanguageGrasp(nn.Module):
             out["text_attention"] = fused["text_attention"]
         return out
 
+    def refine(self, images: torch.Tensor, depth: torch.Tensor | None, boxes: torch.Tensor,
+               image_index: torch.Tensor | None = None) -> torch.Tensor:
+        """Refined boxes (Q, 4) from coarse `boxes` (Q, 4) in `images` (B, 3, H, W) and
+        `depth` (B, 1, H, W) or None, query q in image `image_index[q]`; `boxes` unchanged
+        without a refiner."""
+        if self.box_refiner is None:
+            return boxes
+        if image_index is not None:
+            images = images[image_index]
+            depth = None if depth is None else depth[image_index]
+        return self.box_refiner(images, depth, boxes)
+
     def grasp(self, depth: torch.Tensor, boxes: torch.Tensor) -> dict:
         """Grasp maps for each query: `depth` (Q, 1, H, W) normalised, `boxes` (Q, 4)."""
         region = box_region(boxes, depth.shape[-2], depth.shape[-1]).to(depth.dtype)
@@ -75,7 +91,8 @@ class LanguageGrasp(nn.Module):
                 grasp_boxes: torch.Tensor | None = None, need_attention: bool = False) -> dict:
         """images (B, 3, H, W), input_ids / attention_mask (Q, L), depth (B, 1, H, W).
 
-        Returns `pred_boxes` (Q, 4) normalised cxcywh, `box_attention` (Q, Hz·Wz) and, with
+        Returns `pred_boxes` (Q, 4) normalised cxcywh (refined, with the box head's own in
+        `pred_boxes_coarse`, when there is a refiner), `box_attention` (Q, Hz·Wz) and, with
         depth, `quality`, `cos2`, `sin2`, `width` (Q, 1, H, W) computed in the region of
         `grasp_boxes` (Q, 4) when given (stage-2 training on ground truth), else of the
         predicted box (detached: the decoder does not train the grounding).
@@ -84,6 +101,9 @@ class LanguageGrasp(nn.Module):
         text = self.text_encoder(input_ids, attention_mask)
         out = self.ground(visual, text, image_index, need_attention)
         out["grid"] = visual["grid"]
+        if self.box_refiner is not None:
+            out["pred_boxes_coarse"] = out["pred_boxes"]
+            out["pred_boxes"] = self.refine(images, depth, out["pred_boxes"], image_index)
         if depth is not None:
             q_depth = depth if image_index is None else depth[image_index]
             boxes = out["pred_boxes"] if grasp_boxes is None else grasp_boxes

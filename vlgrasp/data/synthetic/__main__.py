@@ -64,6 +64,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"objects per scene, at most (default {d.max_objects})")
     p.add_argument("--expressions", type=_positive("--expressions", 1), default=d.expressions,
                    help=f"sentences per referred object (default {d.expressions})")
+    p.add_argument("--generic-expressions", type=_positive("--generic-expressions", 0),
+                   default=d.generic_expressions,
+                   help="extra sentences per known object of a train scene that call it "
+                        "\"object\" or \"thing\", as the novel split does "
+                        f"(default {d.generic_expressions})")
     p.add_argument("--jacquard-every", type=_positive("--jacquard-every", 0),
                    default=d.jacquard_every,
                    help=f"one Jacquard render per this many scenes, 0 for none "
@@ -105,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
         return _fail(f"--out {args.out}: {problem}")
     cfg = GeneratorConfig(seed=args.seed, scenes=args.scenes, size=args.size,
                           max_objects=args.max_objects, expressions=args.expressions,
+                          generic_expressions=args.generic_expressions,
                           jacquard_every=args.jacquard_every, jacquard_size=args.jacquard_size,
                           cornell_every=args.cornell_every)
     start = time.perf_counter()

@@ -37,7 +37,8 @@ def _check_manifest(out: Path, cfg: GeneratorConfig, resume: bool) -> None:
     if not resume:
         raise DatasetError(f"{out} already holds a dataset ({MANIFEST}); pass --resume to "
                            "continue it or choose another --out")
-    old = read_json(path)
+    # A key missing from an older manifest had its default's behaviour then.
+    old = {**GeneratorConfig().to_dict(), **read_json(path)}
     diff = sorted(k for k in cfg.to_dict() if old.get(k) != cfg.to_dict()[k])
     if diff:
         shown = ", ".join(f"{k}: {old.get(k)!r} → {cfg.to_dict()[k]!r}" for k in diff)

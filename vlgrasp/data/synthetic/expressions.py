@@ -47,18 +47,21 @@ COLORS_WORDS = ("red", "green", "blue", "yellow", "orange", "purple", "white", "
 
 
 # -- choosing descriptions ---------------------------------------------------------------
-def word_refs(obj: WorldObject) -> list[Ref]:
-    """Word-only descriptions of `obj`, least specific first."""
-    noun = None if obj.type == UNKNOWN_TYPE or obj.type not in TYPES else obj.type
+def word_refs(obj: WorldObject, generic: bool = False) -> list[Ref]:
+    """Word-only descriptions of `obj`, least specific first; `generic` names any object with
+    the generic noun ("the red object"), as an unknown one always is."""
+    noun = None if generic or obj.type == UNKNOWN_TYPE or obj.type not in TYPES else obj.type
     out = [Ref(type=noun)] if noun is not None else []
     out += [Ref(type=noun, color=obj.color), Ref(type=noun, size=obj.size),
             Ref(type=noun, size=obj.size, color=obj.color)]
     return out
 
 
-def candidate_refs(world: World, target: WorldObject) -> dict[str, list[Ref]]:
-    """Every clear-cut description of `target`, by strategy, in a deterministic order."""
-    words = word_refs(target)
+def candidate_refs(world: World, target: WorldObject,
+                   generic: bool = False) -> dict[str, list[Ref]]:
+    """Every clear-cut description of `target`, by strategy, in a deterministic order
+    (`generic`: with the generic noun, see `word_refs`, landmarks too)."""
+    words = word_refs(target, generic)
     unique_words = [r for r in words if clear_referent(r, world) == target.id]
     ambiguous = [r for r in words if r not in unique_words]
     found: dict[str, list[Ref]] = {"words": unique_words[:2], "place": [], "ordinal": [],
@@ -67,7 +70,7 @@ def candidate_refs(world: World, target: WorldObject) -> dict[str, list[Ref]]:
         found["place"] += _place_refs(r, world, target)
         found["ordinal"] += _ordinal_refs(r, world, target)
     for r in (ambiguous or words[:2]):
-        found["relation"] += _relation_refs(r, world, target)
+        found["relation"] += _relation_refs(r, world, target, generic)
     return found
 
 
@@ -111,12 +114,13 @@ def _ordinal_refs(base: Ref, world: World, target: WorldObject) -> list[Ref]:
     return out
 
 
-def _relation_refs(base: Ref, world: World, target: WorldObject) -> list[Ref]:
+def _relation_refs(base: Ref, world: World, target: WorldObject,
+                   generic: bool = False) -> list[Ref]:
     landmarks = []
     for obj in world.objects:
         if obj.id == target.id:
             continue
-        names = [r for r in word_refs(obj) if clear_referent(r, world) == obj.id]
+        names = [r for r in word_refs(obj, generic) if clear_referent(r, world) == obj.id]
         if names:
             landmarks.append(names[0])
     out = []
@@ -134,13 +138,14 @@ def _relation_refs(base: Ref, world: World, target: WorldObject) -> list[Ref]:
 
 
 def choose_expressions(world: World, target: WorldObject, rng: np.random.Generator,
-                       count: int = 3) -> list[tuple[Ref, str, str]]:
-    """Up to `count` (ref, sent, raw) triples of different strategies where possible.
+                       count: int = 3, generic: bool = False) -> list[tuple[Ref, str, str]]:
+    """Up to `count` (ref, sent, raw) triples of different strategies where possible
+    (`generic`: described with the generic noun, see `word_refs`).
 
     `sent` is the lower-case, punctuation-free form RefCOCO stores; `raw` the sentence as
     typed.
     """
-    found = {k: list(v) for k, v in candidate_refs(world, target).items() if v}
+    found = {k: list(v) for k, v in candidate_refs(world, target, generic).items() if v}
     for refs in found.values():
         rng.shuffle(refs)
     order = list(found)

@@ -18,7 +18,7 @@ from vlgrasp.data import image_io
 from vlgrasp.data.cornell import write_cornell_sample
 from vlgrasp.data.jacquard import write_jacquard_sample
 from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.catalog import PRIMITIVES, sample_spec
+from vlgrasp.data.synthetic.catalog import PRIMITIVES, TYPES, sample_spec
 from vlgrasp.data.synthetic.expressions import choose_expressions
 from vlgrasp.data.synthetic.grasps import GraspLabels, sample_grasps
 from vlgrasp.data.synthetic.scene import ROBOT_BASE, WORKSPACE_CENTER, CameraSpec, TableScene
@@ -41,6 +41,10 @@ class GeneratorConfig:
     size: int = 224
     max_objects: int = 8
     expressions: int = 3
+    # Extra sentences per known object of a *train* scene naming it with the generic noun
+    # ("the second object from the left"): the novel split's only form of words, which the
+    # unknown shapes alone (~12 % of objects) teach too seldom.
+    generic_expressions: int = 0
     jacquard_every: int = 10
     jacquard_size: int = 1024
     cornell_every: int = 50
@@ -166,6 +170,9 @@ def generate_scene(cfg: GeneratorConfig, index: int, out: Path) -> dict:
     }
     for target in _targets(split, world):
         sentences = choose_expressions(world, target, rng, cfg.expressions)
+        if split == "train" and cfg.generic_expressions and target.type in TYPES:
+            sentences += choose_expressions(world, target, rng, cfg.generic_expressions,
+                                            generic=True)
         if sentences:
             record["refs"].append({"object_id": target.id,
                                    "sentences": [[s, r] for _, s, r in sentences]})
