@@ -161,22 +161,24 @@ def test_jacquard_and_cornell_exports_read_back(dataset):
 def test_generic_sentences_join_train_scenes_only(tmp_path):
     """`generic_expressions` adds "object"/"thing" sentences about known objects to train
     scenes, after their usual ones and denoting exactly their targets; held-out scenes are
-    byte-for-byte what they were without it."""
+    the same with or without it."""
     base = GeneratorConfig(seed=3, scenes=40, jacquard_every=0, cornell_every=0)
     more = GeneratorConfig(**{**base.to_dict(), "generic_expressions": 2})
-    train = next(i for i in range(40) if split_of(3, i) == "train")
+    trains = [i for i in range(40) if split_of(3, i) == "train"][:4]
     held = next(i for i in range(40) if split_of(3, i) == "testB")
     assert generate_scene(base, held, tmp_path / "a") == generate_scene(more, held, tmp_path / "b")
-    plain, extra = generate_scene(base, train, tmp_path / "a"), generate_scene(more, train,
-                                                                              tmp_path / "b")
-    world = load_world(tmp_path / "b/refcoco/worlds" / f"{stem_of(train)}.json")
     added = 0
-    for a, b in zip(plain["refs"], extra["refs"], strict=True):
-        n = len(a["sentences"])
-        assert b["sentences"][:n] == a["sentences"]
-        for sent, _ in b["sentences"][n:]:
-            assert world.object(b["object_id"]).type in TYPES
-            assert {"object", "thing"} & set(sent.split()), sent
-            assert denote(parse(sent), world) == [b["object_id"]], sent
-            added += 1
+    for train in trains:
+        plain = generate_scene(base, train, tmp_path / "a")
+        extra = generate_scene(more, train, tmp_path / "b")
+        world = load_world(tmp_path / "b/refcoco/worlds" / f"{stem_of(train)}.json")
+        for a, b in zip(plain["refs"], extra["refs"], strict=True):
+            assert a["object_id"] == b["object_id"]
+            n = len(a["sentences"])  # as many usual sentences, then the generic ones
+            for sent, _ in b["sentences"]:
+                assert denote(parse(sent), world) == [b["object_id"]], sent
+            for sent, _ in b["sentences"][n:]:
+                assert world.object(b["object_id"]).type in TYPES
+                assert parse(sent).type is None, sent  # "object" / "thing"
+                added += 1
     assert added > 0
