@@ -1,10 +1,10 @@
-# CPU default: the demo's model, trained from scratch on the synthetic dataset in ~19 min on
+# CPU default: the demo's model, trained from scratch on the synthetic dataset in ~22 min on
 # 2 cores. Text branch: the shipped MiniLM-L6-H384 BERT, frozen (its features are cached).
 seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_epochs: 21             # = attribute + grounding + grasp + joint epochs
+  max_epochs: 23             # = attribute + grounding + grasp + joint epochs
   precision: bf16-mixed
   gradient_clip_val: 0.5
   default_root_dir: runs/demo/train
@@ -40,7 +40,7 @@ model:
     refiner: {crop: 48, scale: 2.5, min_px: 40.0, width: 32, hidden: 256}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
   # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 852 train scenes).
-  attribute_epochs: 10
+  attribute_epochs: 12
   grounding_epochs: 8
   grasp_epochs: 3
   joint_epochs: 0
