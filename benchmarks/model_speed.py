@@ -53,7 +53,8 @@ SENTENCES = ["pick up the red mug on the left", "grasp the small blue bowl next 
              "give me the green block in front of the yellow cup", "the apple at the back"]
 PARTS = {"text": "text_encoder", "visual_backbone": "visual_encoder.backbone",
          "visual_encoder": "visual_encoder", "fusion": "fusion", "box_head": "box_head",
-         "decoder": "grasp_decoder"}  # visual_encoder: less its backbone, in the counts
+         "decoder": "grasp_decoder", "box_refiner": "box_refiner"}
+# visual_encoder: less its backbone, in the counts; a part the config leaves out counts 0.
 FULL = {"warmup": 3, "repeats": 20, "batch": 32, "batch_repeats": 3, "train_repeats": 5,
         "budget_s": 30.0,
         "paper_image": 640, "demo_train": [4, 8], "paper_train": [2, 2],
@@ -133,12 +134,21 @@ def build(model_cfg: dict, text: TextEncoder | None = None):
     return model.eval()
 
 
+def _part(model, path: str):
+    """The submodule at `path`, or None where the model has none (an optional part off)."""
+    try:
+        return model.get_submodule(path)
+    except AttributeError:
+        return None
+
+
 def param_counts(model) -> dict:
     """Millions of parameters per part, in all, and trainable."""
     def count(module, trainable: bool = False) -> float:
         return sum(p.numel() for p in module.parameters() if p.requires_grad or not trainable)
 
-    out = {name: count(model.get_submodule(path)) for name, path in PARTS.items()}
+    out = {name: count(part) if (part := _part(model, path)) is not None else 0
+           for name, path in PARTS.items()}
     out["visual_encoder"] -= out["visual_backbone"]  # input projection + attention layers
     out.update(total=count(model), trainable=count(model, trainable=True))
     return {k: round(v / 1e6, 3) for k, v in out.items()}

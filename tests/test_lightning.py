@@ -165,8 +165,17 @@ def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, ti
     assert len(rows) < len(batch["sentences"])  # some object has several sentences
     res = module.evaluate_batch(batch)
     assert "pred_boxes_coarse" in res["out"]  # the demo config refines its boxes
-    for i in range(len(batch["sentences"])):
-        assert torch.equal(batch["boxes"][i], batch["boxes"][rows[inverse[i]]])
-        alone = module._grasps(batch["depth"][batch["image_index"][i:i + 1]],
-                               batch["boxes"][i:i + 1])[0]
-        torch.testing.assert_close(res["grasps_gt_box"][i], alone)
+    once = module._grasps(batch["depth"][batch["image_index"][rows]], batch["boxes"][rows])
+    assert len(res["grasps_gt_box"]) == len(batch["sentences"])
+    for i, j in enumerate(inverse):
+        assert torch.equal(batch["boxes"][i], batch["boxes"][rows[j]])
+        assert torch.equal(res["grasps_gt_box"][i], once[j])
+
+
+def test_object_rows_pick_the_first_query_of_each_object():
+    boxes = torch.tensor([[0.1, 0.1, 0.1, 0.1], [0.5, 0.5, 0.1, 0.1], [0.1, 0.1, 0.1, 0.1],
+                          [0.1, 0.1, 0.1, 0.1], [0.5, 0.5, 0.1, 0.1]])
+    batch = {"image_index": torch.tensor([0, 0, 0, 1, 1]), "boxes": boxes}
+    from vlgrasp.lit.module import object_rows
+
+    assert object_rows(batch) == ([0, 1, 3, 4], [0, 1, 0, 2, 3])

@@ -25,12 +25,15 @@ def _outputs(batch=2, shape=(24, 32), seed=0):
     gen = torch.Generator().manual_seed(seed)
     raw = {k: torch.randn(batch, 1, *shape, generator=gen, requires_grad=True) for k in MAPS}
     raw["pred_boxes"] = torch.randn(batch, 4, generator=gen, requires_grad=True)
+    raw["pred_boxes_refined"] = torch.randn(batch, 4, generator=gen, requires_grad=True)
     raw["box_logits"] = torch.randn(batch, 12, generator=gen, requires_grad=True)
     for name, classes in (("category", 3), ("color", 8), ("size", 2)):
         raw[f"attr_{name}"] = torch.randn(batch, 12, classes, generator=gen, requires_grad=True)
     out = {"quality": raw["quality"].sigmoid(), "cos2": raw["cos2"].tanh(),
            "sin2": raw["sin2"].tanh(), "width": raw["width"].sigmoid(),
-           "pred_boxes": raw["pred_boxes"].sigmoid(), "box_logits": raw["box_logits"] * 1.0,
+           "pred_boxes": raw["pred_boxes"].sigmoid(),
+           "pred_boxes_refined": raw["pred_boxes_refined"].sigmoid(),
+           "box_logits": raw["box_logits"] * 1.0,
            "grid": (3, 4), **{k: v * 1.0 for k, v in raw.items() if k.startswith("attr_")}}
     return raw, out
 
@@ -57,6 +60,8 @@ def test_terms_match_their_definitions():
     torch.testing.assert_close(losses["loss_angle"], mse("cos2") + mse("sin2"))
     torch.testing.assert_close(losses["loss_width"], mse("width"))
     torch.testing.assert_close(losses["loss_l1"], (out["pred_boxes"] - t["boxes"]).abs().mean())
+    torch.testing.assert_close(losses["loss_refine_l1"],
+                               (out["pred_boxes_refined"] - t["boxes"]).abs().mean())
     # GIoU against the numpy reference.
     p = g.cxcywh_to_xyxy(out["pred_boxes"].detach().numpy())
     b = g.cxcywh_to_xyxy(t["boxes"].numpy())
@@ -68,6 +73,7 @@ def test_zero_when_prediction_equals_target():
     t = _targets()
     out = {k: t[k].clone().requires_grad_() for k in MAPS}
     out["pred_boxes"] = t["boxes"].clone().requires_grad_()
+    out["pred_boxes_refined"] = t["boxes"].clone().requires_grad_()
     losses = LanguageGraspCriterion(DEFAULT_WEIGHTS)(out, t)
     skipped = {"loss_center", "loss_attributes"}  # no box_logits, no attribute logits given
     for key in set(DEFAULT_WEIGHTS) - skipped:
