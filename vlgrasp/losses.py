@@ -54,6 +54,12 @@ def _present(outputs: dict, targets: dict, *keys: str, target_keys=None) -> bool
             and all(targets.get(k) is not None for k in target_keys))
 
 
+def _box_terms(pred: torch.Tensor, target: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(mean L1, mean 1 - GIoU) of paired normalised cxcywh boxes (B, 4)."""
+    giou = generalized_box_iou_pairs(box_cxcywh_to_xyxy(pred), box_cxcywh_to_xyxy(target))
+    return F.l1_loss(pred, target), (1 - giou).mean()
+
+
 def _balanced_ce(logits: torch.Tensor, target: torch.Tensor, background: int) -> torch.Tensor:
     """Mean cross-entropy over the non-background labels plus the mean over the background
     ones; `logits` (N, C), `target` (N,) with IGNORE skipped.  Either group may be empty."""
@@ -94,20 +100,16 @@ class LanguageGraspCriterion(nn.Module):
         the two boxes' terms."""
         preds = [outputs[k] for k in ("pred_boxes", "pred_boxes_local") if k in outputs]
         target = _aligned(preds[0], targets["boxes"], "boxes")  # (B, 4)
-        l1 = torch.stack([F.l1_loss(p, target) for p in preds]).mean()
-        giou = torch.stack([generalized_box_iou_pairs(box_cxcywh_to_xyxy(p),
-                                                      box_cxcywh_to_xyxy(target))
-                            for p in preds])  # (boxes, B)
-        return {"loss_l1": l1, "loss_giou": (1 - giou).mean()}
+        l1, giou = zip(*(_box_terms(p, target) for p in preds), strict=True)
+        return {"loss_l1": torch.stack(l1).mean(), "loss_giou": torch.stack(giou).mean()}
 
     def loss_refined(self, outputs: dict, targets: dict) -> dict[str, torch.Tensor]:
         """L1 and 1 - GIoU of the box refiner's ``outputs["pred_boxes_refined"]`` (B, 4)
         against ``targets["boxes"]`` → ``{"loss_refine_l1", "loss_refine_giou"}`` (ours: the
         refiner's own terms, so that it does not dilute the box head's)."""
         pred = outputs["pred_boxes_refined"]
-        target = _aligned(pred, targets["boxes"], "boxes")  # (B, 4)
-        giou = generalized_box_iou_pairs(box_cxcywh_to_xyxy(pred), box_cxcywh_to_xyxy(target))
-        return {"loss_refine_l1": F.l1_loss(pred, target), "loss_refine_giou": (1 - giou).mean()}
+        l1, giou = _box_terms(pred, _aligned(pred, targets["boxes"], "boxes"))
+        return {"loss_refine_l1": l1, "loss_refine_giou": giou}
 
     def loss_center(self, outputs: dict, targets: dict) -> dict[str, torch.Tensor]:
         """Cross-entropy of the box head's token scores against the true box (ours, not 002's).

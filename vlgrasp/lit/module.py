@@ -38,14 +38,14 @@ STAGES = ("attributes", "grounding", "grasp", "joint")
 def object_rows(batch: dict) -> tuple[list[int], list[int]]:
     """(`rows`, `inverse`): the first query about each referred object of a batch (one image
     and one true box) and, for every query, the position of its object's row in `rows`."""
+    keys = [(image, tuple(box)) for image, box in zip(batch["image_index"].tolist(),
+                                                       batch["boxes"].tolist(), strict=True)]
     first: dict[tuple, int] = {}
-    for i, (image, box) in enumerate(zip(batch["image_index"].tolist(),
-                                         batch["boxes"].tolist(), strict=True)):
-        first.setdefault((image, tuple(box)), i)
+    for i, key in enumerate(keys):
+        first.setdefault(key, i)
     rows = sorted(first.values())
     position = {q: j for j, q in enumerate(rows)}
-    keys = zip(batch["image_index"].tolist(), batch["boxes"].tolist(), strict=True)
-    return rows, [position[first[(image, tuple(box))]] for image, box in keys]
+    return rows, [position[first[key]] for key in keys]
 
 
 class LanguageGraspModule(L.LightningModule):
@@ -174,9 +174,7 @@ class LanguageGraspModule(L.LightningModule):
             out["pred_boxes_refined"] = self.net.refine(images, batch["depth"], coarse,
                                                         batch["image_index"])
             return
-        out["pred_boxes_coarse"] = out["pred_boxes"]
-        out["pred_boxes"] = self.net.refine(images, batch["depth"], out["pred_boxes"],
-                                            batch["image_index"])
+        self.net.answer_refined(out, images, batch["depth"], batch["image_index"])
 
     def grasp_targets(self, batch: dict, keep: list[int]) -> dict:
         """Q / angle / width target maps of the queries `keep` (their objects' rectangles).

@@ -80,6 +80,15 @@ class LanguageGrasp(nn.Module):
             depth = None if depth is None else depth[image_index]
         return self.box_refiner(images, depth, boxes)
 
+    def answer_refined(self, out: dict, images: torch.Tensor, depth: torch.Tensor | None,
+                       image_index: torch.Tensor | None = None) -> dict:
+        """`out` of `ground` with `pred_boxes` refined and the box head's kept as
+        `pred_boxes_coarse` (in place; unchanged without a refiner)."""
+        if self.box_refiner is not None:
+            out["pred_boxes_coarse"] = out["pred_boxes"]
+            out["pred_boxes"] = self.refine(images, depth, out["pred_boxes"], image_index)
+        return out
+
     def grasp(self, depth: torch.Tensor, boxes: torch.Tensor) -> dict:
         """Grasp maps for each query: `depth` (Q, 1, H, W) normalised, `boxes` (Q, 4)."""
         region = box_region(boxes, depth.shape[-2], depth.shape[-1]).to(depth.dtype)
@@ -101,9 +110,7 @@ class LanguageGrasp(nn.Module):
         text = self.text_encoder(input_ids, attention_mask)
         out = self.ground(visual, text, image_index, need_attention)
         out["grid"] = visual["grid"]
-        if self.box_refiner is not None:
-            out["pred_boxes_coarse"] = out["pred_boxes"]
-            out["pred_boxes"] = self.refine(images, depth, out["pred_boxes"], image_index)
+        self.answer_refined(out, images, depth, image_index)
         if depth is not None:
             q_depth = depth if image_index is None else depth[image_index]
             boxes = out["pred_boxes"] if grasp_boxes is None else grasp_boxes
