@@ -27,9 +27,14 @@ trainer:
       init_args: {save_dir: runs/refcocog, name: tb}
   callbacks:
     - class_path: vlgrasp.lit.callbacks.EpochSummary
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint  # the best epoch by val/score
+      init_args: {dirpath: runs/refcocog/checkpoints, monitor: val/score, mode: max,
+                  save_top_k: 1, filename: "best-{epoch:02d}"}
+    # last.ckpt after every epoch (the resume point): a monitored checkpoint writes
+    # its last.ckpt only when the monitored value improves (Lightning 2.6)
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint
-      init_args: {dirpath: runs/refcocog/checkpoints, save_last: true, monitor: val/score,
-                  mode: max, save_top_k: 1, filename: "best-{epoch:02d}"}
+      init_args: {dirpath: runs/refcocog/checkpoints, save_last: true, save_top_k: 1,
+                  filename: "{epoch:02d}"}
 model:
   model:
     d_model: 256

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+import yaml
 
 from vlgrasp.inference import CheckpointError, load_predictor
 from vlgrasp.lit.cli import main as cli_main
@@ -179,3 +180,39 @@ def test_object_rows_pick_the_first_query_of_each_object():
     from vlgrasp.lit.module import object_rows
 
     assert object_rows(batch) == ([0, 1, 3, 4], [0, 1, 0, 2, 3])
+
+
+def _checkpoint_callbacks(config: Path) -> list[dict]:
+    callbacks = yaml.safe_load(config.read_text()).get("trainer", {}).get("callbacks") or []
+    return [c.get("init_args", {}) for c in callbacks
+            if c["class_path"].endswith("ModelCheckpoint")]
+
+
+@pytest.mark.parametrize("config", [c for c in CONFIGS if _checkpoint_callbacks(c)],
+                         ids=lambda p: p.name)
+def test_configs_write_last_after_every_epoch(config):
+    """A monitored ModelCheckpoint writes last.ckpt only when its value improves (Lightning
+    2.6), so each config's last.ckpt must come from an unmonitored one."""
+    args = _checkpoint_callbacks(config)
+    last = [a for a in args if a.get("save_last")]
+    assert last and all(a.get("monitor") is None for a in last), args
+
+
+@pytest.mark.slow
+def test_last_checkpoint_is_the_last_epoch_when_the_score_stalls(tiny_synthetic, tmp_path):
+    """Two visual pre-training epochs log val/score 0.0 twice: the best stays epoch 0, and
+    last.ckpt (the resume point) must still be epoch 1."""
+    text = (ROOT / "configs/demo.yaml").read_text().replace("runs/demo/train", str(tmp_path))
+    config = tmp_path / "demo.yaml"
+    config.write_text(text)
+    args = ["fit", "--config", str(config), "--data.data_root", str(tiny_synthetic / "refcoco"),
+            "--data.batch_images", "2", "--trainer.logger", "false",
+            "--trainer.max_epochs", "2", "--trainer.limit_train_batches", "2",
+            "--model.attribute_epochs", "2", "--model.grounding_epochs", "0",
+            "--model.grasp_epochs", "0", *SMALL]
+    cli_main(args)
+    ckpts = tmp_path / "checkpoints"
+    assert torch.load(ckpts / "last.ckpt", weights_only=True)["epoch"] == 1
+    assert sorted(p.name for p in ckpts.glob("*.ckpt")) == ["best-epoch=00.ckpt",
+                                                            "epoch=01.ckpt", "last.ckpt"]
+
