@@ -4,7 +4,7 @@ seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_epochs: 23             # = attribute + grounding + grasp + joint epochs
+  max_epochs: 24             # = attribute + grounding + grasp + joint epochs
   precision: bf16-mixed
   gradient_clip_val: 0.5
   default_root_dir: runs/demo/train
@@ -43,11 +43,14 @@ model:
     # Re-frame the box from a full-resolution RGB-D crop around it (ours; see
     # vlgrasp.models.box_refiner): the stride-16 tokens choose the object, the crop frames it.
     refiner: {crop: 48, scale: 2.5, min_px: 40.0, width: 32, hidden: 256}
+    # The grasp decoder on a 128² window twice the box's size, zoomed, pasted back (ours; see
+    # vlgrasp.models.grasp_window); turned, scaled and moved at random in training.
+    grasp_window: {size: 128, scale: 2.0, min_px: 48.0}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
   # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 852 train scenes).
   attribute_epochs: 12
   grounding_epochs: 8
-  grasp_epochs: 3
+  grasp_epochs: 4
   joint_epochs: 0
   lr: 0.001
   lr_backbone: 0.001

@@ -100,11 +100,17 @@ def test_attribute_stage_needs_the_attribute_head():
 
 
 @pytest.mark.slow
-def test_tiny_decoder_overfits_eight_grasps(tiny_synthetic):
+@pytest.mark.parametrize("window", [None, {"size": 64, "max_turn": 0.0, "jitter_scale": 1.0,
+                                             "jitter_shift": 0.0}], ids=["image", "window"])
+def test_tiny_decoder_overfits_eight_grasps(tiny_synthetic, window):
     """Stage 2 learns: on the true boxes of 8 queries the decoder's top grasp is correct
-    (rectangle metric) for every one of them after a few hundred steps."""
+    (rectangle metric) for every one of them after a few hundred steps — on the whole image,
+    and through the grasp window's crop and paste (`vlgrasp.models.grasp_window`)."""
     torch.manual_seed(0)
-    module = LanguageGraspModule(model=tiny_config(), balanced_grasp_maps=True)
+    cfg = tiny_config()
+    cfg.grasp_window = window
+    module = LanguageGraspModule(model=cfg, balanced_grasp_maps=True)
+    assert (module.net.grasp_window is None) == (window is None)
     batch = eight_queries(tiny_synthetic)
     rows = list(range(8))
     depth = batch["depth"][batch["image_index"]]

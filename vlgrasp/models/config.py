@@ -16,6 +16,7 @@ from vlgrasp.models.box_refiner import build_box_refiner
 from vlgrasp.models.detr_import import load_detr_weights
 from vlgrasp.models.fusion import build_fusion
 from vlgrasp.models.grasp_decoder import build_grasp_decoder
+from vlgrasp.models.grasp_window import build_grasp_window
 from vlgrasp.models.language_grasp import LanguageGrasp
 from vlgrasp.models.text_encoder import TextEncoder, build_text_encoder
 from vlgrasp.models.visual_encoder import build_visual_encoder
@@ -91,6 +92,20 @@ class RefinerConfig:
 
 
 @dataclass
+class GraspWindowConfig:
+    """Grasp window (`vlgrasp.models.grasp_window`): crop side in px, window scale and least
+    side in px, and the training jitter (turn in rad, scale factor, shift as a share of the
+    side)."""
+
+    size: int = 96
+    scale: float = 2.0
+    min_px: float = 48.0
+    max_turn: float = 3.141592653589793
+    jitter_scale: float = 1.2
+    jitter_shift: float = 0.1
+
+
+@dataclass
 class ModelConfig:
     """The whole model; `d_model` is the fusion width shared by both branches."""
 
@@ -108,6 +123,8 @@ class ModelConfig:
     attributes: dict[str, int] | None = None
     # Box refiner from a full-resolution crop around the box head's box; None = off.
     refiner: RefinerConfig | None = None
+    # The grasp decoder run on a zoomed window around the box; None = on the whole image.
+    grasp_window: GraspWindowConfig | None = None
 
 
 def _as(cls, value):
@@ -124,6 +141,8 @@ def normalize_config(cfg: ModelConfig | dict) -> ModelConfig:
             cfg[key] = _as(cls, cfg.get(key))
         if cfg.get("refiner") is not None:
             cfg["refiner"] = _as(RefinerConfig, cfg["refiner"])
+        if cfg.get("grasp_window") is not None:
+            cfg["grasp_window"] = _as(GraspWindowConfig, cfg["grasp_window"])
         return ModelConfig(**cfg)
     return cfg
 
@@ -153,4 +172,7 @@ def build_language_grasp(cfg: ModelConfig | dict,
     r = cfg.refiner
     refiner = None if r is None else build_box_refiner(r.crop, r.scale, r.min_px, r.width,
                                                        r.hidden)
-    return LanguageGrasp(text, visual, fusion, box_head, decoder, attributes, refiner)
+    w = None if cfg.grasp_window is None else _as(GraspWindowConfig, cfg.grasp_window)
+    window = None if w is None else build_grasp_window(w.size, w.scale, w.min_px, w.max_turn,
+                                                       w.jitter_scale, w.jitter_shift)
+    return LanguageGrasp(text, visual, fusion, box_head, decoder, attributes, refiner, window)

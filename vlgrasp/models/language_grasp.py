@@ -16,6 +16,7 @@ from vlgrasp.models.box_head import PooledBoxHead
 from vlgrasp.models.box_refiner import BoxRefiner
 from vlgrasp.models.fusion import Fusion
 from vlgrasp.models.grasp_decoder import GraspDecoder
+from vlgrasp.models.grasp_window import GraspWindow
 from vlgrasp.models.text_encoder import TextEncoder
 from vlgrasp.models.visual_encoder import VisualEncoder
 
@@ -44,8 +45,10 @@ class LanguageGrasp(nn.Module):
     def __init__(self, text_encoder: TextEncoder, visual_encoder: VisualEncoder, fusion: Fusion,
                  box_head: PooledBoxHead, grasp_decoder: GraspDecoder,
                  attribute_head: TokenAttributeHead | None = None,
-                 box_refiner: BoxRefiner | None = None):
+                 box_refiner: BoxRefiner | None = None,
+                 grasp_window: GraspWindow | None = None):
         super().__init__()
+        self.grasp_window = grasp_window
         self.attribute_head = attribute_head  # training aid only (None: off)
         self.box_refiner = box_refiner
         self.text_encoder = text_encoder
@@ -92,6 +95,8 @@ class LanguageGrasp(nn.Module):
     def grasp(self, depth: torch.Tensor, boxes: torch.Tensor) -> dict:
         """Grasp maps for each query: `depth` (Q, 1, H, W) normalised, `boxes` (Q, 4)."""
         region = box_region(boxes, depth.shape[-2], depth.shape[-1]).to(depth.dtype)
+        if self.grasp_window is not None:
+            return self.grasp_window(self.grasp_decoder, depth, region, boxes)
         return self.grasp_decoder(depth, region)
 
     def forward(self, images: torch.Tensor, input_ids: torch.Tensor,
