@@ -44,8 +44,9 @@ model:
     # vlgrasp.models.box_refiner): the stride-16 tokens choose the object, the crop frames it.
     refiner: {crop: 48, scale: 2.5, min_px: 40.0, width: 32, hidden: 256}
     # The grasp decoder on a 128² window twice the box's size, zoomed, pasted back (ours; see
-    # vlgrasp.models.grasp_window); turned, scaled and moved at random in training.
-    grasp_window: {size: 128, scale: 2.0, min_px: 48.0}
+    # vlgrasp.models.grasp_window); turned, scaled and moved at random in training, and in
+    # evaluation the maps of 4 quarter-turned windows averaged.
+    grasp_window: {size: 128, scale: 2.0, min_px: 48.0, test_turns: 4}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
   # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 852 train scenes).
   attribute_epochs: 12

@@ -123,3 +123,33 @@ def test_decoder_through_the_window_keeps_the_output_contract():
     assert torch.allclose(out["quality"][2:], plain["quality"])  # whole image: no window
     far = out["quality"][0, 0, :10, :10]  # outside the first window
     assert (far == 0).all()
+
+
+class _EchoDepth(torch.nn.Module):
+    """Stands in for the decoder: Q = the window's depth, a constant angle θ = 0 in the
+    window frame, a constant width."""
+
+    def forward(self, depth, region):
+        ones = torch.ones_like(depth)
+        return {"quality": depth, "cos2": ones, "sin2": 0 * ones, "width": 0.1 * ones}
+
+
+@pytest.mark.parametrize("turns", [2, 4])
+def test_test_turns_average_windows_turned_back_into_the_image_frame(turns):
+    yy, xx = torch.meshgrid(torch.arange(H), torch.arange(W), indexing="ij")
+    field = (0.5 + 0.2 * torch.sin(xx / 9.0) * torch.cos(yy / 7.0))[None, None].float()
+    box = torch.tensor([[80.0 / W, 60.0 / H, 30.0 / W, 30.0 / H]])  # window side 60 px
+    window = GraspWindow(size=64, scale=2.0, min_px=10.0, test_turns=turns).eval()
+    out = window(_EchoDepth(), field, torch.ones_like(field), box)
+    inside = (xx - 80).abs().le(20) & (yy - 60).abs().le(20)
+    # every turned window samples the same image point at each pixel: the mean is the field
+    assert torch.allclose(out["quality"][0, 0][inside], field[0, 0][inside], atol=0.02)
+    # θ = 0 in a window turned by φ is -φ in the image: turns of π keep the grasp, quarter
+    # turns cross it, so two turns agree (cos 2θ = 1) and four cancel
+    want = 1.0 if turns == 2 else 0.0
+    assert torch.allclose(out["cos2"][0, 0][inside], torch.full_like(field[0, 0][inside], want),
+                          atol=1e-4)
+    assert torch.allclose(out["width"][0, 0][inside] * 150, torch.tensor(0.1 * 150 * 60 / 64),
+                          atol=1e-3)
+    with pytest.raises(ValueError, match="test_turns"):
+        GraspWindow(test_turns=0)

@@ -94,8 +94,8 @@ class RefinerConfig:
 @dataclass
 class GraspWindowConfig:
     """Grasp window (`vlgrasp.models.grasp_window`): crop side in px, window scale and least
-    side in px, and the training jitter (turn in rad, scale factor, shift as a share of the
-    side)."""
+    side in px, the training jitter (turn in rad, scale factor, shift as a share of the
+    side), and the turned windows averaged in evaluation (1: none)."""
 
     size: int = 96
     scale: float = 2.0
@@ -103,6 +103,7 @@ class GraspWindowConfig:
     max_turn: float = 3.141592653589793
     jitter_scale: float = 1.2
     jitter_shift: float = 0.1
+    test_turns: int = 1
 
 
 @dataclass
@@ -174,5 +175,6 @@ def build_language_grasp(cfg: ModelConfig | dict,
                                                        r.hidden)
     w = None if cfg.grasp_window is None else _as(GraspWindowConfig, cfg.grasp_window)
     window = None if w is None else build_grasp_window(w.size, w.scale, w.min_px, w.max_turn,
-                                                       w.jitter_scale, w.jitter_shift)
+                                                       w.jitter_scale, w.jitter_shift,
+                                                       w.test_turns)
     return LanguageGrasp(text, visual, fusion, box_head, decoder, attributes, refiner, window)

@@ -78,13 +78,18 @@ class GraspWindow(nn.Module):
     benchmarks) gains no zoom; those queries run on the image itself. Outside the window the
     pasted maps are 0 (no grasp). In training mode each window is turned by an angle drawn
     uniformly from ±`max_turn` rad, its side scaled by a factor from [1/`jitter_scale`,
-    `jitter_scale`] and its centre moved by up to `jitter_shift` × its side.
+    `jitter_scale`] and its centre moved by up to `jitter_shift` × its side. In evaluation
+    mode `test_turns` k > 1 averages the maps of k windows turned by 2π j / k (test-time
+    augmentation; k times the decoder's work).
     """
 
     def __init__(self, size: int = 96, scale: float = 2.0, min_px: float = 48.0,
                  max_turn: float = math.pi, jitter_scale: float = 1.2,
-                 jitter_shift: float = 0.1):
+                 jitter_shift: float = 0.1, test_turns: int = 1):
         super().__init__()
+        if test_turns < 1:
+            raise ValueError(f"grasp window: test_turns must be >= 1, got {test_turns}")
+        self.test_turns = int(test_turns)
         if size <= 0 or scale <= 0 or min_px <= 0 or jitter_scale < 1 or jitter_shift < 0:
             raise ValueError(f"grasp window: size, scale and min_px must be > 0, jitter_scale "
                              f">= 1, jitter_shift >= 0; got {size}, {scale}, {min_px}, "
@@ -119,32 +124,50 @@ class GraspWindow(nn.Module):
         if whole.all():
             return decoder(depth, region)
         zoom = (~whole).nonzero().squeeze(1)
-        to_image, to_window = window_affines(centres[zoom], sides[zoom], phi[zoom], H, W)
-        S = (self.size, self.size)
-        # Depth reads the nearest edge outside the image (the table goes on); region reads 0.
-        crop_depth = sample_with(depth[zoom], to_image, S, "border").to(depth.dtype)
-        crop_region = sample_with(region[zoom], to_image, S).to(region.dtype)
-        maps = decoder(crop_depth, crop_region)  # each (Z, 1, size, size), window frame
-        stacked = torch.cat([maps[k] for k in ("quality", "cos2", "sin2", "width")], dim=1)
-        pasted = sample_with(stacked, to_window, (H, W))  # (Z, 4, H, W), 0 outside
-        cos2, sin2 = turn_angle_maps(pasted[:, 1:2], pasted[:, 2:3], phi[zoom])
-        # Widths are fractions of 150 window px; one window px is side / size image px.
-        widths = pasted[:, 3:4] * (sides[zoom] / self.size).view(-1, 1, 1, 1)
-        out = {"quality": pasted[:, 0:1], "cos2": cos2, "sin2": sin2, "width": widths}
+        k = 1 if self.training else self.test_turns
+        # k windows per query, turned by 2π j / k: one decoder batch, maps averaged.
+        turns = torch.arange(k, device=phi.device, dtype=phi.dtype) * (2 * math.pi / k)
+        phis = (phi[zoom][:, None] + turns).flatten()  # (Z·k,)
+
+        def rep(t: torch.Tensor) -> torch.Tensor:
+            return t[zoom].repeat_interleave(k, dim=0)
+
+        maps = self.through_window(decoder, rep(depth), rep(region), rep(centres), rep(sides),
+                                   phis)
+        out = {key: v.unflatten(0, (len(zoom), k)).mean(1) for key, v in maps.items()}
         if whole.any():
             rest = whole.nonzero().squeeze(1)
             plain = decoder(depth[rest], region[rest])
             full = {}
-            for k, v in out.items():
+            for key, v in out.items():
                 merged = v.new_zeros((len(depth), *v.shape[1:]))
                 merged[zoom] = v
-                merged[rest] = plain[k].to(v.dtype)
-                full[k] = merged
+                merged[rest] = plain[key].to(v.dtype)
+                full[key] = merged
             out = full
         return out
+
+    def through_window(self, decoder: nn.Module, depth: torch.Tensor, region: torch.Tensor,
+                       centres: torch.Tensor, sides: torch.Tensor, phi: torch.Tensor) -> dict:
+        """The decoder's maps (Q, 1, H, W) in the image frame, computed in the windows
+        (`centres` (Q, 2) px, `sides` (Q,) px, turns `phi` (Q,) rad) of `depth` and `region`
+        (Q, 1, H, W); 0 outside each window."""
+        H, W = depth.shape[-2:]
+        to_image, to_window = window_affines(centres, sides, phi, H, W)
+        S = (self.size, self.size)
+        # Depth reads the nearest edge outside the image (the table goes on); region reads 0.
+        crop_depth = sample_with(depth, to_image, S, "border").to(depth.dtype)
+        crop_region = sample_with(region, to_image, S).to(region.dtype)
+        maps = decoder(crop_depth, crop_region)  # each (Q, 1, size, size), window frame
+        stacked = torch.cat([maps[k] for k in ("quality", "cos2", "sin2", "width")], dim=1)
+        pasted = sample_with(stacked, to_window, (H, W))  # (Q, 4, H, W), 0 outside
+        cos2, sin2 = turn_angle_maps(pasted[:, 1:2], pasted[:, 2:3], phi)
+        # Widths are fractions of 150 window px; one window px is side / size image px.
+        widths = pasted[:, 3:4] * (sides / self.size).view(-1, 1, 1, 1)
+        return {"quality": pasted[:, 0:1], "cos2": cos2, "sin2": sin2, "width": widths}
 
 
 def build_grasp_window(size: int = 96, scale: float = 2.0, min_px: float = 48.0,
                        max_turn: float = math.pi, jitter_scale: float = 1.2,
-                       jitter_shift: float = 0.1) -> GraspWindow:
-    return GraspWindow(size, scale, min_px, max_turn, jitter_scale, jitter_shift)
+                       jitter_shift: float = 0.1, test_turns: int = 1) -> GraspWindow:
+    return GraspWindow(size, scale, min_px, max_turn, jitter_scale, jitter_shift, test_turns)
