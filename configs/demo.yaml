@@ -1,4 +1,4 @@
-# CPU default: the demo's model, trained from scratch on the synthetic dataset in ~22 min on
+# CPU default: the demo's model, trained from scratch on the synthetic dataset in ~20 min on
 # 2 cores. Text branch: the shipped MiniLM-L6-H384 BERT, frozen (its features are cached).
 seed_everything: 0
 trainer:
