@@ -133,6 +133,14 @@ def test_bad_inputs_are_clear_errors(trained, tmp_path):
     torch.save({"state_dict": {}, "hyper_parameters": {}}, other)
     with pytest.raises(CheckpointError, match="not a Language-Grasp checkpoint"):
         load_predictor(other)
+    state = torch.load(trained, map_location="cpu", weights_only=True)
+    for key, value in (("grasp_epochs_typo", 3), ("model", {"no_such_part": 1})):
+        newer = tmp_path / f"newer_{key}.ckpt"
+        hparams = dict(state["hyper_parameters"])
+        hparams[key] = {**hparams["model"], **value} if key == "model" else value
+        torch.save({**state, "hyper_parameters": hparams}, newer)
+        with pytest.raises(CheckpointError, match=f"{newer.name}.*cannot build"):
+            load_predictor(newer)
 
 
 @pytest.mark.slow

@@ -34,7 +34,11 @@ def load_module(ckpt: str | Path, map_location: str = "cpu"):
             "hyper_parameters" not in state or "model" not in state["hyper_parameters"]:
         raise CheckpointError(f"{path}: not a Language-Grasp checkpoint "
                               "(no state_dict / hyper_parameters.model)")
-    module = LanguageGraspModule(**state["hyper_parameters"])
+    try:
+        module = LanguageGraspModule(**state["hyper_parameters"])
+    except (TypeError, ValueError) as exc:  # keys of another version, values out of range
+        raise CheckpointError(f"{path}: its hyper_parameters describe a model this version "
+                              f"cannot build ({exc})") from None
     missing, unexpected = module.load_state_dict(state["state_dict"], strict=False)
     if missing or unexpected:
         raise CheckpointError(f"{path}: weights do not fit the model it describes: "
