@@ -16,8 +16,9 @@ that frame; a box `in_window` is normalised to the window, (0, 0) its top-left c
 from __future__ import annotations
 
 import torch
-import torch.nn.functional as F
 from torch import nn
+
+from vlgrasp.models.grasp_window import sample_with
 
 
 def box_windows(boxes: torch.Tensor, height: int, width: int, scale: float = 2.5,
@@ -52,10 +53,7 @@ def crop_windows(pixels: torch.Tensor, windows: torch.Tensor, size: int) -> torc
     # affine_grid's frame is [-1, 1] over the image: x_n = 2 x - 1 for x in [0, 1].
     theta = torch.stack([torch.stack([w, zero, 2 * cx - 1], -1),
                          torch.stack([zero, h, 2 * cy - 1], -1)], dim=1)  # (Q, 2, 3)
-    grid = F.affine_grid(theta, [len(windows), pixels.shape[1], size, size],
-                         align_corners=False)
-    return F.grid_sample(pixels.float(), grid, mode="bilinear", padding_mode="zeros",
-                         align_corners=False)
+    return sample_with(pixels, theta, (size, size))
 
 
 def refiner_inputs(pred: torch.Tensor, target: torch.Tensor, generator: torch.Generator,

@@ -173,8 +173,9 @@ def build_language_grasp(cfg: ModelConfig | dict,
     r = cfg.refiner
     refiner = None if r is None else build_box_refiner(r.crop, r.scale, r.min_px, r.width,
                                                        r.hidden)
-    w = None if cfg.grasp_window is None else _as(GraspWindowConfig, cfg.grasp_window)
-    window = None if w is None else build_grasp_window(w.size, w.scale, w.min_px, w.max_turn,
-                                                       w.jitter_scale, w.jitter_shift,
-                                                       w.test_turns)
+    window = None
+    if cfg.grasp_window is not None:  # a dict when a ModelConfig was built by hand
+        w = _as(GraspWindowConfig, cfg.grasp_window)
+        window = build_grasp_window(w.size, w.scale, w.min_px, w.max_turn, w.jitter_scale,
+                                    w.jitter_shift, w.test_turns)
     return LanguageGrasp(text, visual, fusion, box_head, decoder, attributes, refiner, window)

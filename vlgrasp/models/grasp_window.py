@@ -87,13 +87,12 @@ class GraspWindow(nn.Module):
                  max_turn: float = math.pi, jitter_scale: float = 1.2,
                  jitter_shift: float = 0.1, test_turns: int = 1):
         super().__init__()
-        if test_turns < 1:
-            raise ValueError(f"grasp window: test_turns must be >= 1, got {test_turns}")
-        self.test_turns = int(test_turns)
-        if size <= 0 or scale <= 0 or min_px <= 0 or jitter_scale < 1 or jitter_shift < 0:
+        if (size <= 0 or scale <= 0 or min_px <= 0 or jitter_scale < 1 or jitter_shift < 0
+                or test_turns < 1):
             raise ValueError(f"grasp window: size, scale and min_px must be > 0, jitter_scale "
-                             f">= 1, jitter_shift >= 0; got {size}, {scale}, {min_px}, "
-                             f"{jitter_scale}, {jitter_shift}")
+                             f">= 1, jitter_shift >= 0, test_turns >= 1; got {size}, {scale}, "
+                             f"{min_px}, {jitter_scale}, {jitter_shift}, {test_turns}")
+        self.test_turns = int(test_turns)
         self.size, self.scale, self.min_px = int(size), float(scale), float(min_px)
         self.max_turn, self.jitter_scale = float(max_turn), float(jitter_scale)
         self.jitter_shift = float(jitter_shift)
