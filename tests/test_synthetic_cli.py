@@ -17,6 +17,8 @@ def run(*args: str) -> subprocess.CompletedProcess:
     (["--scenes", "0"], "--scenes must be ≥ 1"),
     (["--scenes", "2", "--seed", "-1"], "--seed must be ≥ 0"),
     (["--scenes", "x"], "--scenes takes a whole number"),
+    (["--scenes", "2", "--shape-prob", "1.5"], "--shape-prob must lie in [0, 1]"),
+    (["--scenes", "2", "--shape-prob", "some"], "--shape-prob takes a number"),
 ])
 def test_bad_numbers(tmp_path, args, needle):
     r = run("--out", str(tmp_path / "o"), *args)

@@ -13,7 +13,7 @@ from vlgrasp.data.cornell import CornellDataset, read_pcd_depth
 from vlgrasp.data.image_io import read_depth
 from vlgrasp.data.jacquard import JacquardDataset
 from vlgrasp.data.refcoco import ReferDataset, load_refer
-from vlgrasp.data.synthetic.catalog import TYPES
+from vlgrasp.data.synthetic.catalog import SEEN_SHAPES, TYPES, UNKNOWN
 from vlgrasp.data.synthetic.dataset import DatasetError, generate_dataset
 from vlgrasp.data.synthetic.expressions import parse
 from vlgrasp.data.synthetic.generate import (
@@ -182,3 +182,26 @@ def test_generic_sentences_join_train_scenes_only(tmp_path):
                 assert parse(sent).type is None, sent  # "object" / "thing"
                 added += 1
     assert added > 0
+
+
+def test_shape_prob_sets_the_share_of_seen_shapes_in_known_scenes(tmp_path):
+    """`shape_prob` 1 makes every object of a known scene a seen random shape (type `unknown`,
+    one of random_urdfs 000–799), 0 makes none; novel scenes do not depend on it."""
+    base = GeneratorConfig(seed=3, scenes=60, jacquard_every=0, cornell_every=0)
+    novel = next(i for i in range(60) if split_of(3, i) == "novel")
+    known = [i for i in range(60) if split_of(3, i) in ("train", "testA")][:3]
+    records = {}
+    for p in (0.0, 1.0):
+        cfg = GeneratorConfig(**{**base.to_dict(), "shape_prob": p})
+        out = tmp_path / str(p)
+        records[p] = generate_scene(cfg, novel, out)
+        for i in known:
+            generate_scene(cfg, i, out)
+            objects = load_world(out / "refcoco/worlds" / f"{stem_of(i)}.json").objects
+            shapes = [o for o in objects if o.type == UNKNOWN]
+            assert len(shapes) == (len(objects) if p == 1.0 else 0)
+            for o in shapes:
+                assert int(Path(o.extras["asset"]).parent.name) in SEEN_SHAPES
+    assert records[0.0] == records[1.0]
+    with pytest.raises(ValueError, match="shape_prob"):
+        GeneratorConfig(shape_prob=1.5)

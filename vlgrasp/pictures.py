@@ -35,6 +35,18 @@ def query_maps(module, rgb: np.ndarray, depth: np.ndarray, sentence: str) -> dic
             "attention": attention.numpy()}
 
 
+def where_graspable(values: np.ndarray, quality: np.ndarray,
+                    fraction: float = 0.2) -> np.ma.MaskedArray:
+    """`values` (H, W) masked where `quality` (H, W) is below `fraction` of its maximum.
+
+    The angle and width heads answer at every pixel, but only where Q is high do their answers
+    mean a grasp; unmasked, the angle panel is mostly the noise of the background.
+    """
+    if values.shape != quality.shape:
+        raise ValueError(f"map shapes differ: {values.shape} vs quality {quality.shape}")
+    return np.ma.masked_where(quality < fraction * float(quality.max()), values)
+
+
 def draw_queries(module, samples: list[dict], path: str | Path) -> Path:
     """One row per sample: boxes + grasp, Q, angle, width, attention. Returns the PNG path."""
     rows = len(samples)
@@ -46,8 +58,10 @@ def draw_queries(module, samples: list[dict], path: str | Path) -> Path:
         shown = draw_box(draw_box(rgb, s["true_box"], GREEN), q["box"], RED)
         shown = draw_grasps(shown, q["grasps"][:1, :5])
         panels = [(shown, None, f"{s['sentence']}\ngreen true, red predicted"),
-                  (q["quality"], "viridis", "quality Q"), (q["angle"], "hsv", "angle Θ"),
-                  (q["width"], "magma", "width W / 150 px"),
+                  (q["quality"], "viridis", "quality Q"),
+                  (where_graspable(q["angle"], q["quality"]), "hsv", "angle Θ where Q ≥ 0.2 max"),
+                  (where_graspable(q["width"], q["quality"]), "magma",
+                   "width W / 150 px where Q ≥ 0.2 max"),
                   (q["attention"], "inferno", "text → image attention")]
         for ax, (img, cmap, title) in zip(axes[r], panels, strict=True):
             if cmap is None:

@@ -40,6 +40,18 @@ def _positive(name: str, minimum: int):
     return parse
 
 
+def _fraction(name: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} takes a number, not {text!r}") from None
+        if not 0.0 <= value <= 1.0:
+            raise argparse.ArgumentTypeError(f"{name} must lie in [0, 1], got {value}")
+        return value
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="python -m vlgrasp.data.synthetic", description=DESCRIPTION,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -69,6 +81,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="extra sentences per known object of a train scene that call it "
                         "\"object\" or \"thing\", as the novel split does "
                         f"(default {d.generic_expressions})")
+    p.add_argument("--shape-prob", type=_fraction("--shape-prob"), default=d.shape_prob,
+                   help="chance that an object of a known scene is a seen random shape, the "
+                        f"kind the novel split holds (default {d.shape_prob})")
     p.add_argument("--jacquard-every", type=_positive("--jacquard-every", 0),
                    default=d.jacquard_every,
                    help=f"one Jacquard render per this many scenes, 0 for none "
@@ -111,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = GeneratorConfig(seed=args.seed, scenes=args.scenes, size=args.size,
                           max_objects=args.max_objects, expressions=args.expressions,
                           generic_expressions=args.generic_expressions,
+                          shape_prob=args.shape_prob,
                           jacquard_every=args.jacquard_every, jacquard_size=args.jacquard_size,
                           cornell_every=args.cornell_every)
     start = time.perf_counter()

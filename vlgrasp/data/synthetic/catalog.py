@@ -109,7 +109,11 @@ def shape_spec(index: int, color: str, size: str) -> ObjectSpec:
     return ObjectSpec(UNKNOWN, color, size, "shape", asset=asset, scale=SHAPE_MAX_EXTENT[size])
 
 
-def sample_spec(rng: np.random.Generator, novel: bool, shape_prob: float = 0.12) -> ObjectSpec:
+SHAPE_PROB = 0.12  # the generator's default share of seen random shapes in known scenes
+
+
+def sample_spec(rng: np.random.Generator, novel: bool,
+                shape_prob: float = SHAPE_PROB) -> ObjectSpec:
     """Draw one object: from the novel pool when `novel`, else from the known types.
 
     Known scenes mix primitives and meshes evenly and, with probability `shape_prob`, a seen

@@ -18,7 +18,7 @@ from vlgrasp.data import image_io
 from vlgrasp.data.cornell import write_cornell_sample
 from vlgrasp.data.jacquard import write_jacquard_sample
 from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.catalog import PRIMITIVES, TYPES, sample_spec
+from vlgrasp.data.synthetic.catalog import PRIMITIVES, SHAPE_PROB, TYPES, sample_spec
 from vlgrasp.data.synthetic.expressions import choose_expressions
 from vlgrasp.data.synthetic.grasps import GraspLabels, sample_grasps
 from vlgrasp.data.synthetic.scene import ROBOT_BASE, WORKSPACE_CENTER, CameraSpec, TableScene
@@ -45,9 +45,16 @@ class GeneratorConfig:
     # ("the second object from the left"): the novel split's only form of words, which the
     # unknown shapes alone (~12 % of objects) teach too seldom.
     generic_expressions: int = 0
+    # Chance that an object of a known scene is a seen random_urdfs shape (type `unknown`):
+    # the only objects like the novel split's, whose sizes and grasps it learns from.
+    shape_prob: float = SHAPE_PROB
     jacquard_every: int = 10
     jacquard_size: int = 1024
     cornell_every: int = 50
+
+    def __post_init__(self):
+        if not 0.0 <= self.shape_prob <= 1.0:
+            raise ValueError(f"shape_prob must lie in [0, 1], got {self.shape_prob!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -76,16 +83,17 @@ def _client() -> int:
 
 def build_random_scene(rng: np.random.Generator, novel: bool, max_objects: int,
                        scene: TableScene, camera: Camera, center=WORKSPACE_CENTER,
-                       half: float | None = None):
+                       half: float | None = None, shape_prob: float = SHAPE_PROB):
     """Draw object specs and a layout until the settled scene is usable; then render it.
 
     Returns (rgb, depth, labels) and leaves the scene built.  Raises RuntimeError after
-    `MAX_TRIES` unusable draws (never seen with the default workspace).
+    `MAX_TRIES` unusable draws (never seen with the default workspace).  `shape_prob`: see
+    `sample_spec`.
     """
     kw = {} if half is None else {"half": half}
     for _ in range(MAX_TRIES):
         n = int(rng.integers(1, max_objects + 1))
-        specs = [sample_spec(rng, novel) for _ in range(n)]
+        specs = [sample_spec(rng, novel, shape_prob) for _ in range(n)]
         if not scene.build(specs, rng, center=center, **kw):
             continue
         rgb, depth, labels = scene.render(camera)
@@ -152,7 +160,7 @@ def generate_scene(cfg: GeneratorConfig, index: int, out: Path) -> dict:
     scene = TableScene(_client())
     camera = CameraSpec(width=cfg.size, height=cfg.size).camera()
     rgb, depth, labels = build_random_scene(rng, split == "novel", cfg.max_objects, scene,
-                                            camera)
+                                            camera, shape_prob=cfg.shape_prob)
     world = world_from_scene(scene, camera, labels)
     cloud = points_world(camera, depth)
     grasps = [sample_grasps(cloud, labels, i, camera, rng) for i in range(len(scene.objects))]
