@@ -109,6 +109,42 @@ def test_rect_iou_hand_cases():
     assert g.rect_iou(sq, [0, 0, 0, 0, 2]) == 0.0
 
 
+def _raster_iou(a, b, step=0.02):
+    """IoU of two rotated rectangles counted on a grid of points (a reference, not fast)."""
+    lo = np.minimum(g.rect_to_corners(*a).min(0), g.rect_to_corners(*b).min(0)) - step
+    hi = np.maximum(g.rect_to_corners(*a).max(0), g.rect_to_corners(*b).max(0)) + step
+    xs, ys = np.meshgrid(np.arange(lo[0], hi[0], step), np.arange(lo[1], hi[1], step))
+    pts = np.stack([xs.ravel(), ys.ravel()], 1)
+
+    def inside(r):  # rectangle axes: d along w (image y down, θ anticlockwise), e along h
+        x, y, t, w, h = r
+        d, e = np.array([np.cos(t), -np.sin(t)]), np.array([np.sin(t), np.cos(t)])
+        rel = pts - [x, y]
+        return (np.abs(rel @ d) <= w / 2) & (np.abs(rel @ e) <= h / 2)
+
+    ia, ib = inside(a), inside(b)
+    return (ia & ib).sum() / max((ia | ib).sum(), 1)
+
+
+def test_rect_iou_matches_a_raster_count_near_the_no_overlap_shortcut():
+    """Pairs placed around the distance where their circumscribed circles part (the shortcut
+    that answers 0 without clipping): the polygon IoU agrees with counting grid points."""
+    rng = np.random.default_rng(4)
+    touching = 0
+    for _ in range(60):
+        a = [0.0, 0.0, rng.uniform(-1.5, 1.5), rng.uniform(1, 4), rng.uniform(0.5, 2)]
+        b_wh = rng.uniform(1, 4), rng.uniform(0.5, 2)
+        reach = 0.5 * (math.hypot(a[3], a[4]) + math.hypot(*b_wh))
+        direction = rng.uniform(-math.pi, math.pi)
+        dist = reach * rng.uniform(0.6, 1.05)
+        b = [dist * math.cos(direction), dist * math.sin(direction), rng.uniform(-1.5, 1.5),
+             *b_wh]
+        iou = g.rect_iou(a, b)
+        assert iou == pytest.approx(_raster_iou(a, b), abs=0.02)
+        touching += iou > 0
+    assert touching >= 10  # the pairs do reach the clipping path
+
+
 def _random_rotation(rng):
     q = rng.normal(size=4)
     return g.quat_to_matrix(q / np.linalg.norm(q))

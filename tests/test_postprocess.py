@@ -77,6 +77,17 @@ def test_find_peaks_respects_min_distance_on_a_noisy_map():
             assert max(abs(r - r2), abs(c - c2)) > 6
 
 
+def test_find_peaks_candidates_are_the_maxima_of_their_square_windows():
+    """Every accepted peak equals the maximum of its (2d + 1)² window, counted by hand."""
+    q = torch.rand(37, 45, generator=torch.Generator().manual_seed(3)) ** 3
+    for d in (0, 1, 4):
+        peaks = find_peaks(q, top_n=50, min_distance=d)
+        assert peaks
+        for r, c in peaks:
+            window = q[max(r - d, 0):r + d + 1, max(c - d, 0):c + d + 1]
+            assert float(q[r, c]) == float(window.max())
+
+
 def test_gaussian_blur_matches_kernel_and_preserves_constants():
     k = gaussian_kernel1d(2.0)
     assert k.numel() == 17 and float(k.sum()) == pytest.approx(1.0)

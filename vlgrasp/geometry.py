@@ -13,6 +13,8 @@ Conventions (DESIGN.md):
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -223,8 +225,14 @@ def _positive(poly: np.ndarray) -> np.ndarray:
 
 def rect_iou(rect_a5, rect_b5) -> float:
     """Jaccard index of two rotated grasp rectangles (polygon intersection over union)."""
-    pa = _positive(rect_to_corners(*_f(rect_a5)))
-    pb = _positive(rect_to_corners(*_f(rect_b5)))
+    a, b = _f(rect_a5), _f(rect_b5)
+    # Rectangles whose circumscribed circles are apart cannot meet: 0 without the clipping
+    # (most pairs of an evaluation: the labels of an object lie all around it).
+    if math.hypot(a[0] - b[0], a[1] - b[1]) > 0.5 * (math.hypot(a[3], a[4])
+                                                     + math.hypot(b[3], b[4])):
+        return 0.0
+    pa = _positive(rect_to_corners(*a))
+    pb = _positive(rect_to_corners(*b))
     inter = abs(_shoelace(_clip_convex(pa, pb)))
     union = abs(_shoelace(pa)) + abs(_shoelace(pb)) - inter
     return inter / union if union > 0 else 0.0

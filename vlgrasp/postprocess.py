@@ -88,7 +88,10 @@ def find_peaks(q: torch.Tensor, top_n: int, min_distance: int,
     large boolean maps was most of the evaluation time).
     """
     d = int(min_distance)
-    pooled = F.max_pool2d(q[None, None], 2 * d + 1, stride=1, padding=d)[0, 0]  # (H, W)
+    # The (2d + 1)² window maximum as a column then a row maximum: the same values at
+    # 2 (2d + 1) instead of (2d + 1)² comparisons a pixel.
+    pooled = F.max_pool2d(q[None, None], (2 * d + 1, 1), stride=1, padding=(d, 0))
+    pooled = F.max_pool2d(pooled, (1, 2 * d + 1), stride=1, padding=(0, d))[0, 0]  # (H, W)
     qn = q.detach().float().cpu().numpy()
     cand = ((q == pooled) & (q > min_quality)).cpu().numpy()
     rows, cols = np.nonzero(cand)  # (C,), (C,)
