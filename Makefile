@@ -13,6 +13,10 @@ install: $(STAMP)
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
+	@# The CUDA torch build this disk holds fills ~7 GB of the venv; say so before pip does.
+	@free_gb=$$(df -Pk $(VENV) | awk 'NR == 2 {print int($$4 / 1048576)}'); \
+	  if [ "$$free_gb" -lt 8 ]; then \
+	    echo "warning: $$free_gb GB free under $(VENV); torch + torchvision need ~7 GB"; fi
 	@echo "installing into $(VENV) (log: $(VENV)/install.log) ..."
 	@$(PY) -m pip install $(TORCH_SPEC) > $(VENV)/install.log 2>&1 \
 	  || (tail -n 30 $(VENV)/install.log; exit 1)
