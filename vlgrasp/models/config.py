@@ -8,6 +8,7 @@ modules themselves keep explicit constructor arguments and are buildable without
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 
 from vlgrasp.models.attribute_head import build_attribute_head
@@ -100,7 +101,7 @@ class GraspWindowConfig:
     size: int = 96
     scale: float = 2.0
     min_px: float = 48.0
-    max_turn: float = 3.141592653589793
+    max_turn: float = math.pi
     jitter_scale: float = 1.2
     jitter_shift: float = 0.1
     test_turns: int = 1
