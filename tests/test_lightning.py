@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -179,6 +180,28 @@ def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, ti
     for i, j in enumerate(inverse):
         assert torch.equal(batch["boxes"][i], batch["boxes"][rows[j]])
         assert torch.equal(res["grasps_gt_box"][i], once[j])
+
+
+@pytest.mark.slow
+def test_evaluation_breaks_the_metrics_down_by_referred_category(trained, tiny_synthetic):
+    from vlgrasp.data.refcoco import ReferDataset
+    from vlgrasp.evaluation import evaluate_refer
+    from vlgrasp.inference import load_module
+
+    root = tiny_synthetic / "refcoco"
+    metrics, _ = evaluate_refer(load_module(trained), root, "synthetic", "unc", "train")
+    samples = list(ReferDataset(root, "synthetic", "unc", "train"))
+    per = metrics["by_category"]
+    assert len(per) > 1  # the fixture refers to several categories
+    assert {c: v["grounding"]["n"] for c, v in per.items()} == \
+        dict(Counter(s["category"] for s in samples))
+    assert {c: v["grasp"]["n"] for c, v in per.items() if "grasp" in v} == \
+        dict(Counter(s["category"] for s in samples if len(s["grasps"])))
+    # each overall figure is the query-weighted mean of the categories' figures
+    for key, stat in (("grounding", "acc"), ("grounding", "miou"), ("grasp", "j1"),
+                      ("grasp", "j5"), ("refgrasp", "acc")):
+        hits = sum(v[key][stat] * v[key]["n"] for v in per.values() if key in v)
+        assert hits == pytest.approx(metrics[key][stat] * metrics[key]["n"])
 
 
 def test_object_rows_pick_the_first_query_of_each_object():

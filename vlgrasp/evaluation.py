@@ -40,35 +40,54 @@ def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
     `data_options` are further `SceneQueryDataset` arguments (`source`, `index_root`,
     `image_root`, `cache_images`). Returns (metrics, picture samples): metrics has
     `grounding` {acc, miou, n}, `grasp` {j1, j5, n} and `refgrasp` {acc, j5, n} (the last
-    two only with depth and grasp labels).
+    two only with depth and grasp labels), and `by_category` {name: the same three} over the
+    queries of each referred object category, where the layout names them.
     """
     ds = SceneQueryDataset(data_root, dataset, split_by, split, **(data_options or {}))
-    meters = {"grounding": GroundingMeter(iou_threshold, strict), "grasp": GraspMeter(),
-              "refgrasp": GraspMeter()}
+
+    def new_meters() -> dict:
+        return {"grounding": GroundingMeter(iou_threshold, strict), "grasp": GraspMeter(),
+                "refgrasp": GraspMeter()}
+
+    meters = new_meters()
+    by_category: dict[str, dict] = {}  # the same meters for each referred category
     samples: list[dict] = []
     start = time.perf_counter()
     n_queries = 0
     for batch in _batches(ds, batch_images):
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             res = module.evaluate_batch(batch, grasps=True, need_attention=pictures > 0)
-        pred = res["box_xywh"].cpu().numpy()
-        meters["grounding"].update(pred, batch["box_xywh"].numpy())
+        pred, gt = res["box_xywh"].cpu().numpy(), batch["box_xywh"].numpy()
         n_queries += len(pred)
         for i, gts in enumerate(batch["grasps"]):
-            if "grasps_gt_box" in res and len(gts):
-                meters["grasp"].update(res["grasps_gt_box"][i].cpu().numpy(), gts)
-                meters["refgrasp"].update(res["grasps_pred_box"][i].cpu().numpy(), gts)
+            category = batch["categories"][i]
+            groups = [meters] if category is None else \
+                [meters, by_category.setdefault(str(category), new_meters())]
+            for m in groups:
+                m["grounding"].update(pred[i], gt[i])
+                if "grasps_gt_box" in res and len(gts):
+                    m["grasp"].update(res["grasps_gt_box"][i].cpu().numpy(), gts)
+                    m["refgrasp"].update(res["grasps_pred_box"][i].cpu().numpy(), gts)
             if len(samples) < pictures:
                 samples.append(_picture_sample(batch, res, i))
     seconds = time.perf_counter() - start
-    metrics = {"grounding": meters["grounding"].compute(),
+    metrics = {**_summarise(meters),
                "ms_per_query": round(1000.0 * seconds / max(n_queries, 1), 2)}
-    if meters["grasp"].compute()["n"]:
-        metrics["grasp"] = meters["grasp"].compute()
-        r = meters["refgrasp"].compute()
-        metrics["refgrasp"] = {"acc": r["j1"], "j5": r["j5"], "n": r["n"]}
+    if by_category:
+        metrics["by_category"] = {c: _summarise(m) for c, m in sorted(by_category.items())}
     metrics["inpainted_depth_pixels"] = ds.inpainted
     return metrics, samples
+
+
+def _summarise(meters: dict) -> dict:
+    """`grounding` {acc, miou, n} and, when any query had grasp labels, `grasp` {j1, j5, n}
+    and `refgrasp` {acc, j5, n} of one set of `evaluate_refer` meters."""
+    out = {"grounding": meters["grounding"].compute()}
+    if meters["grasp"].compute()["n"]:
+        out["grasp"] = meters["grasp"].compute()
+        r = meters["refgrasp"].compute()
+        out["refgrasp"] = {"acc": r["j1"], "j5": r["j5"], "n": r["n"]}
+    return out
 
 
 def _picture_sample(batch: dict, res: dict, i: int) -> dict:

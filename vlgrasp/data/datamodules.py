@@ -68,8 +68,9 @@ class SceneQueryDataset(Dataset):
     """Images of one split with their queries; `self[i]` is a dict:
     `image` (3, H, W), `depth` (1, H, W) or None, `queries`: list of dicts with `sentence`,
     `box` (4,) normalised cxcywh (by this image's size), `box_xywh`, `grasps` (N, 5) px,
-    `ref_id`, `sent_id`; `objects` (M, 7) every annotated object of the image (a refer layout;
-    None otherwise, see `vlgrasp.data.scene_objects`). The other arguments are those of
+    `ref_id`, `sent_id`, `category` (the referred object's name, or None); `objects` (M, 7)
+    every annotated object of the image (a refer layout; None otherwise, see
+    `vlgrasp.data.scene_objects`). The other arguments are those of
     `load_queries`; `self.refer` is its result. `cache_images` keeps decoded images in memory
     (off for COCO-sized splits, whose tensors would not fit). An image whose size differs from
     the width / height its annotation records is a ValueError naming the file.
@@ -122,7 +123,8 @@ class SceneQueryDataset(Dataset):
         height, width = image.shape[-2:]
         queries = [{"sentence": s["sentence"], "box_xywh": s["box_xywh"],
                     "box": box_to_model(s["box_xywh"], width, height),
-                    "grasps": s["grasps"], "ref_id": s["ref_id"], "sent_id": s["sent_id"]}
+                    "grasps": s["grasps"], "ref_id": s["ref_id"], "sent_id": s["sent_id"],
+                    "category": s.get("category")}
                    for s in self.groups[i]]
         first = self.groups[i][0]
         objects = (None if self.objects is None else
@@ -160,8 +162,9 @@ class QueryCollator:
     Output: `images` (B, 3, H, W) (padded, see the module docstring), `depth` (B, 1, H, W) or
     None, `sentences` list (Q), `image_index` (Q,) long, `boxes` (Q, 4) normalised by the
     padded (W, H), `box_xywh` (Q, 4) px, `grasps` list of (N, 5) arrays, `ref_ids`,
-    `sent_ids`, `image_ids`.  With `mirror_prob` > 0 each image is mirrored, its sentences'
-    left/right swapped (`vlgrasp.data.mirror`), with that probability.
+    `sent_ids`, `categories` (Q names or None), `image_ids`.  With `mirror_prob` > 0 each
+    image is mirrored, its sentences' left/right swapped (`vlgrasp.data.mirror`), with that
+    probability.
     """
 
     def __init__(self, queries_per_image: int | None = None, seed: int = 0,
@@ -199,6 +202,7 @@ class QueryCollator:
             "grasps": [q["grasps"] for q in flat],
             "ref_ids": [q["ref_id"] for q in flat],
             "sent_ids": [q["sent_id"] for q in flat],
+            "categories": [q.get("category") for q in flat],
             "image_ids": [it["image_id"] for it in items],
             "objects": [it.get("objects") for it in items],
             "image_paths": [it["image_path"] for it in items],
