@@ -170,6 +170,23 @@ def test_missing_tiff_falls_back_to_pcd_then_fails(cornell_root):
         data.load_sample(1)
 
 
+def test_planar_depth_is_each_points_z(cornell_root):
+    root, written = cornell_root
+    sample = written[0]
+    planar = CornellDataset(root, depth="pcd-planar").load_sample(0)["depth"]
+    assert planar.dtype == np.float32 and planar.shape == (480, 640)
+    rows, cols = sample["index"] // 640, sample["index"] % 640
+    np.testing.assert_allclose(planar[rows, cols], sample["points"][:, 2], rtol=1e-6)
+    hole = np.ones((480, 640), bool)
+    hole[rows, cols] = False
+    assert np.all(planar[hole] == 0.0)
+    ranged = read_pcd_depth(sample_paths(root, 0)["pcd"])
+    off_axis = np.linalg.norm(sample["points"][:, :2], axis=1) > 1e-3
+    assert np.all(ranged[rows, cols][off_axis] > planar[rows, cols][off_axis])
+    with pytest.raises(ValueError, match="depth kind must be one of"):
+        read_pcd_depth(sample_paths(root, 0)["pcd"], kind="disparity")
+
+
 def test_depth_argument_is_checked(tmp_path):
     with pytest.raises(ValueError, match="depth must be"):
         CornellDataset(tmp_path, depth="png")

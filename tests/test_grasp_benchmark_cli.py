@@ -66,6 +66,18 @@ def test_cornell_object_wise_fold_writes_table_vi(trained, cornell_objects, tmp_
 
 
 @pytest.mark.slow
+def test_cornell_depth_convention_is_an_option(trained, cornell_objects, capsys):
+    common = ["--dataset", "cornell", "--root", str(cornell_objects), "--ckpt", str(trained)]
+    rc, ranged, _ = _run(capsys, *common)
+    assert rc == 0 and ranged["cornell_depth"] == "tiff"
+    rc, planar, _ = _run(capsys, *common, "--cornell-depth", "pcd-planar")
+    assert rc == 0 and planar["cornell_depth"] == "pcd-planar" and planar["n"] == ranged["n"]
+    with pytest.raises(SystemExit) as exit_info:  # argparse: usage and the choices
+        _run(capsys, *common, "--cornell-depth", "png")
+    assert exit_info.value.code == 2 and "--cornell-depth" in capsys.readouterr().err
+
+
+@pytest.mark.slow
 def test_split_file_reuse_and_gt_center_crop(trained, cornell_objects, tmp_path, capsys):
     common = ["--dataset", "cornell", "--root", str(cornell_objects), "--ckpt", str(trained)]
     rc, first, _ = _run(capsys, *common, "--split-mode", "image", "--folds", "2", "--seed",

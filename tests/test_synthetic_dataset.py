@@ -156,6 +156,11 @@ def test_jacquard_and_cornell_exports_read_back(dataset):
     assert np.array_equal(read_pcd_depth(pcd), c["depth"])
     # Cornell depth is the range: a little more than the table's z-distance off the axis.
     assert 0.5 < float(np.median(c["depth"])) < 0.6
+    # planar depth (each point's z): the table is flat and the objects stand nearer
+    planar = CornellDataset(dataset / "cornell", depth="pcd-planar").load_sample(0)["depth"]
+    assert float(planar.max() - np.median(planar)) < 1e-3
+    assert float(c["depth"].max() - np.median(c["depth"])) > 0.01
+    assert float(planar.min()) < float(np.median(planar)) - 0.01
 
 
 def test_generic_sentences_join_train_scenes_only(tmp_path):

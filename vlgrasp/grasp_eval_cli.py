@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from vlgrasp.data.cornell import DEPTH_SOURCES
 from vlgrasp.data.grasp_splits import (
     MODES,
     add_split_options,
@@ -40,6 +41,12 @@ def add_benchmark_args(p: argparse.ArgumentParser) -> None:
                         "USES THE LABELS AT TEST TIME (the output JSON says so)")
     g.add_argument("--crop", type=int, default=None,
                    help="crop side in image pixels (default --size; clipped to the image)")
+    g.add_argument("--cornell-depth", choices=DEPTH_SOURCES, default="tiff",
+                   help="cornell depth: tiff = d.tiff, each point's range as GR-ConvNet "
+                        "derives it (default; falls back to the point cloud); pcd = the same "
+                        "from the point cloud; pcd-planar = each point's z, the planar depth "
+                        "of the synthetic scenes and Jacquard — use it for a model trained "
+                        "on those (on range depth a flat table is a bowl)")
     s = p.add_argument_group("test fold (cornell / jacquard)")
     s.add_argument("--split-mode", choices=MODES, default=None,
                    help="score the test fold of an image-wise or object-wise split "
@@ -66,14 +73,16 @@ def metric_options(args) -> dict:
             "angle_strict": not args.angle_inclusive, "iou_strict": not args.iou_inclusive}
 
 
-def _dataset(name: str, root: Path):
+def _dataset(name: str, root: Path, cornell_depth: str = "tiff"):
     if name == "jacquard":
-        from vlgrasp.data.jacquard import JacquardDataset as D
-    elif name == "cornell":
-        from vlgrasp.data.cornell import CornellDataset as D
-    else:
-        raise ValueError(f"unknown grasp dataset {name!r}: jacquard, cornell, synthetic")
-    return D(root)
+        from vlgrasp.data.jacquard import JacquardDataset
+
+        return JacquardDataset(root)
+    if name == "cornell":
+        from vlgrasp.data.cornell import CornellDataset
+
+        return CornellDataset(root, depth=cornell_depth)
+    raise ValueError(f"unknown grasp dataset {name!r}: jacquard, cornell, synthetic")
 
 
 def select_split(args) -> tuple[dict, list[str]]:
@@ -120,7 +129,7 @@ def run_benchmark(args, module) -> dict:
     """
     if args.root is None:
         raise ValueError(f"--dataset {args.dataset} needs --root")
-    data = _dataset(args.dataset, args.root)
+    data = _dataset(args.dataset, args.root, args.cornell_depth)
     split = None
     indices = None
     if args.split_mode is None and args.split_file is None and args.fold != 0:
@@ -133,6 +142,8 @@ def run_benchmark(args, module) -> dict:
     result = evaluate_grasp_benchmark(module, data, indices, mode=args.mode, size=args.size,
                                       crop=args.crop, bf16=args.bf16, **options)
     result.update(dataset=args.dataset, thresholds=options)
+    if args.dataset == "cornell":
+        result["cornell_depth"] = args.cornell_depth
     if split is None:
         return result
     result["split"] = {"mode": split["mode"], "kind": split["kind"], "fold": args.fold,

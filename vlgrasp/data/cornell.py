@@ -29,6 +29,7 @@ __all__ = ["sample_paths", "write_cornell_sample", "read_pcd_depth", "read_corne
            "CornellDataset", "main"]
 
 DECIMALS = 3  # fixed precision of written corner coordinates (px)
+DEPTH_SOURCES = ("tiff", "pcd", "pcd-planar")  # `CornellDataset(depth=...)`
 _NUMBER = re.compile(r"pcd(\d{4})cpos\.txt")
 
 
@@ -148,12 +149,14 @@ class CornellDataset(Sequence):
     ``pos_path``, ``neg_path`` and ``object_id`` (always None here: object-wise splits read
     each image's object from Cornell's ``z.txt``, see :mod:`vlgrasp.data.grasp_splits`).
     ``depth="tiff"`` reads d.tiff and falls back to the point cloud when it is missing;
-    ``depth="pcd"`` always derives depth from the point cloud.
+    ``depth="pcd"`` always derives it from the point cloud (the same range as d.tiff);
+    ``depth="pcd-planar"`` takes each point's z instead (planar depth, the convention of the
+    synthetic scenes and of Jacquard: a flat table is flat, not a bowl rising to the corners).
     """
 
     def __init__(self, root, depth: str = "tiff"):
-        if depth not in ("tiff", "pcd"):
-            raise ValueError(f"depth must be 'tiff' or 'pcd', got {depth!r}")
+        if depth not in DEPTH_SOURCES:
+            raise ValueError(f"depth must be one of {', '.join(DEPTH_SOURCES)}, got {depth!r}")
         self.root, self.depth = Path(root), depth
         if not self.root.is_dir():
             raise FileNotFoundError(f"{self.root}: Cornell root folder not found")
@@ -173,9 +176,10 @@ class CornellDataset(Sequence):
         if self.depth == "tiff" and sample["depth_path"].is_file():
             return read_depth(sample["depth_path"])
         if sample["pcd_path"].is_file():
-            return read_pcd_depth(sample["pcd_path"], shape)
-        looked = [sample["pcd_path"]] if self.depth == "pcd" else [sample["depth_path"],
-                                                                    sample["pcd_path"]]
+            kind = "planar" if self.depth == "pcd-planar" else "range"
+            return read_pcd_depth(sample["pcd_path"], shape, kind)
+        looked = [sample["pcd_path"]] if self.depth != "tiff" else [sample["depth_path"],
+                                                                     sample["pcd_path"]]
         raise FileNotFoundError("no depth for sample: missing " + " and ".join(map(str, looked)))
 
     def load_sample(self, i: int) -> dict:

@@ -51,9 +51,24 @@ def unpack_rgb(packed: np.ndarray) -> np.ndarray:
 def range_depth(xyz_mm: np.ndarray, index: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """(H, W) float32 metres: sqrt(x² + y² + z²) / 1000 of float32 ``xyz_mm`` at ``index``."""
     xyz = np.asarray(xyz_mm, dtype=np.float32).astype(np.float64)
+    return _scatter(np.sqrt((xyz**2).sum(axis=1)) / 1000.0, index, shape)
+
+
+def planar_depth(xyz_mm: np.ndarray, index: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """(H, W) float32 metres: z / 1000 of float32 ``xyz_mm`` at ``index`` — the distance along
+    the optical axis, the z-buffer convention of the synthetic scenes and of Jacquard."""
+    z = np.asarray(xyz_mm, dtype=np.float32).astype(np.float64)[:, 2]
+    return _scatter(z / 1000.0, index, shape)
+
+
+def _scatter(values: np.ndarray, index: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """(H, W) float32 with ``values`` at the flat pixel ``index`` and 0 elsewhere."""
     depth = np.zeros(shape[0] * shape[1], dtype=np.float32)
-    depth[np.asarray(index, dtype=np.int64)] = np.sqrt((xyz**2).sum(axis=1)) / 1000.0
+    depth[np.asarray(index, dtype=np.int64)] = values
     return depth.reshape(shape)
+
+
+DEPTH_KINDS = {"range": range_depth, "planar": planar_depth}
 
 
 def format_pcd(xyz_mm: np.ndarray, colours: np.ndarray, index: np.ndarray) -> str:
@@ -140,12 +155,15 @@ def _all_good(table: np.ndarray, n_pixels: int) -> bool:
                 and (index >= 0).all() and (index < n_pixels).all())
 
 
-def read_pcd_depth(path, shape: tuple[int, int] = PCD_SHAPE) -> np.ndarray:
-    """Depth image (H, W) float32 metres from a Cornell PCD text file.
+def read_pcd_depth(path, shape: tuple[int, int] = PCD_SHAPE, kind: str = "range") -> np.ndarray:
+    """Depth image (H, W) float32 metres from a Cornell PCD text file: each point's range
+    (``kind="range"``, GR-ConvNet's d.tiff) or its z (``"planar"``, see `planar_depth`).
 
     Raises ValueError naming the file (and line) for a header without ``FIELDS x y z rgb index``
     or ``DATA ascii``, a malformed point line, or a point count differing from ``POINTS``.
     """
+    if kind not in DEPTH_KINDS:
+        raise ValueError(f"depth kind must be one of {sorted(DEPTH_KINDS)}, got {kind!r}")
     path = Path(path)
     text = path.read_text(encoding="latin1")
     fields, offset, first_lineno = _split_header(text, path)
@@ -158,4 +176,4 @@ def read_pcd_depth(path, shape: tuple[int, int] = PCD_SHAPE) -> np.ndarray:
     if len(table) != n_points:
         raise ValueError(f"{path}: {len(table)} point lines, header says POINTS {n_points} "
                          f"(file truncated?)")
-    return range_depth(table[:, :3], table[:, 4].astype(np.int64), shape)
+    return DEPTH_KINDS[kind](table[:, :3], table[:, 4].astype(np.int64), shape)
