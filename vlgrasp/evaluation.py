@@ -63,11 +63,15 @@ def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
             category = batch["categories"][i]
             groups = [meters] if category is None else \
                 [meters, by_category.setdefault(str(category), new_meters())]
+            graded = "grasps_gt_box" in res and len(gts)
+            if graded:  # converted once, scored into the overall and the category meters
+                in_gt_box = res["grasps_gt_box"][i].cpu().numpy()
+                in_pred_box = res["grasps_pred_box"][i].cpu().numpy()
             for m in groups:
                 m["grounding"].update(pred[i], gt[i])
-                if "grasps_gt_box" in res and len(gts):
-                    m["grasp"].update(res["grasps_gt_box"][i].cpu().numpy(), gts)
-                    m["refgrasp"].update(res["grasps_pred_box"][i].cpu().numpy(), gts)
+                if graded:
+                    m["grasp"].update(in_gt_box, gts)
+                    m["refgrasp"].update(in_pred_box, gts)
             if len(samples) < pictures:
                 samples.append(_picture_sample(batch, res, i))
     seconds = time.perf_counter() - start
