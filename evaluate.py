@@ -111,18 +111,30 @@ def run(args) -> dict:
     if args.command == "grounding":
         m = _refer(args, module)
         result = {**m["grounding"], "ms_per_query": m["ms_per_query"], "split": args.split,
-                  "dataset": args.dataset, "split_by": args.split_by}
+                  "dataset": args.dataset, "split_by": args.split_by,
+                  **_breakdowns(m, "grounding")}
         if args.out is not None:
             result["table"] = _grounding_table(args, result)
     elif args.command == "refgrasp":
         m = _refer(args, module)
         if "refgrasp" not in m:
             raise ValueError(f"{args.data_root}: split {args.split!r} has no depth or grasps")
-        result = {**m["refgrasp"], "split": args.split}
+        result = {**m["refgrasp"], "split": args.split, **_breakdowns(m, "refgrasp")}
     else:
         result = _grasp(args, module)
     _write(args.out, result)
     return result
+
+
+def _breakdowns(metrics: dict, key: str) -> dict:
+    """`by_category` / `by_expression` of `evaluate_refer`'s `metrics`, each group reduced to
+    the command's own figures (`key`: grounding, grasp or refgrasp); absent groups left out."""
+    out = {}
+    for name in ("by_category", "by_expression"):
+        groups = {g: v[key] for g, v in metrics.get(name, {}).items() if key in v}
+        if groups:
+            out[name] = groups
+    return out
 
 
 def _grounding_table(args, result: dict) -> str | None:
@@ -143,7 +155,8 @@ def _grasp(args, module) -> dict:
             raise ValueError("--dataset synthetic needs --data-root")
         m, _ = evaluate_refer(module, args.data_root, "synthetic", "unc", args.split,
                               bf16=args.bf16)
-        return {**m["grasp"], "mode": "true box", "split": args.split}
+        return {**m["grasp"], "mode": "true box", "split": args.split,
+                **_breakdowns(m, "grasp")}
     return run_benchmark(args, module)
 
 

@@ -101,7 +101,12 @@ def test_predict_and_evaluate_commands(trained, tiny_synthetic, tmp_path):
     assert r.returncode == 0, r.stderr
     metrics = json.loads(r.stdout.strip().splitlines()[-1])
     assert {"acc", "miou", "n"} <= set(metrics) and metrics["n"] == len(ds)
-    assert (tmp_path / "ev" / "metrics.json").is_file()
+    assert json.loads((tmp_path / "ev" / "metrics.json").read_text()) == metrics
+    # the per-category and per-expression figures are the command's own (grounding) ones
+    for name in ("by_category", "by_expression"):
+        assert metrics[name] and all(set(v) == {"acc", "miou", "n"}
+                                     for v in metrics[name].values())
+    assert sum(v["n"] for v in metrics["by_category"].values()) == len(ds)
     assert (tmp_path / "ev" / "queries.png").stat().st_size > 10_000
     jac = [sys.executable, str(ROOT / "evaluate.py"), "grasp", "--ckpt", str(trained),
            "--dataset", "jacquard", "--root", str(tiny_synthetic / "jacquard")]
@@ -182,26 +187,52 @@ def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, ti
         assert torch.equal(res["grasps_gt_box"][i], once[j])
 
 
-@pytest.mark.slow
-def test_evaluation_breaks_the_metrics_down_by_referred_category(trained, tiny_synthetic):
+@pytest.fixture(scope="module")
+def train_metrics(trained, tiny_synthetic) -> tuple[dict, list[dict]]:
+    """`evaluate_refer` on the fixture's train split, and that split's samples."""
     from vlgrasp.data.refcoco import ReferDataset
     from vlgrasp.evaluation import evaluate_refer
     from vlgrasp.inference import load_module
 
     root = tiny_synthetic / "refcoco"
     metrics, _ = evaluate_refer(load_module(trained), root, "synthetic", "unc", "train")
-    samples = list(ReferDataset(root, "synthetic", "unc", "train"))
+    return metrics, list(ReferDataset(root, "synthetic", "unc", "train"))
+
+
+def _assert_adds_up(metrics: dict, groups: list[dict], figures) -> None:
+    """Each overall (key, stat) figure is the query-weighted mean of `groups`' figures."""
+    for key, stat in figures:
+        hits = sum(v[key][stat] * v[key]["n"] for v in groups if key in v)
+        assert hits == pytest.approx(metrics[key][stat] * metrics[key]["n"]), (key, stat)
+
+
+@pytest.mark.slow
+def test_evaluation_breaks_the_metrics_down_by_referred_category(train_metrics):
+    metrics, samples = train_metrics
     per = metrics["by_category"]
     assert len(per) > 1  # the fixture refers to several categories
     assert {c: v["grounding"]["n"] for c, v in per.items()} == \
         dict(Counter(s["category"] for s in samples))
     assert {c: v["grasp"]["n"] for c, v in per.items() if "grasp" in v} == \
         dict(Counter(s["category"] for s in samples if len(s["grasps"])))
-    # each overall figure is the query-weighted mean of the categories' figures
-    for key, stat in (("grounding", "acc"), ("grounding", "miou"), ("grasp", "j1"),
-                      ("grasp", "j5"), ("refgrasp", "acc")):
-        hits = sum(v[key][stat] * v[key]["n"] for v in per.values() if key in v)
-        assert hits == pytest.approx(metrics[key][stat] * metrics[key]["n"])
+    _assert_adds_up(metrics, list(per.values()),
+                    [("grounding", "acc"), ("grounding", "miou"), ("grasp", "j1"),
+                     ("grasp", "j5"), ("refgrasp", "acc")])
+
+
+@pytest.mark.slow
+def test_evaluation_breaks_the_metrics_down_by_expression_group(train_metrics):
+    from vlgrasp.data.synthetic.expressions import STRATEGIES, expression_groups
+
+    metrics, samples = train_metrics
+    per = metrics["by_expression"]
+    assert {g: v["grounding"]["n"] for g, v in per.items()} == \
+        dict(Counter(g for s in samples for g in expression_groups(s["sentence"])))
+    # the strategies split the sentences: their figures add up to the overall ones
+    strategies = [per[g] for g in STRATEGIES if g in per]
+    assert len(strategies) > 1
+    _assert_adds_up(metrics, strategies,
+                    [("grounding", "acc"), ("grasp", "j1"), ("refgrasp", "acc")])
 
 
 def test_object_rows_pick_the_first_query_of_each_object():

@@ -15,7 +15,14 @@ from vlgrasp.data.jacquard import JacquardDataset
 from vlgrasp.data.refcoco import ReferDataset, load_refer
 from vlgrasp.data.synthetic.catalog import SEEN_SHAPES, TYPES, UNKNOWN
 from vlgrasp.data.synthetic.dataset import DatasetError, generate_dataset
-from vlgrasp.data.synthetic.expressions import parse
+from vlgrasp.data.synthetic.expressions import (
+    STRATEGIES,
+    command_text,
+    expression_groups,
+    normalize,
+    parse,
+    realize,
+)
 from vlgrasp.data.synthetic.generate import (
     SPLITS,
     GeneratorConfig,
@@ -23,7 +30,7 @@ from vlgrasp.data.synthetic.generate import (
     split_of,
     stem_of,
 )
-from vlgrasp.grounding.semantics import denote
+from vlgrasp.grounding.semantics import Ref, denote
 from vlgrasp.world import load_world
 
 CFG = GeneratorConfig(seed=3, scenes=10, jacquard_every=4, jacquard_size=256, cornell_every=5)
@@ -117,6 +124,32 @@ def test_every_expression_denotes_exactly_its_target(dataset):
             assert denote(parse(sentence["sent"]), world) == [target], sentence["raw"]
             checked += 1
     assert checked > 30
+
+
+@pytest.mark.parametrize("ref, groups", [
+    (Ref(type="cube", color="red", size="small"), ("words", "size", "color")),
+    (Ref(size="large", ordinal=(2, "left")), ("ordinal", "size", "generic")),
+    (Ref(type="duck", place="left"), ("place",)),
+    # a landmark's words are not the target's: "small" here is the mug's
+    (Ref(color="blue", relation="next_to", landmarks=(Ref(type="mug", size="small"),)),
+     ("relation", "color", "generic")),
+    (Ref(type="sphere", relation="between", landmarks=(Ref(type="duck"), Ref(color="red"))),
+     ("relation",)),
+])
+def test_expression_groups_name_the_strategy_and_the_targets_own_words(ref, groups):
+    rng = np.random.default_rng(0)
+    for _ in range(5):  # whatever the phrasing and the command around it
+        assert expression_groups(normalize(command_text(realize(ref, rng), rng))) == groups
+
+
+def test_expression_groups_of_other_sentences_are_empty(dataset):
+    assert expression_groups("man in the red shirt on the left") == ()
+    assert expression_groups("") == ()
+    refer = load_refer(dataset / "refcoco", "synthetic", "unc")
+    for ref in refer.refs:  # every generated sentence has exactly one strategy
+        for sentence in ref["sentences"]:
+            groups = expression_groups(sentence["sent"])
+            assert sum(g in STRATEGIES for g in groups) == 1, sentence["raw"]
 
 
 def test_grasps_fit_the_panda_stroke(dataset):

@@ -90,15 +90,17 @@ def train(config: Path, train_dir: Path, data_root: Path) -> Path:
     return ckpt
 
 
-def _category_lines(by_category: dict) -> list[str]:
-    """One line per referred category of `evaluate_refer`'s `by_category`: queries, grounding
-    accuracy, decoder J@1 in the true box, referring-grasp accuracy."""
+def _group_lines(groups: dict, kind: str) -> list[str]:
+    """One line per group of `evaluate_refer`'s `by_category` or `by_expression` (`kind`
+    names which): queries, grounding accuracy, decoder J@1 in the true box, referring-grasp
+    accuracy."""
     def fmt(v: dict, key: str, stat: str) -> str:
         return f"{v[key][stat]:.3f}" if key in v else "-"
 
-    return [f"{c:10s} n {v['grounding']['n']:4d}  grounding {fmt(v, 'grounding', 'acc')}  "
-            f"grasp {fmt(v, 'grasp', 'j1')}  refgrasp {fmt(v, 'refgrasp', 'acc')}"
-            for c, v in by_category.items()]
+    return [f"{kind:10s} {c:10s} n {v['grounding']['n']:4d}  "
+            f"grounding {fmt(v, 'grounding', 'acc')}  grasp {fmt(v, 'grasp', 'j1')}  "
+            f"refgrasp {fmt(v, 'refgrasp', 'acc')}"
+            for c, v in groups.items()]
 
 
 def evaluate(ckpt: Path, data_root: Path, out: Path) -> dict:
@@ -119,8 +121,9 @@ def evaluate(ckpt: Path, data_root: Path, out: Path) -> dict:
         results[split] = metrics
         print(f"[demo] {split}: {metrics['grounding']}  refgrasp {metrics.get('refgrasp')}",
               flush=True)
-        for line in _category_lines(metrics.get("by_category", {})):
-            print(f"[demo]   {line}", flush=True)
+        for kind in ("category", "expression"):
+            for line in _group_lines(metrics.get(f"by_{kind}", {}), kind):
+                print(f"[demo]   {line}", flush=True)
         if split != "novel" and "grasp" in metrics:
             m = GraspMeter.from_state(_grasp_state(metrics["grasp"]))
             grasp_state = m if grasp_state is None else grasp_state.merge(m)

@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
+from vlgrasp.data.synthetic.expressions import STRATEGIES, WORD_GROUPS, expression_groups
 from vlgrasp.data.transforms import check_pair, depth_to_tensor, rgb_to_tensor
 from vlgrasp.metrics import GraspMeter, GroundingMeter
 
@@ -40,10 +41,14 @@ def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
     `data_options` are further `SceneQueryDataset` arguments (`source`, `index_root`,
     `image_root`, `cache_images`). Returns (metrics, picture samples): metrics has
     `grounding` {acc, miou, n}, `grasp` {j1, j5, n} and `refgrasp` {acc, j5, n} (the last
-    two only with depth and grasp labels), and `by_category` {name: the same three} over the
-    queries of each referred object category, where the layout names them.
+    two only with depth and grasp labels), `by_category` {name: the same three} over the
+    queries of each referred object category, where the layout names them, and for the
+    synthetic dataset `by_expression` {group: the same three} over the sentences of each
+    group of `vlgrasp.data.synthetic.expressions.expression_groups` (a sentence is in its
+    strategy's group and in each word group it uses, so these groups overlap).
     """
     ds = SceneQueryDataset(data_root, dataset, split_by, split, **(data_options or {}))
+    grouped = dataset == "synthetic"  # other datasets' sentences are not the grammar's
 
     def new_meters() -> dict:
         return {"grounding": GroundingMeter(iou_threshold, strict), "grasp": GraspMeter(),
@@ -51,6 +56,7 @@ def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
 
     meters = new_meters()
     by_category: dict[str, dict] = {}  # the same meters for each referred category
+    by_expression: dict[str, dict] = {}  # ... and for each expression group
     samples: list[dict] = []
     start = time.perf_counter()
     n_queries = 0
@@ -63,6 +69,9 @@ def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
             category = batch["categories"][i]
             groups = [meters] if category is None else \
                 [meters, by_category.setdefault(str(category), new_meters())]
+            if grouped:
+                groups += [by_expression.setdefault(g, new_meters())
+                           for g in expression_groups(batch["sentences"][i])]
             graded = "grasps_gt_box" in res and len(gts)
             if graded:  # converted once, scored into the overall and the category meters
                 in_gt_box = res["grasps_gt_box"][i].cpu().numpy()
@@ -79,6 +88,9 @@ def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
                "ms_per_query": round(1000.0 * seconds / max(n_queries, 1), 2)}
     if by_category:
         metrics["by_category"] = {c: _summarise(m) for c, m in sorted(by_category.items())}
+    if by_expression:
+        metrics["by_expression"] = {g: _summarise(by_expression[g])
+                                    for g in STRATEGIES + WORD_GROUPS if g in by_expression}
     metrics["inpainted_depth_pixels"] = ds.inpainted
     return metrics, samples
 

@@ -225,6 +225,28 @@ def parse(sent: str) -> Ref:
     return ref
 
 
+# `expression_groups`' names: the description's strategy, then the target's own words.
+STRATEGIES = ("words", "place", "ordinal", "relation")
+WORD_GROUPS = ("size", "color", "generic")
+
+
+def expression_groups(sent: str) -> tuple[str, ...]:
+    """The groups of a sentence of this grammar, for per-expression metrics: its strategy
+    (one of `STRATEGIES`: words only, absolute place, ordinal, relation to landmarks) and each
+    of `WORD_GROUPS` the target's own phrase uses (a size word, a colour word, the generic
+    noun "object"/"thing"); landmarks' words do not count.  A sentence the grammar cannot
+    read (a RefCOCO one, say): ()."""
+    try:
+        ref = parse(sent)
+    except ValueError:
+        return ()
+    strategy = ("place" if ref.place is not None else "ordinal" if ref.ordinal is not None
+                else "relation" if ref.relation is not None else "words")
+    flags = {"size": ref.size is not None, "color": ref.color is not None,
+             "generic": ref.type is None}
+    return (strategy, *(g for g in WORD_GROUPS if flags[g]))
+
+
 def _parse_np(text: str, sent: str) -> tuple[Ref, str]:
     if not text.startswith("the "):
         raise ValueError(f"cannot read {sent!r}: expected 'the' at {text!r}")
