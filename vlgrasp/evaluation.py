@@ -73,7 +73,7 @@ def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
                 groups += [by_expression.setdefault(g, new_meters())
                            for g in expression_groups(batch["sentences"][i])]
             graded = "grasps_gt_box" in res and len(gts)
-            if graded:  # converted once, scored into the overall and the category meters
+            if graded:  # converted once, scored into every group the query belongs to
                 in_gt_box = res["grasps_gt_box"][i].cpu().numpy()
                 in_pred_box = res["grasps_pred_box"][i].cpu().numpy()
             for m in groups:
