@@ -4,8 +4,10 @@ training samples/s, parameters and GFLOPs per encoder / decoder depth (002 Table
     python benchmarks/model_speed.py [--quick] [--threads N] [--paper-image 640] [--out FILE]
 
 A query is one image + one sentence through `LanguageGrasp.forward` with depth: tokenisation,
-text branch, visual branch, fusion, box head and the grasp decoder on the predicted box
-(image decoding, depth inpainting and grasp post-processing are not included).  Each is timed
+text branch, visual branch, fusion, box head and the grasp decoder on the predicted box, and,
+where the model has a grasp verifier (the demo config), the peak search and the verifier's
+angles at the top peak, which answering a query needs (image decoding, depth inpainting and
+a verifier-less model's grasp post-processing are not included).  Each is timed
 in fp32 and in bf16 autocast, at batch 1 (ms per query) and at a batch of `--batch` distinct
 images and sentences (queries/s), after warm-up, as the median of repeats, under
 `torch.inference_mode`.  Training is one joint-stage step (all six loss terms, the decoder on
@@ -43,6 +45,7 @@ from vlgrasp.io import atomic_write_json
 from vlgrasp.losses import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.models.config import build_language_grasp
 from vlgrasp.models.text_encoder import TextEncoder
+from vlgrasp.postprocess import GraspPostProcessor
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_MS = 50.0
@@ -53,7 +56,8 @@ SENTENCES = ["pick up the red mug on the left", "grasp the small blue bowl next 
              "give me the green block in front of the yellow cup", "the apple at the back"]
 PARTS = {"text": "text_encoder", "visual_backbone": "visual_encoder.backbone",
          "visual_encoder": "visual_encoder", "fusion": "fusion", "box_head": "box_head",
-         "decoder": "grasp_decoder", "box_refiner": "box_refiner"}
+         "decoder": "grasp_decoder", "box_refiner": "box_refiner",
+         "verifier": "grasp_verifier"}
 # visual_encoder: less its backbone, in the counts; a part the config leaves out counts 0.
 FULL = {"warmup": 3, "repeats": 20, "batch": 32, "batch_repeats": 3, "train_repeats": 5,
         "budget_s": 30.0,
@@ -167,10 +171,19 @@ def make_batch(n_images: int, n_queries: int, side: int) -> dict:
             torch.arange(n_queries) * n_images // n_queries, "boxes": boxes}
 
 
-def forward(model, batch: dict, grasp_boxes=None) -> dict:
+def forward(model, batch: dict, grasp_boxes=None, verify: bool = False) -> dict:
+    """The model on `batch`; with `verify`, also the grasp verifier's choice at the decoder's
+    top peak (post-processing, but part of answering a query where the model has one)."""
     tok = model.text_encoder.tokenize(batch["sentences"])
-    return model(batch["images"], tok["input_ids"], tok["attention_mask"], depth=batch["depth"],
-                 image_index=batch["image_index"], grasp_boxes=grasp_boxes)
+    out = model(batch["images"], tok["input_ids"], tok["attention_mask"], depth=batch["depth"],
+                image_index=batch["image_index"], grasp_boxes=grasp_boxes)
+    if verify and model.grasp_verifier is not None:
+        index = batch["image_index"]
+        depth = batch["depth"] if index is None else batch["depth"][index]
+        boxes = out["pred_boxes"] if grasp_boxes is None else grasp_boxes
+        peaks = GraspPostProcessor()(out["quality"], out["cos2"], out["sin2"], out["width"])
+        model.verify(depth, boxes, peaks)
+    return out
 
 
 def timed(fn, warmup: int, repeats: int, budget_s: float, at_least: int = 2) -> dict:
@@ -196,7 +209,7 @@ def time_inference(model, side: int, batch: int, bf16: bool, args) -> dict:
     def query(b):
         def run():
             with torch.inference_mode(), autocast(bf16):
-                forward(model, b)
+                forward(model, b, verify=True)
         return run
 
     one = timed(query(make_batch(1, 1, side)), args.warmup, args.repeats, args.budget_s,
@@ -259,7 +272,7 @@ def gflops(model, side: int) -> dict:
     """GFLOPs of one query per part, and of the encoder / decoder attention layers alone."""
     with torch.inference_mode(), FlopCounterMode(display=False,
                                                  custom_mapping=ATTENTION_FLOPS) as counter:
-        forward(model, make_batch(1, 1, side))
+        forward(model, make_batch(1, 1, side), verify=True)
     per = {k: sum(v.values()) for k, v in counter.get_flop_counts().items()}
     root = type(model).__name__
 

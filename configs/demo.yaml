@@ -11,6 +11,7 @@ trainer:
   log_every_n_steps: 10
   num_sanity_val_steps: 0
   limit_val_batches: 4       # val batches per epoch: 32 of the 77 val scenes (batches of 8)
+  check_val_every_n_epoch: 4 # epochs 3, 7, …, 23: each stage's last epoch among them
   enable_model_summary: false
   logger:
     - class_path: lightning.pytorch.loggers.CSVLogger
@@ -47,6 +48,10 @@ model:
     # vlgrasp.models.grasp_window); turned, scaled and moved at random in training, and in
     # evaluation the maps of 4 quarter-turned windows averaged.
     grasp_window: {size: 128, scale: 2.0, min_px: 48.0, test_turns: 4}
+    # A grasp verifier (ours; see vlgrasp.models.grasp_verifier): a small CNN on a patch
+    # turned to each candidate's axis says whether it is a grasp; post-processing tries 24
+    # angles at the decoder's top Q peak and keeps the best, with its opening.
+    verifier: {patch: 32, scale: 1.5, widths: [16, 32, 64, 64], hidden: 128, angles: 24, peaks: 1}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
   # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 852 train scenes).
   attribute_epochs: 12
@@ -58,9 +63,11 @@ model:
   lr_decoder: 0.002
   warmup_steps: 100
   grasp_queries: 48
+  verifier_candidates: 32   # candidate grasps per object per step for the verifier
   loss_weights: {loss_l1: 5.0, loss_giou: 2.0, loss_center: 1.0, loss_attributes: 1.0,
                  loss_refine_l1: 5.0, loss_refine_giou: 2.0,
-                 loss_quality: 1.0, loss_angle: 2.0, loss_width: 5.0}
+                 loss_quality: 1.0, loss_angle: 2.0, loss_width: 5.0,
+                 loss_verify: 1.0, loss_verify_width: 5.0}
 data:
   data_root: data/generated/demo/refcoco
   dataset: synthetic

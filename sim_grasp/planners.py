@@ -188,9 +188,8 @@ class DCGPlanner:
         x, y, w, h = bbox
         box = torch.tensor([[(x + w / 2) / W, (y + h / 2) / H, w / W, h / H]])  # (1, 4)
         with torch.no_grad():
-            maps = module.net.grasp(depth_to_tensor(depth)[0][None], box)
-            g = module.grasp_post(maps["quality"], maps["cos2"], maps["sin2"],
-                                  maps["width"])[0]
+            d = depth_to_tensor(depth)[0][None]  # (1, 1, H, W)
+            g = module.decode_grasps(module.net.grasp(d, box), d, box)[0]
         if len(g) == 0:
             raise RuntimeError("the grasp decoder found no grasp in the object's box")
         gx, gy, theta, width, _h, q = g[0].tolist()[:6]

@@ -46,6 +46,10 @@ class KnownAnswerModule(torch.nn.Module):
         self.net = KnownAnswerDecoder()
         self.grasp_post = GraspPostProcessor()
 
+    def decode_grasps(self, maps: dict, depth: torch.Tensor, boxes: torch.Tensor) -> list:
+        """`LanguageGraspModule.decode_grasps` without a verifier: the peaks alone."""
+        return self.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])
+
 
 def test_label_free_stretches_the_whole_image():
     T = input_transform("label-free", HW, 224)

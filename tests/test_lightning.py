@@ -271,7 +271,7 @@ def test_last_checkpoint_is_the_last_epoch_when_the_score_stalls(tiny_synthetic,
             "--data.batch_images", "2", "--trainer.logger", "false",
             "--trainer.max_epochs", "2", "--trainer.limit_train_batches", "2",
             "--model.attribute_epochs", "2", "--model.grounding_epochs", "0",
-            "--model.grasp_epochs", "0", *SMALL]
+            "--model.grasp_epochs", "0", "--trainer.check_val_every_n_epoch", "1", *SMALL]
     cli_main(args)
     ckpts = tmp_path / "checkpoints"
     assert torch.load(ckpts / "last.ckpt", weights_only=True)["epoch"] == 1

@@ -18,6 +18,8 @@ def _targets(batch=2, shape=(24, 32)):
     t["boxes"] = torch.tensor([[0.3, 0.4, 0.2, 0.3], [0.6, 0.5, 0.4, 0.2]])[:batch]
     labels = torch.stack([torch.arange(12) % 3, torch.arange(12) % 8, torch.arange(12) % 2])
     t["token_labels"] = labels.expand(batch, 3, 12).clone()  # (B, 3, N); category 2 = none
+    t["verify_valid"] = torch.tensor([1.0, 0.0, 1.0, 1.0, 0.0])  # 5 candidate grasps
+    t["verify_width_frac"] = torch.tensor([0.4, 0.0, 0.7, 1.1, 0.0])
     return t
 
 
@@ -27,13 +29,16 @@ def _outputs(batch=2, shape=(24, 32), seed=0):
     raw["pred_boxes"] = torch.randn(batch, 4, generator=gen, requires_grad=True)
     raw["pred_boxes_refined"] = torch.randn(batch, 4, generator=gen, requires_grad=True)
     raw["box_logits"] = torch.randn(batch, 12, generator=gen, requires_grad=True)
+    raw["verify_logit"] = torch.randn(5, generator=gen, requires_grad=True)
+    raw["verify_width"] = torch.randn(5, generator=gen, requires_grad=True)
     for name, classes in (("category", 3), ("color", 8), ("size", 2)):
         raw[f"attr_{name}"] = torch.randn(batch, 12, classes, generator=gen, requires_grad=True)
     out = {"quality": raw["quality"].sigmoid(), "cos2": raw["cos2"].tanh(),
            "sin2": raw["sin2"].tanh(), "width": raw["width"].sigmoid(),
            "pred_boxes": raw["pred_boxes"].sigmoid(),
            "pred_boxes_refined": raw["pred_boxes_refined"].sigmoid(),
-           "box_logits": raw["box_logits"] * 1.0,
+           "box_logits": raw["box_logits"] * 1.0, "verify_logit": raw["verify_logit"] * 1.0,
+           "verify_width_frac": 2 * raw["verify_width"].sigmoid(),
            "grid": (3, 4), **{k: v * 1.0 for k, v in raw.items() if k.startswith("attr_")}}
     return raw, out
 
@@ -62,6 +67,12 @@ def test_terms_match_their_definitions():
     torch.testing.assert_close(losses["loss_l1"], (out["pred_boxes"] - t["boxes"]).abs().mean())
     torch.testing.assert_close(losses["loss_refine_l1"],
                                (out["pred_boxes_refined"] - t["boxes"]).abs().mean())
+    torch.testing.assert_close(losses["loss_verify"], torch.nn.functional.binary_cross_entropy(
+        out["verify_logit"].sigmoid(), t["verify_valid"]))
+    pos = t["verify_valid"] > 0  # the opening is learnt where the candidate is a grasp
+    err = (out["verify_width_frac"][pos] - t["verify_width_frac"][pos]).abs()
+    smooth_l1 = torch.where(err < 1, 0.5 * err ** 2, err - 0.5).mean()
+    torch.testing.assert_close(losses["loss_verify_width"], smooth_l1)
     # GIoU against the numpy reference.
     p = g.cxcywh_to_xyxy(out["pred_boxes"].detach().numpy())
     b = g.cxcywh_to_xyxy(t["boxes"].numpy())
@@ -75,7 +86,8 @@ def test_zero_when_prediction_equals_target():
     out["pred_boxes"] = t["boxes"].clone().requires_grad_()
     out["pred_boxes_refined"] = t["boxes"].clone().requires_grad_()
     losses = LanguageGraspCriterion(DEFAULT_WEIGHTS)(out, t)
-    skipped = {"loss_center", "loss_attributes"}  # no box_logits, no attribute logits given
+    # no box_logits, no attribute logits, no verifier outputs given
+    skipped = {"loss_center", "loss_attributes", "loss_verify", "loss_verify_width"}
     for key in set(DEFAULT_WEIGHTS) - skipped:
         assert losses[key].item() == pytest.approx(0.0, abs=1e-6), key
     assert not skipped & set(losses)

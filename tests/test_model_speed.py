@@ -38,7 +38,7 @@ def test_tiny_run_writes_every_measurement(tmp_path):
     for name in ("demo", "paper_r50"):
         c = res["configs"][name]
         parts = ("text", "visual_backbone", "visual_encoder", "fusion", "box_head", "decoder",
-                 "box_refiner")
+                 "box_refiner", "verifier")
         assert abs(sum(c["params_m"][p] for p in parts) - c["params_m"]["total"]) < 0.01
         assert c["gflops_per_query"]["total"] >= sum(c["gflops_per_query"][p] for p in parts)
         for prec in ("fp32", "bf16"):

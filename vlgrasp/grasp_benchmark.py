@@ -80,7 +80,7 @@ def predict_image_grasps(module, depth: np.ndarray, T_net_img: np.ndarray, size:
     with torch.no_grad():
         with torch.autocast(device.type, dtype=torch.bfloat16, enabled=bf16):
             maps = module.net.grasp(d[None].to(device), region)  # d[None]: (1, 1, size, size)
-        g = module.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])[0]
+        g = module.decode_grasps(maps, d[None].to(device), region)[0]
     g = g.float().cpu().numpy()  # (N, 6)
     out = g.copy()
     out[:, :5] = transform_rects(g[:, :5], np.linalg.inv(T_net_img))

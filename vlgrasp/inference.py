@@ -71,9 +71,9 @@ class Predictor:
             box = self.module.box_post(out["pred_boxes"].float(), torch.tensor([[W, H]]))[0]
             result = {"box": [round(float(v), 2) for v in box], "grasp": None, "grasps": []}
             if depth is not None:
-                maps = self.module.net.grasp(batch["depth"], out["pred_boxes"].float())
-                post = self.module.grasp_post
-                grasps = post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])[0]
+                boxes = out["pred_boxes"].float()
+                maps = self.module.net.grasp(batch["depth"], boxes)
+                grasps = self.module.decode_grasps(maps, batch["depth"], boxes)[0]
                 result["grasps"] = [_grasp_dict(g) for g in grasps[:max(top_n, 1)].tolist()]
                 result["grasp"] = result["grasps"][0] if result["grasps"] else None
         result["inpainted"] = int(batch["inpainted"])

@@ -12,7 +12,10 @@ Terms:
 * ``loss_refine_l1``, ``loss_refine_giou`` the same two for the box refiner's box (ours);
 * ``loss_quality``, ``loss_width`` MSE of the Q and W maps; ``loss_angle`` MSE(cos 2θ) +
   MSE(sin 2θ). Eq. 6 sums them with weight 1; 002 writes a sum of squares but calls it the
-  mean square error — the mean is used, so a term's size does not depend on the map size.
+  mean square error — the mean is used, so a term's size does not depend on the map size;
+* ``loss_verify`` the grasp verifier's binary cross-entropy on candidate grasps, and
+  ``loss_verify_width`` its smooth-L1 opening (as a fraction of its patch side) on the valid
+  ones (ours; see :mod:`vlgrasp.models.grasp_verifier`).
 """
 
 from __future__ import annotations
@@ -28,12 +31,15 @@ from vlgrasp.models.attribute_head import ATTRIBUTES
 __all__ = ["LOSS_TERMS", "DEFAULT_WEIGHTS", "LanguageGraspCriterion", "build_criterion"]
 
 LOSS_TERMS = ("loss_l1", "loss_giou", "loss_center", "loss_attributes", "loss_refine_l1",
-              "loss_refine_giou", "loss_quality", "loss_angle", "loss_width")
+              "loss_refine_giou", "loss_quality", "loss_angle", "loss_width", "loss_verify",
+              "loss_verify_width")
 # 002 gives no λ values; λ1 = 5, λ2 = 2 are DETR's / TransVG's, Eq. 6 weights its terms 1.
-# loss_center, loss_attributes and loss_refine_* are ours, not 002's: see their methods.
+# loss_center, loss_attributes, loss_refine_* and loss_verify* are ours, not 002's: see their
+# methods.
 DEFAULT_WEIGHTS = {"loss_l1": 5.0, "loss_giou": 2.0, "loss_center": 1.0, "loss_attributes": 1.0,
                    "loss_refine_l1": 5.0, "loss_refine_giou": 2.0,
-                   "loss_quality": 1.0, "loss_angle": 1.0, "loss_width": 1.0}
+                   "loss_quality": 1.0, "loss_angle": 1.0, "loss_width": 1.0,
+                   "loss_verify": 1.0, "loss_verify_width": 5.0}
 _MAP_KEYS = ("quality", "cos2", "sin2", "width")
 
 
@@ -192,6 +198,19 @@ class LanguageGraspCriterion(nn.Module):
             losses["loss_width"] = mse("width")
         return losses
 
+    def loss_verify(self, outputs: dict, targets: dict) -> dict[str, torch.Tensor]:
+        """The verifier's terms: ``outputs["verify_logit"]``, ``["verify_width_frac"]`` (N,)
+        against ``targets["verify_valid"]`` (N,) in {0, 1} and ``["verify_width_frac"]`` (N,)
+        → ``{"loss_verify", "loss_verify_width"}`` (the width term 0 without a valid one)."""
+        logit = outputs["verify_logit"].float()
+        valid = _aligned(logit, targets["verify_valid"], "verify_valid")
+        frac = _aligned(logit, targets["verify_width_frac"], "verify_width_frac")
+        pos = valid > 0
+        width = (F.smooth_l1_loss(outputs["verify_width_frac"].float()[pos], frac[pos])
+                 if pos.any() else logit.sum() * 0.0)
+        return {"loss_verify": F.binary_cross_entropy_with_logits(logit, valid),
+                "loss_verify_width": width}
+
     def forward(self, outputs: dict, targets: dict) -> dict[str, torch.Tensor]:
         """Every term whose inputs are present, plus ``"loss"`` = Σ weight · term over the
         present terms named in ``weight_dict``; all values are scalar tensors.
@@ -210,6 +229,8 @@ class LanguageGraspCriterion(nn.Module):
             losses.update(self.loss_attributes(outputs, targets))
         if any(_present(outputs, targets, k) for k in _MAP_KEYS):
             losses.update(self.loss_grasp(outputs, targets))
+        if _present(outputs, targets, "verify_logit", target_keys=("verify_valid",)):
+            losses.update(self.loss_verify(outputs, targets))
         weighted = [self.weight_dict[k] * v for k, v in losses.items() if k in self.weight_dict]
         if not weighted:
             raise ValueError(f"no weighted loss term has its inputs: computed {sorted(losses)}, "

@@ -23,7 +23,7 @@ def query_maps(module, rgb: np.ndarray, depth: np.ndarray, sentence: str) -> dic
     batch = rgb_batch(rgb, depth, [sentence])
     out = module.ground(batch, need_attention=True)
     maps = module.net.grasp(batch["depth"], out["pred_boxes"].float())
-    grasps = module.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])[0]
+    grasps = module.decode_grasps(maps, batch["depth"], out["pred_boxes"].float())[0]
     Hz, Wz = out["grid"]
     attention = out.get("text_attention", out["box_attention"])[0].float().view(Hz, Wz)
     H, W = rgb.shape[:2]

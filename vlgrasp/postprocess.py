@@ -25,6 +25,7 @@ from vlgrasp.box_ops import box_cxcywh_to_xyxy
 
 __all__ = [
     "GraspPostProcessor", "BoxPostProcessor", "find_peaks", "gaussian_blur", "gaussian_kernel1d",
+    "verify_grasps",
 ]
 
 # Smoothed Q values closer than this to a peak's value belong to the peak's flat top. A flat top
@@ -195,3 +196,45 @@ class BoxPostProcessor:
         xyxy = box_cxcywh_to_xyxy(pred_boxes) * scale  # (B, 4)
         xyxy = torch.minimum(xyxy.clamp(min=0), scale)  # (B, 4)
         return torch.cat([xyxy[:, :2], xyxy[:, 2:] - xyxy[:, :2]], dim=1)  # (B, 4)
+
+
+@torch.no_grad()
+def verify_grasps(grasps: list[torch.Tensor], score, num_angles: int = 24,
+                  peaks: int = 1) -> list[torch.Tensor]:
+    """Each query's first `peaks` grasps re-angled by a verifier; the rest unchanged.
+
+    `grasps`: a list of (N_q, 6) `(x, y, theta, w, h, quality)` best first (the
+    :class:`GraspPostProcessor`'s rows, image px). `score(rows (K,) long, centres (K, 2) px,
+    theta (K,) rad) → (logit (K,), width (K,) px)` judges candidate grasps of query `rows[k]`
+    (e.g. `vlgrasp.models.grasp_verifier.GraspVerifier` on that query's depth and box). Each
+    kept peak is tried at `num_angles` angles evenly over [-π/2, π/2) and takes the angle of
+    the highest logit with that candidate's width (h = w / 2); `quality` stays the decoder's
+    Q, and the peaks keep their order.
+    """
+    if num_angles < 1 or peaks < 1:
+        raise ValueError(f"verify_grasps: need num_angles >= 1 and peaks >= 1, got "
+                         f"{num_angles}, {peaks}")
+    fan = torch.arange(num_angles, dtype=torch.float32) * (math.pi / num_angles) - math.pi / 2
+    rows, centres = [], []
+    for q, g in enumerate(grasps):
+        k = min(len(g), peaks)
+        rows += [q] * k
+        centres.append(g[:k, :2].float())
+    if not rows:
+        return grasps
+    centres = torch.cat(centres).repeat_interleave(num_angles, dim=0)  # (K·A, 2)
+    theta = fan.repeat(len(rows))  # (K·A,)
+    row_index = torch.tensor(rows).repeat_interleave(num_angles)
+    logit, width = score(row_index, centres, theta)
+    logit = logit.float().view(len(rows), num_angles)
+    best = logit.argmax(1)  # (K,)
+    chosen = torch.arange(len(rows)) * num_angles + best
+    out = [g.clone() for g in grasps]
+    done: dict[int, int] = {}
+    for i, q in enumerate(rows):
+        j = done.get(q, 0)
+        done[q] = j + 1
+        w = width[chosen[i]].to(out[q].dtype)
+        out[q][j, 2] = fan[best[i]].to(out[q].dtype)
+        out[q][j, 3], out[q][j, 4] = w, w / 2
+    return out

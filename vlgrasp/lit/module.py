@@ -6,7 +6,8 @@ head alone, on dense per-token labels of every object and with the image turned 
 random: our stand-in for the COCO detection pre-training that 002's DETR branch starts from.
 The next `grounding_epochs` train the grounding (text projection, visual branch, fusion, box
 head, and the box refiner when there is one) with L1 + GIoU; the next `grasp_epochs` train
-the grasp decoder alone on ground-truth boxes with the heatmap MSE; `joint_epochs` then train
+the grasp decoder alone on ground-truth boxes with the heatmap MSE (and the grasp verifier, when
+there is one, on candidate grasps around those objects); `joint_epochs` then train
 everything with both losses.  AdamW with lower learning rates for the pretrained parts (BERT,
 and a pretrained backbone), linear warm-up and a cosine decay restarted at each stage,
 gradient clipping from the Trainer.
@@ -22,6 +23,7 @@ import numpy as np
 import torch
 
 from vlgrasp.data.dihedral import random_dihedral
+from vlgrasp.data.grasp_candidates import candidate_targets, sample_candidates
 from vlgrasp.data.grasp_maps import draw_grasp_maps
 from vlgrasp.data.scene_objects import token_labels
 from vlgrasp.distributed import all_reduce_sums, is_distributed
@@ -58,12 +60,14 @@ class LanguageGraspModule(L.LightningModule):
         lr: learning rate of the parts trained from scratch.
         lr_text: learning rate of BERT (ignored when `model.text.freeze`).
         lr_backbone: learning rate of the CNN backbone (lower for a pretrained one).
-        lr_decoder: learning rate of the grasp decoder (None: `lr`).
+        lr_decoder: learning rate of the grasp decoder and verifier (None: `lr`).
         weight_decay: AdamW weight decay.
         warmup_steps: linear warm-up at the start of each stage.
         loss_weights: λ of each loss term (`loss_l1`, `loss_giou`, `loss_quality`,
             `loss_angle`, `loss_width`); defaults λ1 = 5, λ2 = 2, grasp terms 1.
         grasp_queries: at most this many queries per batch train the decoder.
+        verifier_candidates: candidate grasps per object that train the grasp verifier
+            (`model.verifier`) in each step of the grasp stage.
         balanced_grasp_maps: heatmap losses balanced between grasp and background pixels
             (see `LanguageGraspCriterion`); off = 002's whole-map MSE.
         cache_text: keep frozen-BERT features per sentence (a frozen text branch only).
@@ -81,12 +85,18 @@ class LanguageGraspModule(L.LightningModule):
                  lr_decoder: float | None = None, weight_decay: float = 1e-4,
                  warmup_steps: int = 100, loss_weights: dict[str, float] | None = None,
                  grasp_queries: int = 32, cache_text: bool = True, channels_last: bool = False,
-                 compile: bool = False, balanced_grasp_maps: bool = False):
+                 compile: bool = False, balanced_grasp_maps: bool = False,
+                 verifier_candidates: int = 32):
         super().__init__()
         cfg = normalize_config(model or ModelConfig())
         if attribute_epochs and not cfg.attributes:
             raise ValueError("attribute_epochs > 0 trains the token attribute head: set "
                              "model.attributes (e.g. {category: 12, color: 8, size: 2})")
+        if cfg.verifier is not None and "loss_verify" not in (loss_weights or DEFAULT_WEIGHTS):
+            raise ValueError("model.verifier trains with loss_verify (and loss_verify_width): "
+                             "give them weights in loss_weights")
+        if verifier_candidates < 1:
+            raise ValueError(f"verifier_candidates must be >= 1, got {verifier_candidates}")
         if attribute_epochs and "loss_attributes" not in (loss_weights or DEFAULT_WEIGHTS):
             raise ValueError("attribute_epochs > 0 trains with loss_attributes: give it a weight "
                              "in loss_weights")
@@ -100,7 +110,8 @@ class LanguageGraspModule(L.LightningModule):
             "warmup_steps": warmup_steps, "loss_weights": dict(loss_weights or DEFAULT_WEIGHTS),
             "grasp_queries": grasp_queries, "cache_text": cache_text,
             "channels_last": channels_last, "compile": compile,
-            "balanced_grasp_maps": balanced_grasp_maps})
+            "balanced_grasp_maps": balanced_grasp_maps,
+            "verifier_candidates": verifier_candidates})
         self.net = build_language_grasp(cfg)
         self._speed_up(channels_last, compile)
         self.criterion = LanguageGraspCriterion(self.hparams.loss_weights,
@@ -192,6 +203,34 @@ class LanguageGraspModule(L.LightningModule):
         return {k: torch.from_numpy(np.stack([m[k] for m in maps]))[:, None].to(self.device)
                 for k in ("quality", "cos2", "sin2", "width")}
 
+    def verifier_step(self, batch: dict, rows: list[int],
+                      rng: np.random.Generator | None = None) -> tuple[dict, dict]:
+        """Outputs and targets of the grasp verifier on `verifier_candidates` candidate
+        grasps around the object of each query in `rows` (`vlgrasp.data.grasp_candidates`;
+        drawn from `rng`, by default a generator seeded with the global step)."""
+        H, W = batch["depth"].shape[-2:]
+        n = self.hparams.get("verifier_candidates", 32)
+        if rng is None:
+            rng = np.random.default_rng(int(self.global_step))
+        centres, theta, valid, width, owner = [], [], [], [], []
+        for i in rows:
+            rects = np.asarray(batch["grasps"][i], dtype=np.float64).reshape(-1, 5)
+            c, t = sample_candidates(rects, batch["boxes"][i].cpu().numpy(), H, W, n, rng)
+            v, w = candidate_targets(c, t, rects)
+            centres.append(c)
+            theta.append(t)
+            valid.append(v)
+            width.append(w)
+            owner += [i] * n
+        owner = torch.tensor(owner)
+        dev = self.device
+        out = self.net.grasp_verifier(batch["depth"], batch["image_index"][owner].to(dev),
+                                      batch["boxes"][owner].to(dev), torch.cat(centres).to(dev),
+                                      torch.cat(theta).to(dev))
+        targets = {"verify_valid": torch.cat(valid).to(dev),
+                   "verify_width_frac": torch.cat(width).to(dev) / out["side"]}
+        return {"verify_logit": out["logit"], "verify_width_frac": out["width_frac"]}, targets
+
     def token_labels(self, batch: dict, grid: tuple[int, int]) -> torch.Tensor | None:
         """(B, 3, Hz·Wz) labels of the attribute head from the batch's `objects`; None when
         the head is off or the layout has no object table."""
@@ -256,6 +295,10 @@ class LanguageGraspModule(L.LightningModule):
                 maps = self.net.grasp(batch["depth"][idx], batch["boxes"][rows])
                 outputs.update(maps)
                 targets.update(self.grasp_targets(batch, rows))
+                if self.net.grasp_verifier is not None:
+                    v_out, v_targets = self.verifier_step(batch, rows)
+                    outputs.update(v_out)
+                    targets.update(v_targets)
         if not targets or (stage == "grasp" and "quality" not in targets):
             return self._nothing_to_learn()  # no grasp labels in this batch
         losses = self.criterion(outputs, targets)
@@ -298,8 +341,16 @@ class LanguageGraspModule(L.LightningModule):
 
     def _grasps(self, depth: torch.Tensor, boxes: torch.Tensor) -> list[torch.Tensor]:
         """Post-processed grasps (a (N, 6) tensor per row) in `boxes` (Q, 4) of `depth`."""
-        maps = self.net.grasp(depth, boxes)
-        return self.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])
+        return self.decode_grasps(self.net.grasp(depth, boxes), depth, boxes)
+
+    @torch.no_grad()
+    def decode_grasps(self, maps: dict, depth: torch.Tensor, boxes: torch.Tensor
+                      ) -> list[torch.Tensor]:
+        """The decoder's `maps` (each (Q, 1, H, W)) of queries with `depth` (Q, 1, H, W) and
+        `boxes` (Q, 4) → grasps (a (N, 6) tensor per query, best first): the peaks of the
+        post-processor, re-angled by the grasp verifier when the model has one."""
+        grasps = self.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])
+        return self.net.verify(depth, boxes, grasps)
 
     @torch.no_grad()
     def category_hits(self, batch: dict) -> tuple[int, int]:
@@ -357,7 +408,9 @@ class LanguageGraspModule(L.LightningModule):
         h = self.hparams
         bert = [p for p in self.net.text_encoder.bert.parameters() if p.requires_grad]
         backbone = [p for p in self.net.visual_encoder.backbone.parameters() if p.requires_grad]
-        decoder = ([p for p in self.net.grasp_decoder.parameters() if p.requires_grad]
+        grasp_parts = [self.net.grasp_decoder, self.net.grasp_verifier]
+        decoder = ([p for part in grasp_parts if part is not None
+                    for p in part.parameters() if p.requires_grad]
                    if h.get("lr_decoder") is not None else [])
         taken = {id(p) for p in bert + backbone + decoder}
         rest = [p for p in self.parameters() if p.requires_grad and id(p) not in taken]

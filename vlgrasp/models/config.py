@@ -17,8 +17,9 @@ from vlgrasp.models.box_refiner import build_box_refiner
 from vlgrasp.models.detr_import import load_detr_weights
 from vlgrasp.models.fusion import build_fusion
 from vlgrasp.models.grasp_decoder import build_grasp_decoder
+from vlgrasp.models.grasp_verifier import build_grasp_verifier
 from vlgrasp.models.grasp_window import build_grasp_window
-from vlgrasp.models.language_grasp import LanguageGrasp
+from vlgrasp.models.language_grasp import REGION_MARGIN, LanguageGrasp
 from vlgrasp.models.text_encoder import TextEncoder, build_text_encoder
 from vlgrasp.models.visual_encoder import build_visual_encoder
 
@@ -108,6 +109,21 @@ class GraspWindowConfig:
 
 
 @dataclass
+class VerifierConfig:
+    """Grasp verifier (`vlgrasp.models.grasp_verifier`): patch side in cells, patch scale
+    (× the box's longer side) and least side in px, conv channels, MLP width; at inference
+    `angles` tried at each of the first `peaks` Q peaks."""
+
+    patch: int = 32
+    scale: float = 1.5
+    min_px: float = 24.0
+    widths: list[int] = field(default_factory=lambda: [16, 32, 64, 64])
+    hidden: int = 128
+    angles: int = 24
+    peaks: int = 1
+
+
+@dataclass
 class ModelConfig:
     """The whole model; `d_model` is the fusion width shared by both branches."""
 
@@ -127,6 +143,8 @@ class ModelConfig:
     refiner: RefinerConfig | None = None
     # The grasp decoder run on a zoomed window around the box; None = on the whole image.
     grasp_window: GraspWindowConfig | None = None
+    # A verifier that re-angles the decoder's peaks (post-processing); None = off.
+    verifier: VerifierConfig | None = None
 
 
 def _as(cls, value):
@@ -145,6 +163,8 @@ def normalize_config(cfg: ModelConfig | dict) -> ModelConfig:
             cfg["refiner"] = _as(RefinerConfig, cfg["refiner"])
         if cfg.get("grasp_window") is not None:
             cfg["grasp_window"] = _as(GraspWindowConfig, cfg["grasp_window"])
+        if cfg.get("verifier") is not None:
+            cfg["verifier"] = _as(VerifierConfig, cfg["verifier"])
         return ModelConfig(**cfg)
     return cfg
 
@@ -179,4 +199,10 @@ def build_language_grasp(cfg: ModelConfig | dict,
         w = _as(GraspWindowConfig, cfg.grasp_window)
         window = build_grasp_window(w.size, w.scale, w.min_px, w.max_turn, w.jitter_scale,
                                     w.jitter_shift, w.test_turns)
-    return LanguageGrasp(text, visual, fusion, box_head, decoder, attributes, refiner, window)
+    verifier = None
+    if cfg.verifier is not None:
+        c = _as(VerifierConfig, cfg.verifier)
+        verifier = build_grasp_verifier(c.patch, c.scale, c.min_px, tuple(c.widths), c.hidden,
+                                        c.angles, c.peaks, REGION_MARGIN)
+    return LanguageGrasp(text, visual, fusion, box_head, decoder, attributes, refiner, window,
+                         verifier)

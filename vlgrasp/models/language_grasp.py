@@ -16,9 +16,11 @@ from vlgrasp.models.box_head import PooledBoxHead
 from vlgrasp.models.box_refiner import BoxRefiner
 from vlgrasp.models.fusion import Fusion
 from vlgrasp.models.grasp_decoder import GraspDecoder
+from vlgrasp.models.grasp_verifier import GraspVerifier
 from vlgrasp.models.grasp_window import GraspWindow
 from vlgrasp.models.text_encoder import TextEncoder
 from vlgrasp.models.visual_encoder import VisualEncoder
+from vlgrasp.postprocess import verify_grasps
 
 REGION_MARGIN = 0.1  # the coarse region: the box grown by 10 % of its size on each side
 
@@ -40,14 +42,18 @@ class LanguageGrasp(nn.Module):
     """The whole model; each part is an explicit argument (see `build_language_grasp`).
     `attribute_head`, when given, is the auxiliary token classifier that training uses
     (`vlgrasp.models.attribute_head`); inference never calls it.  `box_refiner`, when given,
-    re-frames the box head's box from a full-resolution crop (`vlgrasp.models.box_refiner`)."""
+    re-frames the box head's box from a full-resolution crop (`vlgrasp.models.box_refiner`).
+    `grasp_verifier`, when given, judges candidate grasps (`vlgrasp.models.grasp_verifier`):
+    post-processing re-angles the decoder's peaks with it (`verify_grasps`)."""
 
     def __init__(self, text_encoder: TextEncoder, visual_encoder: VisualEncoder, fusion: Fusion,
                  box_head: PooledBoxHead, grasp_decoder: GraspDecoder,
                  attribute_head: TokenAttributeHead | None = None,
                  box_refiner: BoxRefiner | None = None,
-                 grasp_window: GraspWindow | None = None):
+                 grasp_window: GraspWindow | None = None,
+                 grasp_verifier: GraspVerifier | None = None):
         super().__init__()
+        self.grasp_verifier = grasp_verifier
         self.grasp_window = grasp_window
         self.attribute_head = attribute_head  # training aid only (None: off)
         self.box_refiner = box_refiner
@@ -98,6 +104,30 @@ class LanguageGrasp(nn.Module):
         if self.grasp_window is not None:
             return self.grasp_window(self.grasp_decoder, depth, region, boxes)
         return self.grasp_decoder(depth, region)
+
+    def verify(self, depth: torch.Tensor, boxes: torch.Tensor, grasps: list[torch.Tensor]
+               ) -> list[torch.Tensor]:
+        """`grasps` (a (N, 6) tensor per query, best first, image px) of the queries with
+        `depth` (Q, 1, H, W) and `boxes` (Q, 4), re-angled by the verifier; unchanged
+        without one, and for whole-image regions (the grasp benchmarks): the verifier learnt
+        patches scaled to one object's box."""
+        v = self.grasp_verifier
+        if v is None:
+            return grasps
+        objects = ((boxes[:, 2] < 1) | (boxes[:, 3] < 1)).nonzero().squeeze(1).cpu()
+        if len(objects) < len(boxes):
+            picked = self.verify(depth[objects], boxes[objects], [grasps[i] for i in objects])
+            out = [g.cpu() for g in grasps]
+            for j, i in enumerate(objects.tolist()):
+                out[i] = picked[j]
+            return out
+
+        def score(rows: torch.Tensor, centres: torch.Tensor, theta: torch.Tensor):
+            rows = rows.to(depth.device)
+            out = v(depth, rows, boxes[rows], centres.to(depth.device), theta.to(depth.device))
+            return out["logit"].cpu(), out["width"].cpu()
+
+        return verify_grasps([g.cpu() for g in grasps], score, v.angles, v.peaks)
 
     def forward(self, images: torch.Tensor, input_ids: torch.Tensor,
                 attention_mask: torch.Tensor, depth: torch.Tensor | None = None,
