@@ -50,7 +50,7 @@ model:
     grasp_window: {size: 128, scale: 2.0, min_px: 48.0, test_turns: 4}
     # A grasp verifier (ours; see vlgrasp.models.grasp_verifier): a small CNN on a patch
     # turned to each candidate's axis says whether it is a grasp; post-processing tries 24
-    # angles at the decoder's top Q peak and keeps the best, with its opening.
+    # angles at the decoder's top Q peak and keeps the best (with the decoder's opening).
     verifier: {patch: 32, scale: 1.5, widths: [16, 32, 64, 64], hidden: 128, angles: 24, peaks: 1}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
   # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 852 train scenes).

@@ -133,17 +133,17 @@ def test_verify_grasps_keeps_the_best_scored_angle():
     def score(rows, centres, theta):
         calls["n"] = len(rows)
         target = torch.where(rows == 0, torch.tensor(0.3), torch.tensor(-1.2))
-        return -(theta - target).abs(), 17.0 + rows.float()
+        return -(theta - target).abs()
 
     out = verify_grasps(grasps, score, num_angles=12, peaks=1)
     assert calls["n"] == 2 * 12  # one peak of each non-empty query, 12 angles
     fan = torch.arange(12) * (math.pi / 12) - math.pi / 2
     assert out[0][0, 2] == pytest.approx(float(fan[(fan - 0.3).abs().argmin()]))
-    assert out[0][0, 3] == 17.0 and out[0][0, 4] == 8.5 and out[0][0, 5] == pytest.approx(0.9)
+    assert torch.equal(out[0][0, 3:], grasps[0][0, 3:])  # the decoder's width and Q
     assert torch.equal(out[0][1], grasps[0][1])  # beyond `peaks`: the decoder's
     assert len(out[1]) == 0
     assert out[2][0, 2] == pytest.approx(float(fan[(fan + 1.2).abs().argmin()]))
-    assert out[2][0, 3] == 19.0
+    assert torch.equal(out[2][0, [0, 1, 3, 4, 5]], grasps[2][0, [0, 1, 3, 4, 5]])
     assert torch.equal(grasps[0][0], torch.tensor([10.0, 20.0, 1.0, 30.0, 15.0, 0.9]))  # copied
     with pytest.raises(ValueError, match="num_angles"):
         verify_grasps(grasps, score, num_angles=0)
@@ -151,12 +151,12 @@ def test_verify_grasps_keeps_the_best_scored_angle():
 
 def _verified_j1(module, batch) -> float:
     """J@1 of the verifier's choice at each query's first label centre, started from a wrong
-    angle and width (turned 90°, half as wide)."""
+    angle (turned 90°) with the label's width."""
     module.eval()
     placed = []
     for g in batch["grasps"]:
         r = np.asarray(g, dtype=np.float32).reshape(-1, 5)[0]
-        placed.append(torch.tensor([[r[0], r[1], r[2] + math.pi / 2, r[3] / 2, r[3] / 4, 1.0]]))
+        placed.append(torch.tensor([[r[0], r[1], r[2] + math.pi / 2, r[3], r[3] / 2, 1.0]]))
     depth = batch["depth"][batch["image_index"]]
     meter = GraspMeter()
     verified = module.net.verify(depth, batch["boxes"], placed)

@@ -205,11 +205,13 @@ def verify_grasps(grasps: list[torch.Tensor], score, num_angles: int = 24,
 
     `grasps`: a list of (N_q, 6) `(x, y, theta, w, h, quality)` best first (the
     :class:`GraspPostProcessor`'s rows, image px). `score(rows (K,) long, centres (K, 2) px,
-    theta (K,) rad) → (logit (K,), width (K,) px)` judges candidate grasps of query `rows[k]`
-    (e.g. `vlgrasp.models.grasp_verifier.GraspVerifier` on that query's depth and box). Each
-    kept peak is tried at `num_angles` angles evenly over [-π/2, π/2) and takes the angle of
-    the highest logit with that candidate's width (h = w / 2); `quality` stays the decoder's
-    Q, and the peaks keep their order.
+    theta (K,) rad) → logit (K,)` judges candidate grasps of query `rows[k]` (e.g.
+    `vlgrasp.models.grasp_verifier.GraspVerifier` on that query's depth and box). Each kept
+    peak is tried at `num_angles` angles evenly over [-π/2, π/2) and takes the angle of the
+    highest logit. Its opening stays the decoder's width at the peak (and h = w / 2): on the
+    demo's held-out splits that scores higher than the verifier's own width read-out (an
+    auxiliary training target), and it leaves the fingers more room in the simulated trials.
+    `quality` stays the decoder's Q, and the peaks keep their order.
     """
     if num_angles < 1 or peaks < 1:
         raise ValueError(f"verify_grasps: need num_angles >= 1 and peaks >= 1, got "
@@ -224,17 +226,12 @@ def verify_grasps(grasps: list[torch.Tensor], score, num_angles: int = 24,
         return grasps
     centres = torch.cat(centres).repeat_interleave(num_angles, dim=0)  # (K·A, 2)
     theta = fan.repeat(len(rows))  # (K·A,)
-    row_index = torch.tensor(rows).repeat_interleave(num_angles)
-    logit, width = score(row_index, centres, theta)
-    logit = logit.float().view(len(rows), num_angles)
-    best = logit.argmax(1)  # (K,)
-    chosen = torch.arange(len(rows)) * num_angles + best
+    logit = score(torch.tensor(rows).repeat_interleave(num_angles), centres, theta)
+    best = logit.float().view(len(rows), num_angles).argmax(1)  # (K,)
     out = [g.clone() for g in grasps]
     done: dict[int, int] = {}
     for i, q in enumerate(rows):
         j = done.get(q, 0)
         done[q] = j + 1
-        w = width[chosen[i]].to(out[q].dtype)
         out[q][j, 2] = fan[best[i]].to(out[q].dtype)
-        out[q][j, 3], out[q][j, 4] = w, w / 2
     return out

@@ -8,9 +8,10 @@ while one of 12 angles at the same pixel passes 0.94 of the time.  The verifier 
 centre and an angle, the question a classifier can answer (as GQ-CNN does for Dex-Net's
 antipodal candidates): it reads the depth and the region mask in a square patch centred on the
 candidate and turned so that the grasp axis runs along the patch's x axis, and returns the
-logit that the grasp is valid and the opening it should have.  Post-processing
-(`vlgrasp.postprocess.verify_grasps`) scores a fan of angles at the decoder's peaks and keeps
-the best.
+logit that the grasp is valid, and the opening it should have (an auxiliary target of
+training: the decoder's width at the peak scores better, so post-processing keeps that).
+Post-processing (`vlgrasp.postprocess.verify_grasps`) scores a fan of angles at the
+decoder's peaks and keeps the best.
 
 Frames. `image`: pixels of the (H, W) depth, x right, y down, θ anticlockwise-positive on
 screen (DESIGN.md).  `patch`: the `patch`² crop, centred on the candidate, side `scale` × the

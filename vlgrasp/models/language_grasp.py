@@ -125,7 +125,7 @@ class LanguageGrasp(nn.Module):
         def score(rows: torch.Tensor, centres: torch.Tensor, theta: torch.Tensor):
             rows = rows.to(depth.device)
             out = v(depth, rows, boxes[rows], centres.to(depth.device), theta.to(depth.device))
-            return out["logit"].cpu(), out["width"].cpu()
+            return out["logit"].cpu()
 
         return verify_grasps([g.cpu() for g in grasps], score, v.angles, v.peaks)
 
