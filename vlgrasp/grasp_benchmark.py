@@ -77,10 +77,11 @@ def predict_image_grasps(module, depth: np.ndarray, T_net_img: np.ndarray, size:
     d, _ = depth_to_tensor(net_depth)  # (1, size, size)
     device = next(module.parameters()).device
     region = torch.tensor([FULL_REGION], device=device)  # (1, 4)
+    d = d[None].to(device)  # (1, 1, size, size)
     with torch.no_grad():
         with torch.autocast(device.type, dtype=torch.bfloat16, enabled=bf16):
-            maps = module.net.grasp(d[None].to(device), region)  # d[None]: (1, 1, size, size)
-        g = module.decode_grasps(maps, d[None].to(device), region)[0]
+            maps = module.net.grasp(d, region)
+        g = module.decode_grasps(maps, d, region)[0]
     g = g.float().cpu().numpy()  # (N, 6)
     out = g.copy()
     out[:, :5] = transform_rects(g[:, :5], np.linalg.inv(T_net_img))

@@ -22,8 +22,9 @@ def query_maps(module, rgb: np.ndarray, depth: np.ndarray, sentence: str) -> dic
     """Everything a picture shows for one query: box, grasps, maps (H, W) and attention."""
     batch = rgb_batch(rgb, depth, [sentence])
     out = module.ground(batch, need_attention=True)
-    maps = module.net.grasp(batch["depth"], out["pred_boxes"].float())
-    grasps = module.decode_grasps(maps, batch["depth"], out["pred_boxes"].float())[0]
+    boxes = out["pred_boxes"].float()
+    maps = module.net.grasp(batch["depth"], boxes)
+    grasps = module.decode_grasps(maps, batch["depth"], boxes)[0]
     Hz, Wz = out["grid"]
     attention = out.get("text_attention", out["box_attention"])[0].float().view(Hz, Wz)
     H, W = rgb.shape[:2]

@@ -217,21 +217,16 @@ def verify_grasps(grasps: list[torch.Tensor], score, num_angles: int = 24,
         raise ValueError(f"verify_grasps: need num_angles >= 1 and peaks >= 1, got "
                          f"{num_angles}, {peaks}")
     fan = torch.arange(num_angles, dtype=torch.float32) * (math.pi / num_angles) - math.pi / 2
-    rows, centres = [], []
-    for q, g in enumerate(grasps):
-        k = min(len(g), peaks)
-        rows += [q] * k
-        centres.append(g[:k, :2].float())
-    if not rows:
+    kept = [min(len(g), peaks) for g in grasps]  # peaks tried per query
+    if not sum(kept):
         return grasps
-    centres = torch.cat(centres).repeat_interleave(num_angles, dim=0)  # (K·A, 2)
+    rows = torch.repeat_interleave(torch.arange(len(grasps)), torch.tensor(kept))  # (K,)
+    centres = torch.cat([g[:k, :2].float() for g, k in zip(grasps, kept, strict=True)])
     theta = fan.repeat(len(rows))  # (K·A,)
-    logit = score(torch.tensor(rows).repeat_interleave(num_angles), centres, theta)
-    best = logit.float().view(len(rows), num_angles).argmax(1)  # (K,)
+    logit = score(rows.repeat_interleave(num_angles),
+                  centres.repeat_interleave(num_angles, dim=0), theta)
+    best = fan[logit.float().view(len(rows), num_angles).argmax(1)]  # (K,) the chosen angles
     out = [g.clone() for g in grasps]
-    done: dict[int, int] = {}
-    for i, q in enumerate(rows):
-        j = done.get(q, 0)
-        done[q] = j + 1
-        out[q][j, 2] = fan[best[i]].to(out[q].dtype)
+    for g, chosen in zip(out, best.split(kept), strict=True):
+        g[:len(chosen), 2] = chosen.to(g.dtype)  # query-ordered, as `rows` is
     return out
