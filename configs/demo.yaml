@@ -63,7 +63,7 @@ model:
   lr_decoder: 0.002
   warmup_steps: 100
   grasp_queries: 48
-  verifier_candidates: 48   # candidate grasps per object per step for the verifier (32: novel -0.02)
+  verifier_candidates: 32   # candidate grasps per object per step for the verifier
   loss_weights: {loss_l1: 5.0, loss_giou: 2.0, loss_center: 1.0, loss_attributes: 1.0,
                  loss_refine_l1: 5.0, loss_refine_giou: 2.0,
                  loss_quality: 1.0, loss_angle: 2.0, loss_width: 5.0,
