@@ -188,8 +188,7 @@ class DCGPlanner:
         x, y, w, h = bbox
         box = torch.tensor([[(x + w / 2) / W, (y + h / 2) / H, w / W, h / H]])  # (1, 4)
         with torch.no_grad():
-            d = depth_to_tensor(depth)[0][None]  # (1, 1, H, W)
-            g = module.decode_grasps(module.net.grasp(d, box), d, box)[0]
+            g = module.grasps_in(depth_to_tensor(depth)[0][None], box)[0]  # depth (1, 1, H, W)
         if len(g) == 0:
             raise RuntimeError("the grasp decoder found no grasp in the object's box")
         gx, gy, theta, width, _h, q = g[0].tolist()[:6]

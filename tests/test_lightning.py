@@ -180,7 +180,7 @@ def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, ti
     assert len(rows) < len(batch["sentences"])  # some object has several sentences
     res = module.evaluate_batch(batch)
     assert "pred_boxes_coarse" in res["out"]  # the demo config refines its boxes
-    once = module._grasps(batch["depth"][batch["image_index"][rows]], batch["boxes"][rows])
+    once = module.grasps_in(batch["depth"][batch["image_index"][rows]], batch["boxes"][rows])
     assert len(res["grasps_gt_box"]) == len(batch["sentences"])
     for i, j in enumerate(inverse):
         assert torch.equal(batch["boxes"][i], batch["boxes"][rows[j]])

@@ -71,9 +71,7 @@ class Predictor:
             box = self.module.box_post(out["pred_boxes"].float(), torch.tensor([[W, H]]))[0]
             result = {"box": [round(float(v), 2) for v in box], "grasp": None, "grasps": []}
             if depth is not None:
-                boxes = out["pred_boxes"].float()
-                maps = self.module.net.grasp(batch["depth"], boxes)
-                grasps = self.module.decode_grasps(maps, batch["depth"], boxes)[0]
+                grasps = self.module.grasps_in(batch["depth"], out["pred_boxes"].float())[0]
                 result["grasps"] = [_grasp_dict(g) for g in grasps[:max(top_n, 1)].tolist()]
                 result["grasp"] = result["grasps"][0] if result["grasps"] else None
         result["inpainted"] = int(batch["inpainted"])

@@ -209,7 +209,7 @@ class LanguageGraspModule(L.LightningModule):
         grasps around the object of each query in `rows` (`vlgrasp.data.grasp_candidates`;
         drawn from `rng`, by default a generator seeded with the global step)."""
         H, W = batch["depth"].shape[-2:]
-        n = self.hparams.get("verifier_candidates", 32)
+        n = self.hparams.verifier_candidates
         if rng is None:
             rng = np.random.default_rng(int(self.global_step))
         centres, theta, valid, width, owner = [], [], [], [], []
@@ -333,14 +333,15 @@ class LanguageGraspModule(L.LightningModule):
         if grasps and batch["depth"] is not None:
             # The true box is the same for every sentence about one object: decode it once.
             rows, inverse = object_rows(batch)
-            once = self._grasps(batch["depth"][batch["image_index"][rows]], batch["boxes"][rows])
+            once = self.grasps_in(batch["depth"][batch["image_index"][rows]], batch["boxes"][rows])
             result["grasps_gt_box"] = [once[j] for j in inverse]
-            result["grasps_pred_box"] = self._grasps(batch["depth"][batch["image_index"]],
-                                                     out["pred_boxes"])
+            result["grasps_pred_box"] = self.grasps_in(batch["depth"][batch["image_index"]],
+                                                       out["pred_boxes"])
         return result
 
-    def _grasps(self, depth: torch.Tensor, boxes: torch.Tensor) -> list[torch.Tensor]:
-        """Post-processed grasps (a (N, 6) tensor per row) in `boxes` (Q, 4) of `depth`."""
+    def grasps_in(self, depth: torch.Tensor, boxes: torch.Tensor) -> list[torch.Tensor]:
+        """Post-processed grasps (a (N, 6) tensor per row, best first) in `boxes` (Q, 4) of
+        `depth` (Q, 1, H, W): the decoder's maps through `decode_grasps`."""
         return self.decode_grasps(self.net.grasp(depth, boxes), depth, boxes)
 
     @torch.no_grad()
