@@ -109,8 +109,9 @@ def find_peaks(q: torch.Tensor, top_n: int, min_distance: int,
     return peaks
 
 
-def _wrap_half_pi(theta: torch.Tensor) -> torch.Tensor:
-    """Angles → [-pi/2, pi/2) (``atan2 / 2`` can return exactly +pi/2)."""
+def wrap_half_pi(theta: torch.Tensor) -> torch.Tensor:
+    """Angles (rad) → [-pi/2, pi/2) (``atan2 / 2`` can return exactly +pi/2); the torch twin
+    of :func:`vlgrasp.geometry.wrap_half_pi`."""
     t = torch.remainder(theta + math.pi / 2, math.pi) - math.pi / 2
     return torch.where(t >= math.pi / 2, t - math.pi, t)
 
@@ -164,7 +165,7 @@ class GraspPostProcessor:
         c, s = cos2.float(), sin2.float()
         if self.smooth_angle:
             c, s = gaussian_blur(c, self.sigma), gaussian_blur(s, self.sigma)
-        theta = _wrap_half_pi(0.5 * torch.atan2(s[:, 0], c[:, 0]))  # (B, H, W)
+        theta = wrap_half_pi(0.5 * torch.atan2(s[:, 0], c[:, 0]))  # (B, H, W)
         opening = width.float()[:, 0] * self.width_scale  # (B, H, W)
         return [self._grasps(q[b], theta[b], opening[b]) for b in range(q.shape[0])]
 

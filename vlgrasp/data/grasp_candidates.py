@@ -23,6 +23,8 @@ import math
 import numpy as np
 import torch
 
+from vlgrasp.postprocess import wrap_half_pi
+
 
 def sample_candidates(rects: np.ndarray, box: np.ndarray, height: int, width: int, n: int,
                       rng: np.random.Generator, jitter_px: float = 2.0
@@ -79,7 +81,7 @@ def candidate_targets(centres: torch.Tensor, theta: torch.Tensor, rects, angle_d
     area_c = (w * h)[..., 0]  # (1, M)
     inter = inside.float().mean(-1) * area_c  # (N, M)
     overlap = inter / (area_c + (g[:, 3] * g[:, 4])[None] - inter).clamp(min=1e-9)
-    diff = torch.remainder(theta[:, None] - g[None, :, 2] + math.pi / 2, math.pi) - math.pi / 2
+    diff = wrap_half_pi(theta[:, None] - g[None, :, 2])  # (N, M)
     overlap = torch.where(diff.abs() < math.radians(angle_deg), overlap, torch.zeros_like(overlap))
     best, which = overlap.max(1)  # (N,)
     width = torch.where(best > 0, g[which, 3], torch.zeros_like(best))
