@@ -6,6 +6,9 @@ STAMP := $(VENV)/.installed
 # elsewhere: make TORCH_SPEC="torch torchvision" (or whatever your platform needs).
 TORCH_SPEC ?= torch==2.14.1 torchvision==0.29.1
 PYTEST_ARGS ?=
+# Minutes `make demo` may take on this machine; it measures the machine and scales the
+# training schedule to fit (0: the config's full schedule, unmeasured).
+DEMO_BUDGET_MIN ?= 30
 
 .PHONY: demo test lint install clean-demo
 
@@ -25,7 +28,7 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) -m vlgrasp.demo
+	$(PY) -m vlgrasp.demo --budget-min $(DEMO_BUDGET_MIN)
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)

@@ -19,11 +19,13 @@ from pathlib import Path
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
 
+from vlgrasp.precision import add_precision_argument, precision_from_args  # noqa: E402
+
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ckpt", required=True, help="Lightning checkpoint of train.py")
     p.add_argument("--out", type=Path, default=None, help="folder for metrics.json and PNGs")
-    p.add_argument("--bf16", action="store_true", help="bf16 autocast (faster on AMX CPUs)")
+    add_precision_argument(p)
     p.add_argument("--pictures", type=int, default=6, help="queries to draw (0: none)")
 
 
@@ -94,7 +96,8 @@ def _refer(args, module) -> dict:
     args.data_root, args.dataset, args.split_by = data.pop("data_root"), \
         data.pop("dataset"), data.pop("split_by")
     metrics, samples = evaluate_refer(module, args.data_root, args.dataset, args.split_by,
-                                      args.split, pictures=args.pictures, bf16=args.bf16,
+                                      args.split, pictures=args.pictures,
+                                      bf16=precision_from_args(args).bf16,
                                       iou_threshold=args.iou, strict=args.strict,
                                       data_options={**data, "cache_images": False})
     # The pictures show the grasp maps, which need depth: RGB-only benchmarks get none.
@@ -154,7 +157,7 @@ def _grasp(args, module) -> dict:
         if args.data_root is None:
             raise ValueError("--dataset synthetic needs --data-root")
         m, _ = evaluate_refer(module, args.data_root, "synthetic", "unc", args.split,
-                              bf16=args.bf16)
+                              bf16=precision_from_args(args).bf16)
         return {**m["grasp"], "mode": "true box", "split": args.split,
                 **_breakdowns(m, "grasp")}
     return run_benchmark(args, module)

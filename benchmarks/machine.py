@@ -12,9 +12,18 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def describe() -> dict:
-    """CPU, cores, memory, Python and key package versions."""
+    """CPU (model, torch's vector capability, native bf16 flags), cores, memory, Python and
+    key package versions."""
     info = {"python": sys.version.split()[0], "platform": platform.platform(),
             "processor": _cpu_model(), "cores": os.cpu_count(), "memory_gb": _memory_gb()}
+    try:
+        from vlgrasp.precision import cpu_info
+
+        cpu = cpu_info()
+        info.update(cpu_capability=cpu.capability, bf16_flags=list(cpu.bf16_flags),
+                    native_bf16=cpu.native_bf16)
+    except ImportError:  # torch missing: the description still stands
+        pass
     for name in ("numpy", "torch", "pybullet"):
         try:
             module = __import__(name)

@@ -46,6 +46,7 @@ from vlgrasp.losses import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.models.config import build_language_grasp
 from vlgrasp.models.text_encoder import TextEncoder
 from vlgrasp.postprocess import GraspPostProcessor
+from vlgrasp.precision import cpu_info, probe_bf16, resolve_precision
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_MS = 50.0
@@ -440,6 +441,12 @@ def main(argv=None) -> None:
                     interop_threads=torch.get_num_interop_threads(),
                     cpu_capability=torch.backends.cpu.get_cpu_capability(),
                     amx=bool(torch.cpu._is_amx_tile_supported()))
+    auto = resolve_precision("auto", "cpu")
+    # The probe runs on every CPU here (auto skips it without native bf16), for the record.
+    probe = auto.probe or probe_bf16()
+    print(f"precision auto -> {auto.precision} ({auto.reason}); bf16 flags "
+          f"{list(cpu_info().bf16_flags) or 'none'}; probe fp32/bf16 speed-up "
+          f"{probe['speedup']}", flush=True)
     configs = {"demo": measure("demo", demo, None, demo_notes, args.demo_image,
                                args.demo_train, args),
                "paper_r50": measure("paper_r50", paper, text, paper_notes, args.paper_image,
@@ -447,7 +454,8 @@ def main(argv=None) -> None:
     sweep = depth_sweep(paper, text, args.paper_image, args.depths) if args.depths else {}
     demo_ms = configs["demo"]["fp32"]["inference"]["batch1_ms"]
     bf16_ms = configs["demo"]["bf16"]["inference"]["batch1_ms"]
-    result = {"settings": settings, "demo_query_ms_batch1": demo_ms,
+    result = {"settings": settings, "precision_auto": {**auto.to_dict(), "probe": probe},
+              "demo_query_ms_batch1": demo_ms,
               "target": {"ms": TARGET_MS, "precision": "fp32 (the Predictor's default)",
                          "meets_target": demo_ms < TARGET_MS, "bf16_ms": bf16_ms,
                          "bf16_meets_target": bf16_ms < TARGET_MS},

@@ -5,7 +5,7 @@ trainer:
   accelerator: cpu
   devices: 1
   max_epochs: 24             # = attribute + grounding + grasp + joint epochs
-  precision: bf16-mixed
+  precision: auto           # bf16-mixed only where native and faster (vlgrasp.precision)
   gradient_clip_val: 0.5
   default_root_dir: runs/demo/train
   log_every_n_steps: 10

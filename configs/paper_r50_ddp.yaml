@@ -15,7 +15,7 @@ trainer:
   num_nodes: 1
   strategy: ddp_find_unused_parameters_true
   max_epochs: 90
-  precision: bf16-mixed
+  precision: auto           # bf16-mixed only where native and faster (vlgrasp.precision)
   gradient_clip_val: 0.1
   default_root_dir: runs/paper_r50_ddp
   log_every_n_steps: 50

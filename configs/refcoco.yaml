@@ -15,7 +15,7 @@ trainer:
   accelerator: auto
   devices: 1
   max_epochs: 90
-  precision: bf16-mixed
+  precision: auto           # bf16-mixed only where native and faster (vlgrasp.precision)
   gradient_clip_val: 0.1
   default_root_dir: runs/refcoco
   log_every_n_steps: 50

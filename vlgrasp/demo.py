@@ -6,6 +6,13 @@
    referring grasp) with pictures;
 4. run 20 simulated Panda trials per category of 002 Table I with the trained model.
 
+The demo fits a time budget (`--budget-min`, or `DEMO_BUDGET_MIN`; default 30 minutes): after
+the dataset it measures this machine (a few training steps of each stage, one evaluation batch,
+one simulated trial) and keeps the config's full schedule where it fits, or fewer epochs per
+stage (then fewer scenes per epoch, then fewer trials) where it does not, printing the plan and
+recording it in the summary (`schedule`, with the precision chosen in `precision`).
+`--budget-min 0` runs the config's schedule unmeasured; `--schedule 12,8,4,0` fixes the epochs.
+
 Every part fills its key of `runs/demo/summary.json` (DESIGN.md's layout) as soon as it is done;
 a part not reached is absent, never zero.
 """
@@ -13,6 +20,7 @@ a part not reached is absent, never zero.
 from __future__ import annotations
 
 import argparse
+import inspect
 import os
 import sys
 import time
@@ -24,6 +32,17 @@ from vlgrasp.data.synthetic.dataset import generate_dataset
 from vlgrasp.data.synthetic.export import format_summary
 from vlgrasp.data.synthetic.generate import GeneratorConfig
 from vlgrasp.data.synthetic.preview import write_preview
+from vlgrasp.demo_budget import (
+    MARGIN,
+    BudgetProgress,
+    DemoClock,
+    Schedule,
+    eval_seconds,
+    minutes,
+    plan_schedule,
+    step_seconds,
+    trial_seconds,
+)
 from vlgrasp.io import atomic_write_json, read_json
 
 DEMO_DATA = Path("data/generated/demo")
@@ -32,6 +51,9 @@ DEMO_DATASET_CONFIG = Path("configs/dataset_demo.yaml")
 DEMO_TRAIN_CONFIG = Path("configs/demo.yaml")
 EVAL_SPLITS = ("testA", "testB", "novel")
 TRIAL_CATEGORIES = ("seen", "unseen", "clutter", "unseen_pose")
+# The module's stage lengths, in training order (LanguageGraspModule's arguments).
+STAGE_KEYS = {"attributes": "attribute_epochs", "grounding": "grounding_epochs",
+              "grasp": "grasp_epochs", "joint": "joint_epochs"}
 
 
 def load_generator_config(path: Path, scenes: int | None = None) -> GeneratorConfig:
@@ -76,18 +98,110 @@ def _checkpoint(train_dir: Path) -> Path | None:
     return last if last.is_file() else None
 
 
-def train(config: Path, train_dir: Path, data_root: Path) -> Path:
-    """Fit the demo config (resuming an interrupted fit); return the last checkpoint."""
+def config_epochs(config: Path) -> dict[str, int]:
+    """The epochs per stage of a training config (the module's defaults where it is silent)."""
+    from vlgrasp.lit.module import LanguageGraspModule
+
+    with open(config, encoding="utf-8") as f:
+        model = (yaml.safe_load(f) or {}).get("model") or {}
+    defaults = inspect.signature(LanguageGraspModule.__init__).parameters
+    return {stage: int(model.get(key, defaults[key].default))
+            for stage, key in STAGE_KEYS.items()}
+
+
+def schedule_args(schedule: Schedule) -> list[str]:
+    """LightningCLI overrides that run `schedule` (epochs per stage, their sum, the share of
+    train batches)."""
+    args = []
+    for stage, key in STAGE_KEYS.items():
+        args += [f"--model.{key}", str(schedule.epochs[stage])]
+    args += ["--trainer.max_epochs", str(sum(schedule.epochs.values()))]
+    if schedule.train_fraction < 1.0:  # a float: the share of batches (an int would count)
+        args += ["--trainer.limit_train_batches", str(float(schedule.train_fraction))]
+    return args
+
+
+def _build_cli(config: Path, data_root: Path, extra: list[str] | None = None):
     from vlgrasp.lit.cli import main as cli_main
 
-    args = ["fit", "--config", str(config), "--data.data_root", str(data_root)]
-    if _checkpoint(train_dir) is not None:
-        args += ["--ckpt_path", str(_checkpoint(train_dir))]
-    cli_main(args)
+    return cli_main(["--config", str(config), "--data.data_root", str(data_root),
+                     *(extra or [])], run=False)
+
+
+def measure_epochs(config: Path, data_root: Path, stages: list[str]) -> dict:
+    """Seconds of one full epoch of each of `stages` on this machine, at the precision the
+    trainer chooses, from a few real steps each; with samples/s and the precision choice."""
+    cli = _build_cli(config, data_root)
+    dm = cli.datamodule
+    dm.setup("fit")
+    steps = len(dm.train_dataloader())
+    precision = cli.trainer.precision_choice
+    clip = cli.trainer.gradient_clip_val
+    step_s = {s: step_seconds(cli.model, dm, precision.precision, clip, s) for s in stages}
+    per_step = dm.hparams.batch_images * dm.hparams.queries_per_image  # at most
+    return {"epoch_s": {s: step_s[s] * steps for s in stages}, "step_s": step_s,
+            "steps_per_epoch": steps, "queries_per_step": per_step,
+            "precision": precision, "module": cli.model}
+
+
+def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
+    """(schedule, per-stage epoch seconds or None): the stored plan when resuming a training
+    run, a fixed `--schedule`, the config's own without a budget, or the budget's plan."""
+    plan_path = args.run / "plan.json"
+    full = config_epochs(args.train_config)
+    if _checkpoint(args.run / "train") is not None and plan_path.is_file():
+        stored = read_json(plan_path)
+        print(f"[demo] resuming the planned schedule of {plan_path} (make clean-demo "
+              "to plan anew)", flush=True)
+        return Schedule(**stored["schedule"]), stored.get("epoch_s")
+    if args.schedule is not None:
+        epochs = dict(zip(STAGE_KEYS, args.schedule + [0] * (4 - len(args.schedule)),
+                          strict=True))
+        schedule = Schedule(epochs=epochs, trials=args.trials, full=epochs == full,
+                            cuts=[] if epochs == full else ["--schedule given"])
+        return schedule, None
+    if clock.budget_s is None:
+        return Schedule(epochs=full, trials=args.trials), None
+    stages = [s for s, n in full.items() if n > 0]
+    print(f"[demo] measuring this machine for the {minutes(clock.budget_s)} budget "
+          f"(a few steps of {', '.join(stages)}, one evaluation batch, one trial) ...",
+          flush=True)
+    m = measure_epochs(args.train_config, data_root, stages)
+    ev = eval_seconds(m.pop("module"), data_root, EVAL_SPLITS)
+    trial = trial_seconds(args.workers)
+    available = clock.left() * (1.0 - MARGIN)
+    schedule = plan_schedule(full, m["epoch_s"], ev, trial, args.trials, available,
+                             len(TRIAL_CATEGORIES))
+    precision = m["precision"]
+    rates = ", ".join(f"{s} {m['queries_per_step'] / m['step_s'][s]:.1f}" for s in stages)
+    print(f"[demo] this machine: {precision.cpu.model if precision.cpu else 'GPU'}, "
+          f"precision {precision.precision} ({precision.reason}); train samples/s: {rates}",
+          flush=True)
+    estimate = sum(schedule.estimate_s.values())
+    verdict = "fit" if schedule.full else "fit (reduced: " + "; ".join(schedule.cuts) + ")"
+    print(f"[demo] plan: {schedule.describe()} {verdict} in ~{minutes(estimate)} "
+          f"of the {minutes(clock.left())} left (full schedule: "
+          f"{'+'.join(map(str, full.values()))} epochs)", flush=True)
+    epoch_s = {s: round(v, 2) for s, v in m["epoch_s"].items()}
+    atomic_write_json(plan_path, {"schedule": schedule.to_dict(), "epoch_s": epoch_s,
+                                  "step_s": m["step_s"], "evaluate_s": ev, "trial_s": trial,
+                                  "precision": precision.to_dict()}, indent=2)
+    summary.put("precision", precision.to_dict())
+    return schedule, epoch_s
+
+
+def train(config: Path, train_dir: Path, data_root: Path, schedule: Schedule,
+          progress=None) -> tuple:
+    """Fit the demo config with `schedule` (resuming an interrupted fit); return the last
+    checkpoint.  `progress`: an extra callback (the budget's remaining-time line)."""
+    cli = _build_cli(config, data_root, schedule_args(schedule))
+    if progress is not None:
+        cli.trainer.callbacks.append(progress)
+    cli.trainer.fit(cli.model, datamodule=cli.datamodule, ckpt_path=_checkpoint(train_dir))
     ckpt = _checkpoint(train_dir)
     if ckpt is None:
         raise RuntimeError(f"training wrote no checkpoint under {train_dir}")
-    return ckpt
+    return ckpt, cli.trainer.precision_choice
 
 
 def _group_lines(groups: dict, kind: str) -> list[str]:
@@ -149,6 +263,28 @@ def trials(ckpt: Path, out: Path, workers: int, n: int) -> dict:
     return results
 
 
+def _schedule_list(text: str) -> list[int]:
+    try:
+        epochs = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated epochs, got {text!r}") \
+            from None
+    if not 1 <= len(epochs) <= 4 or min(epochs) < 0 or sum(epochs) == 0:
+        raise argparse.ArgumentTypeError("1-4 epoch counts >= 0 (attributes,grounding,grasp"
+                                         f",joint), not all 0; got {text!r}")
+    return epochs
+
+
+def _budget(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected minutes, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"the budget must be >= 0 minutes, got {value:g}")
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m vlgrasp.demo", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -159,11 +295,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--trials", type=int, default=20, help="simulated trials per category")
     p.add_argument("--data", type=Path, default=DEMO_DATA, help="dataset folder")
     p.add_argument("--run", type=Path, default=DEMO_RUN, help="run folder (summary.json)")
+    p.add_argument("--budget-min", type=_budget,
+                   default=_budget(os.environ.get("DEMO_BUDGET_MIN") or "30"),
+                   help="minutes the whole demo may take (default: $DEMO_BUDGET_MIN or 30); "
+                        "0 = the config's schedule, unmeasured")
+    p.add_argument("--schedule", type=_schedule_list, default=None,
+                   help="fixed epochs per stage, e.g. 12,8,4,0 (attributes, grounding, grasp,"
+                        " joint): no measuring, no budget cuts")
     p.add_argument("--skip", nargs="*", default=[], choices=("train", "evaluate", "trials"),
                    help="parts to leave out")
     args = p.parse_args(argv)
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    start = time.perf_counter()
+    clock = DemoClock(args.budget_min * 60.0 if args.budget_min > 0 else None)
     args.run.mkdir(parents=True, exist_ok=True)
     summary = Summary(args.run / "summary.json")
 
@@ -174,12 +317,21 @@ def main(argv: list[str] | None = None) -> int:
     print(format_summary(data))
     write_preview(args.data, args.run / "dataset_preview.png")
     summary.put("dataset", dataset_part(data), "generate_s", time.perf_counter() - t)
+    clock.report("dataset ready")
     data_root = args.data / "refcoco"
 
+    trials_n = args.trials
     if "train" not in args.skip:
+        schedule, epoch_s = plan(args, clock, data_root, summary)
+        trials_n = schedule.trials
+        summary.put("schedule", {**schedule.to_dict(), "budget_min": args.budget_min or None})
+        progress = BudgetProgress(clock, schedule, epoch_s) if epoch_s else None
         t = time.perf_counter()
-        ckpt = train(args.train_config, args.run / "train", data_root)
+        ckpt, precision = train(args.train_config, args.run / "train", data_root, schedule,
+                                progress)
+        summary.put("precision", precision.to_dict())
         summary.put("checkpoint", str(ckpt), "train_s", time.perf_counter() - t)
+        clock.report("training done")
     ckpt = _checkpoint(args.run / "train")
     if ckpt is not None and "evaluate" not in args.skip:
         t = time.perf_counter()
@@ -192,12 +344,13 @@ def main(argv: list[str] | None = None) -> int:
             summary.put("refgrasp", {s: {"acc": per[s]["refgrasp"]["acc"]} for s in per
                                      if "refgrasp" in per[s]})
         summary.data["timing"]["evaluate_s"] = round(time.perf_counter() - t, 1)
+        clock.report("evaluation done")
     if ckpt is not None and "trials" not in args.skip:
         t = time.perf_counter()
-        summary.put("trials", trials(ckpt, args.run / "trials", args.workers, args.trials),
+        summary.put("trials", trials(ckpt, args.run / "trials", args.workers, trials_n),
                     "trials_s", time.perf_counter() - t)
-    summary.put("timing", {**summary.data["timing"],
-                           "wall_s": round(time.perf_counter() - start, 1)})
+        clock.report("trials done")
+    summary.put("timing", {**summary.data["timing"], "wall_s": round(clock.elapsed(), 1)})
     print(f"[demo] summary: {summary.path}  (wall {summary.data['timing']['wall_s']} s)")
     return 0
 

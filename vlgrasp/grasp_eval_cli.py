@@ -27,6 +27,7 @@ from vlgrasp.data.grasp_splits import (
     write_split,
 )
 from vlgrasp.grasp_benchmark import INPUT_MODES, evaluate_grasp_benchmark
+from vlgrasp.precision import precision_from_args
 
 __all__ = ["add_benchmark_args", "metric_options", "select_split", "run_benchmark"]
 
@@ -140,7 +141,8 @@ def run_benchmark(args, module) -> dict:
         indices = [where[k] for k in test]
     options = metric_options(args)
     result = evaluate_grasp_benchmark(module, data, indices, mode=args.mode, size=args.size,
-                                      crop=args.crop, bf16=args.bf16, **options)
+                                      crop=args.crop,
+                                      bf16=precision_from_args(args).bf16, **options)
     result.update(dataset=args.dataset, thresholds=options)
     if args.dataset == "cornell":
         result["cornell_depth"] = args.cornell_depth

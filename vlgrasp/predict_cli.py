@@ -9,6 +9,8 @@ import os
 import sys
 from pathlib import Path
 
+from vlgrasp.precision import add_precision_argument, precision_from_args
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ckpt", required=True, type=Path, help="checkpoint of train.py")
@@ -17,7 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="depth image, float32 TIFF in metres (omit for the box only)")
     p.add_argument("--text", required=True, help="the instruction")
     p.add_argument("--top", type=int, default=1, help="how many grasps to list")
-    p.add_argument("--bf16", action="store_true", help="bf16 autocast")
+    add_precision_argument(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -26,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from vlgrasp.inference import CheckpointError, load_predictor
 
     try:
-        predictor = load_predictor(args.ckpt, bf16=args.bf16)
+        predictor = load_predictor(args.ckpt, bf16=precision_from_args(args).bf16)
         rgb = read_rgb(args.rgb)
         depth = read_depth(args.depth) if args.depth else None
         result = predictor.predict(rgb, depth, args.text, top_n=args.top)

@@ -1,0 +1,76 @@
+"""The demo's budget planner: full schedule where it fits, even cuts where it does not."""
+
+from __future__ import annotations
+
+import pytest
+
+from vlgrasp.demo_budget import MIN_TRAIN_FRACTION, plan_schedule
+
+FULL = {"attributes": 12, "grounding": 8, "grasp": 4, "joint": 0}
+EPOCH_S = {"attributes": 20.0, "grounding": 60.0, "grasp": 40.0}
+
+
+def train_s(epochs):
+    return sum(n * EPOCH_S[s] for s, n in epochs.items() if n)
+
+
+def test_full_schedule_when_it_fits():
+    s = plan_schedule(FULL, EPOCH_S, eval_s=100, trial_s=1, full_trials=20, available_s=1e4)
+    assert s.full and not s.cuts
+    assert s.epochs == FULL and s.train_fraction == 1.0 and s.trials == 20
+    assert s.estimate_s["train_s"] == train_s(FULL)
+
+
+def test_epochs_cut_evenly_and_within_budget():
+    available = 0.5 * (train_s(FULL) + 100 + 80)
+    s = plan_schedule(FULL, EPOCH_S, 100, 1, 20, available)
+    assert not s.full and s.epochs["joint"] == 0
+    assert all(s.epochs[k] >= 1 for k in ("attributes", "grounding", "grasp"))
+    assert sum(s.estimate_s.values()) <= available
+    shares = [s.epochs[k] / FULL[k] for k in ("attributes", "grounding", "grasp")]
+    assert max(shares) - min(shares) <= 0.5  # no stage starved while another keeps all
+    assert s.train_fraction == 1.0 and s.trials == 20
+    assert "epochs 12+8+4+0 ->" in s.cuts[0]
+
+
+def test_scenes_then_trials_cut_when_one_epoch_each_is_too_long():
+    one_each = train_s({"attributes": 1, "grounding": 1, "grasp": 1})
+    s = plan_schedule(FULL, EPOCH_S, 100, 1, 20, 100 + 80 + 0.5 * one_each)
+    assert s.epochs == {"attributes": 1, "grounding": 1, "grasp": 1, "joint": 0}
+    assert MIN_TRAIN_FRACTION <= s.train_fraction <= 0.5
+    assert s.trials == 20
+    tiny = plan_schedule(FULL, EPOCH_S, 100, 1, 20, 100 + 0.2 * one_each)
+    assert tiny.train_fraction == MIN_TRAIN_FRACTION
+    assert tiny.trials < 20 and any("trials" in c for c in tiny.cuts)
+
+
+def test_impossible_budget_says_so():
+    s = plan_schedule(FULL, EPOCH_S, 1000, 10, 20, 50)
+    assert any("below the smallest demo" in c for c in s.cuts)
+    with pytest.raises(ValueError, match="no time left"):
+        plan_schedule(FULL, EPOCH_S, 100, 1, 20, 0)
+
+
+def test_describe_names_the_cut():
+    s = plan_schedule(FULL, EPOCH_S, 100, 1, 20, 100 + 80 + 0.3 * train_s(FULL))
+    text = s.describe()
+    assert "epochs (attributes/grounding/grasp/joint)" in text and "20 trials" in text
+
+
+@pytest.mark.parametrize("stage", ["grounding", "grasp"])
+def test_stage_module_starts_in_its_stage_and_times_real_steps(tiny_synthetic, stage):
+    from model_configs import tiny_config
+
+    from vlgrasp.data.datamodules import ReferDataModule
+    from vlgrasp.demo_budget import stage_module, step_seconds
+    from vlgrasp.lit.module import LanguageGraspModule
+
+    module = LanguageGraspModule(model=tiny_config(), attribute_epochs=0, grounding_epochs=3,
+                                 grasp_epochs=2)
+    copy = stage_module(module, stage)
+    assert copy.stage_of(0) == stage and copy is not module
+    assert module.stage_of(0) == "grounding"  # the original keeps its schedule
+    dm = ReferDataModule(data_root=str(tiny_synthetic / "refcoco"), batch_images=2,
+                         queries_per_image=2, num_workers=0)
+    seconds = step_seconds(module, dm, "32-true", 0.5, stage, steps=2, warmup=1)
+    assert 0 < seconds < 60

@@ -1,0 +1,234 @@
+"""The demo's time budget: measure this machine, then fit the training schedule to the budget.
+
+`make demo` takes `DEMO_BUDGET_MIN` (default 30).  After the dataset exists, `measure_costs`
+times a few real training steps of every stage (Lightning, the chosen precision, the real
+data), one evaluation batch and one simulated trial; `plan_schedule` (pure) then keeps the
+full schedule where it fits and otherwise removes epochs evenly across the stages (each
+keeps at least one), then cuts the scenes seen per epoch (`limit_train_batches`) and the trials
+per category — printing and recording what it cut, never silently.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import statistics
+import time
+from dataclasses import asdict, dataclass, field
+
+import lightning as L
+
+# What the plan keeps aside for what it cannot measure ahead (checkpoint writes, validation
+# epochs, pictures, start-up of each part): a share of the remaining time.
+MARGIN = 0.12
+MIN_TRAIN_FRACTION = 0.15  # below this share of the scenes an epoch learns too little
+MIN_TRIALS = 5             # trials per category a reduced demo still runs
+
+
+@dataclass
+class Schedule:
+    """Epochs per stage, the share of train scenes per epoch, trials per category, and the
+    estimate (seconds) of each part; `full` when nothing was cut."""
+
+    epochs: dict[str, int]
+    train_fraction: float = 1.0
+    trials: int = 20
+    full: bool = True
+    cuts: list[str] = field(default_factory=list)
+    estimate_s: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def describe(self) -> str:
+        epochs = "+".join(str(n) for n in self.epochs.values())
+        names = "/".join(self.epochs)
+        text = f"{epochs} epochs ({names})"
+        if self.train_fraction < 1.0:
+            text += f" on {self.train_fraction:.0%} of the train scenes per epoch"
+        return text + f", {self.trials} trials per category"
+
+
+def _train_seconds(epochs: dict[str, int], epoch_s: dict[str, float], fraction: float) -> float:
+    return sum(n * epoch_s[s] * fraction for s, n in epochs.items())
+
+
+def plan_schedule(full_epochs: dict[str, int], epoch_s: dict[str, float], eval_s: float,
+                  trial_s: float, full_trials: int, available_s: float,
+                  trial_categories: int = 4) -> Schedule:
+    """The schedule that fits `available_s` seconds.
+
+    `full_epochs` is the config's epochs per stage (stages with 0 epochs stay 0), `epoch_s`
+    the measured seconds of one full epoch of each stage, `eval_s` the evaluation's and
+    `trial_s` one trial's seconds.  Order of cuts: epochs, evenly (the stage furthest above
+    its share of the full schedule loses one, each keeps >= 1); then the share of train scenes
+    per epoch (down to `MIN_TRAIN_FRACTION`); then trials per category (down to
+    `MIN_TRIALS`).  When even that does not fit, the smallest schedule is returned with a cut
+    saying so.
+    """
+    if available_s <= 0:
+        raise ValueError(f"no time left for training (available {available_s:.0f} s)")
+    epochs = {s: n for s, n in full_epochs.items() if n > 0}
+    cuts: list[str] = []
+    trials = full_trials
+
+    def total(fraction: float, n_trials: int) -> float:
+        return (_train_seconds(epochs, epoch_s, fraction) + eval_s
+                + n_trials * trial_categories * trial_s)
+
+    while total(1.0, trials) > available_s and any(n > 1 for n in epochs.values()):
+        # The stage with the largest share of its full length left loses an epoch.
+        stage = max((s for s in epochs if epochs[s] > 1),
+                    key=lambda s: (epochs[s] / full_epochs[s], epoch_s[s]))
+        epochs[stage] -= 1
+    if epochs != {s: n for s, n in full_epochs.items() if n > 0}:
+        cuts.append("epochs " + "+".join(map(str, full_epochs.values())) + " -> "
+                    + "+".join(str(epochs.get(s, 0)) for s in full_epochs))
+    fraction = 1.0
+    if total(1.0, trials) > available_s:
+        room = available_s - eval_s - trials * trial_categories * trial_s
+        fraction = max(MIN_TRAIN_FRACTION,
+                       min(1.0, room / max(_train_seconds(epochs, epoch_s, 1.0), 1e-9)))
+        fraction = math.floor(fraction * 100) / 100
+        cuts.append(f"train scenes per epoch -> {fraction:.0%}")
+    if total(fraction, trials) > available_s:
+        room = available_s - eval_s - _train_seconds(epochs, epoch_s, fraction)
+        trials = max(MIN_TRIALS, min(trials, int(room / (trial_categories * trial_s))))
+        cuts.append(f"trials per category {full_trials} -> {trials}")
+    if total(fraction, trials) > available_s:
+        cuts.append(f"still ~{total(fraction, trials) / 60:.0f} min: the budget is below "
+                    "the smallest demo on this machine")
+    schedule = Schedule(epochs={s: epochs.get(s, 0) for s in full_epochs},
+                        train_fraction=fraction, trials=trials, full=not cuts, cuts=cuts)
+    schedule.estimate_s = {"train_s": round(_train_seconds(epochs, epoch_s, fraction), 1),
+                           "evaluate_s": round(eval_s, 1),
+                           "trials_s": round(trials * trial_categories * trial_s, 1)}
+    return schedule
+
+
+def minutes(seconds: float) -> str:
+    """`m:ss` of a duration in seconds."""
+    seconds = max(0, round(seconds))
+    return f"{seconds // 60}:{seconds % 60:02d}"
+
+
+class DemoClock:
+    """The demo's wall clock against its budget: `report(label, remaining_s)` prints the
+    elapsed time, the remaining estimate and the budget on one line."""
+
+    def __init__(self, budget_s: float | None):
+        self.start = time.perf_counter()
+        self.budget_s = budget_s
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def left(self) -> float:
+        """Seconds of the budget left (inf without a budget)."""
+        return math.inf if self.budget_s is None else self.budget_s - self.elapsed()
+
+    def report(self, label: str, remaining_s: float | None = None) -> None:
+        parts = [f"[demo] {label}: elapsed {minutes(self.elapsed())}"]
+        if remaining_s is not None:
+            parts.append(f"remaining ~{minutes(remaining_s)}")
+        if self.budget_s is not None:
+            parts.append(f"budget {minutes(self.budget_s)}")
+        print(", ".join(parts), flush=True)
+
+
+class _StepTimer(L.Callback):
+    """Wall time of each training step (batch start to batch end, optimiser included)."""
+
+    def __init__(self):
+        self.times: list[float] = []
+        self._t = 0.0
+
+    def on_train_batch_start(self, trainer, pl_module, batch, batch_idx) -> None:
+        self._t = time.perf_counter()
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx) -> None:
+        self.times.append(time.perf_counter() - self._t)
+
+
+def stage_module(module, stage: str):
+    """A fresh copy of `module`'s class whose first epoch is `stage` (the other stages 0)."""
+    stages = ("attribute_epochs", "grounding_epochs", "grasp_epochs", "joint_epochs")
+    key = {"attributes": "attribute_epochs"}.get(stage, f"{stage}_epochs")
+    hparams = {**copy.deepcopy(dict(module.hparams)), **{k: 0 for k in stages}, key: 1}
+    return type(module)(**hparams)
+
+
+def step_seconds(module, datamodule, precision: str, gradient_clip_val, stage: str,
+                 steps: int = 4, warmup: int = 2) -> float:
+    """Median seconds of a training step of `stage`, from `warmup + steps` real steps of a
+    Lightning fit of a copy of `module` (no logger, checkpoint or validation)."""
+    timer = _StepTimer()
+    trainer = L.Trainer(accelerator="cpu", devices=1, precision=precision,
+                        max_steps=warmup + steps, limit_val_batches=0, logger=False,
+                        enable_checkpointing=False, enable_progress_bar=False,
+                        enable_model_summary=False, num_sanity_val_steps=0,
+                        gradient_clip_val=gradient_clip_val, callbacks=[timer])
+    trainer.fit(stage_module(module, stage), datamodule=datamodule)
+    return statistics.median(timer.times[warmup:] or timer.times)
+
+
+def eval_seconds(module, data_root, splits: tuple[str, ...], batch_images: int = 8) -> float:
+    """Estimated seconds of the demo's evaluation of `splits`: one timed `evaluate_batch` of
+    `batch_images` val images (after one warm-up batch), scaled to the splits' images."""
+    import torch
+
+    from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
+
+    val = SceneQueryDataset(data_root, "synthetic", "unc", "val")
+    collate = QueryCollator(None)
+    batch = collate([val[i] for i in range(min(batch_images, len(val)))])
+    module = module.eval()
+    with torch.no_grad():
+        module.evaluate_batch(batch, grasps=True)  # warm-up
+        t = time.perf_counter()
+        module.evaluate_batch(batch, grasps=True)
+        per_image = (time.perf_counter() - t) / max(len(batch["image_index"].unique()), 1)
+    module.train()
+    images = sum(len(SceneQueryDataset(data_root, "synthetic", "unc", s)) for s in splits)
+    return per_image * images
+
+
+def trial_seconds(workers: int) -> float:
+    """Seconds per simulated trial at `workers` processes: one oracle trial, timed whole
+    (scene, render, grasp, lift), shared among the workers."""
+    import os
+    import tempfile
+
+    from sim_grasp.planners import make_planner
+    from sim_grasp.trials import run_trials
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        run_trials(make_planner("oracle"), "seen", 1, 0, 1, tmp, progress=False)
+        seconds = time.perf_counter() - t
+    return seconds / max(1, min(workers, os.cpu_count() or 1))
+
+
+class BudgetProgress(L.Callback):
+    """After every training epoch: elapsed time of the whole demo and the remaining estimate
+    (the plan's epoch times, corrected by how fast this run's epochs really went, plus the
+    evaluation and trials estimates)."""
+
+    def __init__(self, clock, schedule: Schedule, epoch_s: dict[str, float]):
+        self.clock = clock
+        self.schedule = schedule
+        self.epoch_s = epoch_s
+        self.after_s = schedule.estimate_s["evaluate_s"] + schedule.estimate_s["trials_s"]
+        self._start = time.perf_counter()
+        self._planned_done = 0.0
+
+    def on_train_epoch_end(self, trainer, pl_module) -> None:
+        epoch = trainer.current_epoch
+        stages = [s for s, n in self.schedule.epochs.items() for _ in range(n)]
+        share = self.schedule.train_fraction
+        self._planned_done += self.epoch_s[stages[epoch]] * share if epoch < len(stages) else 0
+        ratio = (time.perf_counter() - self._start) / max(self._planned_done, 1e-9)
+        left = sum(self.epoch_s[s] * share for s in stages[epoch + 1:]) * ratio
+        if trainer.is_global_zero:
+            stage = stages[min(epoch, len(stages) - 1)]
+            self.clock.report(f"epoch {epoch + 1}/{len(stages)} [{stage}]", left + self.after_s)
