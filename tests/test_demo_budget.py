@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.demo_budget import MIN_TRAIN_FRACTION, plan_schedule
+from vlgrasp.demo_budget import MIN_EVAL_FRACTION, MIN_TRAIN_FRACTION, plan_schedule
 
 FULL = {"attributes": 12, "grounding": 8, "grasp": 4, "joint": 0}
 EPOCH_S = {"attributes": 20.0, "grounding": 60.0, "grasp": 40.0}
@@ -42,6 +42,8 @@ def test_scenes_then_trials_cut_when_one_epoch_each_is_too_long():
     tiny = plan_schedule(FULL, EPOCH_S, 100, 1, 20, 100 + 0.2 * one_each)
     assert tiny.train_fraction == MIN_TRAIN_FRACTION
     assert tiny.trials < 20 and any("trials" in c for c in tiny.cuts)
+    assert MIN_EVAL_FRACTION <= tiny.eval_fraction < 1.0
+    assert sum(tiny.estimate_s.values()) <= 100 + 0.2 * one_each + 1e-6
 
 
 def test_impossible_budget_says_so():

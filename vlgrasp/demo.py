@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import math
 import os
 import sys
 import time
@@ -43,7 +44,7 @@ from vlgrasp.demo_budget import (
     step_seconds,
     trial_seconds,
 )
-from vlgrasp.io import atomic_write_json, read_json
+from vlgrasp.io import atomic_write_json, atomic_write_text, read_json
 
 DEMO_DATA = Path("data/generated/demo")
 DEMO_RUN = Path("runs/demo")
@@ -119,6 +120,18 @@ def schedule_args(schedule: Schedule) -> list[str]:
     if schedule.train_fraction < 1.0:  # a float: the share of batches (an int would count)
         args += ["--trainer.limit_train_batches", str(float(schedule.train_fraction))]
     return args
+
+
+def rebased_config(config: Path, run: Path) -> Path:
+    """`config`, or, for a run folder other than `runs/demo`, a copy under `run/` whose
+    `runs/demo/...` paths (root dir, logs, checkpoints) point into `run` instead."""
+    if run.resolve() == DEMO_RUN.resolve():
+        return config
+    text = config.read_text(encoding="utf-8").replace(f"{DEMO_RUN.as_posix()}/",
+                                                       f"{run.as_posix()}/")
+    out = run / f"{config.stem}.rebased.yaml"
+    atomic_write_text(out, text)
+    return out
 
 
 def _build_cli(config: Path, data_root: Path, extra: list[str] | None = None):
@@ -217,8 +230,19 @@ def _group_lines(groups: dict, kind: str) -> list[str]:
             for c, v in groups.items()]
 
 
-def evaluate(ckpt: Path, data_root: Path, out: Path) -> dict:
-    """Grounding / grasp / refgrasp metrics per split, pictures under `out/<split>/`."""
+def _first_images(data_root: Path, split: str, fraction: float) -> int | None:
+    """How many of `split`'s images a run scoring `fraction` of them takes (None: all)."""
+    if fraction >= 1.0:
+        return None
+    from vlgrasp.data.datamodules import SceneQueryDataset
+
+    n = len(SceneQueryDataset(data_root, "synthetic", "unc", split))
+    return max(1, math.ceil(fraction * n))
+
+
+def evaluate(ckpt: Path, data_root: Path, out: Path, fraction: float = 1.0) -> dict:
+    """Grounding / grasp / refgrasp metrics per split, pictures under `out/<split>/`;
+    `fraction` < 1 scores only that share of each split's images (a budget cut)."""
     from vlgrasp.evaluation import evaluate_refer
     from vlgrasp.inference import load_module
     from vlgrasp.metrics import GraspMeter
@@ -228,7 +252,8 @@ def evaluate(ckpt: Path, data_root: Path, out: Path) -> dict:
     results, grasp_state = {}, None
     for split in EVAL_SPLITS:
         metrics, samples = evaluate_refer(module, data_root, "synthetic", "unc", split,
-                                          pictures=6)
+                                          pictures=6,
+                                          max_images=_first_images(data_root, split, fraction))
         if samples:
             metrics["pictures"] = str(draw_queries(module, samples, out / split / "queries.png"))
         atomic_write_json(out / split / "metrics.json", metrics, indent=2)
@@ -306,10 +331,15 @@ def main(argv: list[str] | None = None) -> int:
                    help="parts to leave out")
     args = p.parse_args(argv)
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    import transformers  # the text branch is built several times: one load report is enough
+
+    transformers.logging.set_verbosity_error()
+    transformers.logging.disable_progress_bar()
     clock = DemoClock(args.budget_min * 60.0 if args.budget_min > 0 else None)
     args.run.mkdir(parents=True, exist_ok=True)
     summary = Summary(args.run / "summary.json")
 
+    args.train_config = rebased_config(args.train_config, args.run)
     cfg = load_generator_config(args.dataset_config, args.scenes)
     print(f"[demo] synthetic dataset: {cfg.scenes} scenes into {args.data}", flush=True)
     t = time.perf_counter()
@@ -320,10 +350,10 @@ def main(argv: list[str] | None = None) -> int:
     clock.report("dataset ready")
     data_root = args.data / "refcoco"
 
-    trials_n = args.trials
+    trials_n, eval_fraction = args.trials, 1.0
     if "train" not in args.skip:
         schedule, epoch_s = plan(args, clock, data_root, summary)
-        trials_n = schedule.trials
+        trials_n, eval_fraction = schedule.trials, schedule.eval_fraction
         summary.put("schedule", {**schedule.to_dict(), "budget_min": args.budget_min or None})
         progress = BudgetProgress(clock, schedule, epoch_s) if epoch_s else None
         t = time.perf_counter()
@@ -335,7 +365,7 @@ def main(argv: list[str] | None = None) -> int:
     ckpt = _checkpoint(args.run / "train")
     if ckpt is not None and "evaluate" not in args.skip:
         t = time.perf_counter()
-        ev = evaluate(ckpt, data_root, args.run / "eval")
+        ev = evaluate(ckpt, data_root, args.run / "eval", eval_fraction)
         per = ev["per_split"]
         summary.put("grounding", {s: {k: per[s]["grounding"][k] for k in ("acc", "miou")}
                                   for s in per})

@@ -10,10 +10,13 @@ per category — printing and recording what it cut, never silently.
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import logging
 import math
 import statistics
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 
 import lightning as L
@@ -23,16 +26,19 @@ import lightning as L
 MARGIN = 0.12
 MIN_TRAIN_FRACTION = 0.15  # below this share of the scenes an epoch learns too little
 MIN_TRIALS = 5             # trials per category a reduced demo still runs
+MIN_EVAL_FRACTION = 0.25   # share of each test split's images a reduced demo still scores
 
 
 @dataclass
 class Schedule:
-    """Epochs per stage, the share of train scenes per epoch, trials per category, and the
-    estimate (seconds) of each part; `full` when nothing was cut."""
+    """Epochs per stage, the share of train scenes per epoch, trials per category, the share
+    of each test split's images scored, and the estimate (seconds) of each part; `full` when
+    nothing was cut."""
 
     epochs: dict[str, int]
     train_fraction: float = 1.0
     trials: int = 20
+    eval_fraction: float = 1.0
     full: bool = True
     cuts: list[str] = field(default_factory=list)
     estimate_s: dict[str, float] = field(default_factory=dict)
@@ -46,7 +52,10 @@ class Schedule:
         text = f"{epochs} epochs ({names})"
         if self.train_fraction < 1.0:
             text += f" on {self.train_fraction:.0%} of the train scenes per epoch"
-        return text + f", {self.trials} trials per category"
+        text += f", {self.trials} trials per category"
+        if self.eval_fraction < 1.0:
+            text += f", {self.eval_fraction:.0%} of each test split scored"
+        return text
 
 
 def _train_seconds(epochs: dict[str, int], epoch_s: dict[str, float], fraction: float) -> float:
@@ -63,17 +72,17 @@ def plan_schedule(full_epochs: dict[str, int], epoch_s: dict[str, float], eval_s
     `trial_s` one trial's seconds.  Order of cuts: epochs, evenly (the stage furthest above
     its share of the full schedule loses one, each keeps >= 1); then the share of train scenes
     per epoch (down to `MIN_TRAIN_FRACTION`); then trials per category (down to
-    `MIN_TRIALS`).  When even that does not fit, the smallest schedule is returned with a cut
-    saying so.
+    `MIN_TRIALS`); then the share of test images scored (down to `MIN_EVAL_FRACTION`).  When
+    even that does not fit, the smallest schedule is returned with a cut saying so.
     """
     if available_s <= 0:
         raise ValueError(f"no time left for training (available {available_s:.0f} s)")
     epochs = {s: n for s, n in full_epochs.items() if n > 0}
     cuts: list[str] = []
-    trials = full_trials
+    trials, scored = full_trials, 1.0
 
     def total(fraction: float, n_trials: int) -> float:
-        return (_train_seconds(epochs, epoch_s, fraction) + eval_s
+        return (_train_seconds(epochs, epoch_s, fraction) + eval_s * scored
                 + n_trials * trial_categories * trial_s)
 
     while total(1.0, trials) > available_s and any(n > 1 for n in epochs.values()):
@@ -96,12 +105,18 @@ def plan_schedule(full_epochs: dict[str, int], epoch_s: dict[str, float], eval_s
         trials = max(MIN_TRIALS, min(trials, int(room / (trial_categories * trial_s))))
         cuts.append(f"trials per category {full_trials} -> {trials}")
     if total(fraction, trials) > available_s:
+        room = available_s - _train_seconds(epochs, epoch_s, fraction) \
+            - trials * trial_categories * trial_s
+        scored = max(MIN_EVAL_FRACTION, min(1.0, math.floor(room / eval_s * 100) / 100))
+        cuts.append(f"test images scored -> {scored:.0%}")
+    if total(fraction, trials) > available_s:
         cuts.append(f"still ~{total(fraction, trials) / 60:.0f} min: the budget is below "
                     "the smallest demo on this machine")
     schedule = Schedule(epochs={s: epochs.get(s, 0) for s in full_epochs},
-                        train_fraction=fraction, trials=trials, full=not cuts, cuts=cuts)
+                        train_fraction=fraction, trials=trials, eval_fraction=scored,
+                        full=not cuts, cuts=cuts)
     schedule.estimate_s = {"train_s": round(_train_seconds(epochs, epoch_s, fraction), 1),
-                           "evaluate_s": round(eval_s, 1),
+                           "evaluate_s": round(eval_s * scored, 1),
                            "trials_s": round(trials * trial_categories * trial_s, 1)}
     return schedule
 
@@ -158,17 +173,33 @@ def stage_module(module, stage: str):
     return type(module)(**hparams)
 
 
+@contextlib.contextmanager
+def _quiet():
+    """Lightning's start-up lines and warnings of a throw-away probe fit, silenced (the real
+    fit prints them once)."""
+    logger = logging.getLogger("lightning.pytorch")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        logger.setLevel(level)
+
+
 def step_seconds(module, datamodule, precision: str, gradient_clip_val, stage: str,
-                 steps: int = 4, warmup: int = 2) -> float:
+                 steps: int = 3, warmup: int = 1) -> float:
     """Median seconds of a training step of `stage`, from `warmup + steps` real steps of a
     Lightning fit of a copy of `module` (no logger, checkpoint or validation)."""
     timer = _StepTimer()
-    trainer = L.Trainer(accelerator="cpu", devices=1, precision=precision,
-                        max_steps=warmup + steps, limit_val_batches=0, logger=False,
-                        enable_checkpointing=False, enable_progress_bar=False,
-                        enable_model_summary=False, num_sanity_val_steps=0,
-                        gradient_clip_val=gradient_clip_val, callbacks=[timer])
-    trainer.fit(stage_module(module, stage), datamodule=datamodule)
+    with _quiet():
+        trainer = L.Trainer(accelerator="cpu", devices=1, precision=precision,
+                            max_steps=warmup + steps, limit_val_batches=0, logger=False,
+                            enable_checkpointing=False, enable_progress_bar=False,
+                            enable_model_summary=False, num_sanity_val_steps=0,
+                            gradient_clip_val=gradient_clip_val, callbacks=[timer])
+        trainer.fit(stage_module(module, stage), datamodule=datamodule)
     return statistics.median(timer.times[warmup:] or timer.times)
 
 

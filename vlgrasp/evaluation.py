@@ -24,18 +24,19 @@ from vlgrasp.data.transforms import check_pair, depth_to_tensor, rgb_to_tensor
 from vlgrasp.metrics import GraspMeter, GroundingMeter
 
 
-def _batches(dataset, batch_images: int):
+def _batches(dataset, batch_images: int, max_images: int | None = None):
     collate = QueryCollator(None)
-    for start in range(0, len(dataset), batch_images):
-        yield collate([dataset[i] for i in range(start, min(start + batch_images,
-                                                            len(dataset)))])
+    n = len(dataset) if max_images is None else min(max_images, len(dataset))
+    for start in range(0, n, batch_images):
+        yield collate([dataset[i] for i in range(start, min(start + batch_images, n))])
 
 
 @torch.no_grad()
 def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
                    batch_images: int = 8, pictures: int = 0, bf16: bool = False,
                    iou_threshold: float = 0.5, strict: bool = False,
-                   data_options: dict | None = None) -> tuple[dict, list]:
+                   data_options: dict | None = None,
+                   max_images: int | None = None) -> tuple[dict, list]:
     """Grounding, decoder (true box) and referring-grasp metrics on one split.
 
     `data_options` are further `SceneQueryDataset` arguments (`source`, `index_root`,
@@ -60,7 +61,7 @@ def evaluate_refer(module, data_root, dataset: str, split_by: str, split: str,
     samples: list[dict] = []
     start = time.perf_counter()
     n_queries = 0
-    for batch in _batches(ds, batch_images):
+    for batch in _batches(ds, batch_images, max_images):
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             res = module.evaluate_batch(batch, grasps=True, need_attention=pictures > 0)
         pred, gt = res["box_xywh"].cpu().numpy(), batch["box_xywh"].numpy()
