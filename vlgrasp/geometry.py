@@ -137,12 +137,16 @@ def rects_to_corners(rects) -> np.ndarray:
     """``(N, 5)`` rects ``(x, y, theta, w, h)`` → ``(N, 4, 2)`` image corners ``(x, y)``.
 
     Corner order (Cornell's): corner0→corner1 runs along the grasp axis (length ``w``, direction
-    ``(cos t, -sin t)`` in y-down pixels), corner1→corner2 runs across it (length ``h``).
+    ``(cos t, -sin t)`` in y-down pixels), corner1→corner2 runs across it (length ``h``), and the
+    four go round counter-clockwise on screen as Cornell's README lists them and its files hold
+    them (negative shoelace area in ``(x, y)`` pixel coordinates, as in ``pcd0132cpos.txt``).
     """
     r = _f(rects).reshape(-1, 5)
     c, t, w, h = r[:, :2], r[:, 2], r[:, 3:4], r[:, 4:5]
     axis = np.stack([np.cos(t), -np.sin(t)], axis=-1)  # anticlockwise-positive in a y-down image
-    across = np.stack([np.sin(t), np.cos(t)], axis=-1)  # axis turned by 90° (clockwise on screen)
+    # The axis turned by 90° anticlockwise on screen, so corner1 → corner2 turns left: the
+    # corners run counter-clockwise, as in the real files.
+    across = np.stack([-np.sin(t), -np.cos(t)], axis=-1)
     c0 = c - axis * w / 2 - across * h / 2
     c1 = c0 + axis * w
     c2 = c1 + across * h
