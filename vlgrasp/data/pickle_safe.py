@@ -44,8 +44,9 @@ class RestrictedUnpickler(pickle.Unpickler):
 def decode_bytes(value):
     """Return ``value`` with every ``bytes`` (keys included) decoded to ``str``, recursively.
 
-    UTF-8 is tried first and Latin-1 is the fallback, so no byte string is lost; the refer API
-    does the same decoding after loading its Python-2 pickles under Python 3.
+    Each byte string is decoded on its own: UTF-8 first, Latin-1 when it is not valid UTF-8, so
+    UTF-8 text reads as the text Python 2 printed (``b"caf\\xc3\\xa9"`` → ``"café"``) and no byte
+    string is lost.
     """
     if isinstance(value, bytes):
         try:
@@ -66,8 +67,9 @@ def decode_bytes(value):
 def load_pickle(path: str | Path):
     """Load the pickle at ``path`` with ``RestrictedUnpickler`` and return its bytes-decoded value.
 
-    Python-2 ``str`` objects are read with ``encoding='latin1'`` (so the released refcoco pickles
-    load); remaining ``bytes`` are decoded by ``decode_bytes``.
+    Python-2 ``str`` objects are read as ``bytes`` (``encoding="bytes"``) and, like any other
+    ``bytes``, decoded by ``decode_bytes`` one string at a time — UTF-8, else Latin-1 — so UTF-8
+    text in a Python-2 pickle does not turn into mojibake (``"cafÃ©"``).
 
     Raises:
         FileNotFoundError: ``path`` does not exist.
@@ -78,7 +80,7 @@ def load_pickle(path: str | Path):
     path = Path(path)
     with open(path, "rb") as f:
         try:
-            value = RestrictedUnpickler(f, encoding="latin1").load()
+            value = RestrictedUnpickler(f, encoding="bytes").load()
         except RefusedGlobalError as err:
             raise ValueError(f"{path}: {err} (only plain containers and scalars load)") from err
         except Exception as err:  # any malformed stream: EOFError, UnpicklingError, KeyError, ...
