@@ -14,7 +14,18 @@ or, in order, the TransVG ``ln_data`` and the refer / Entities layouts:
 (refcoco family), ``<root>/Flickr30k/flickr30k_images/`` then ``<root>/flickr30k-images/``.
 
 Files are read with ``torch.load(weights_only=True)``: plain lists, tuples, strings, numbers
-and tensors load, anything else is refused with an error naming the file.
+and tensors load, and — because released indices hold boxes as numpy arrays or scalars, which
+TransVG's plain ``torch.load`` reads — numeric numpy arrays, scalars and dtypes
+(``NUMPY_SAFE_GLOBALS``, under both the numpy 1 ``numpy.core`` and the numpy 2 ``numpy._core``
+names). Anything else (object arrays, any other class or function) is refused with an error
+naming the file.
+
+Box protocols (``box_protocol``): ``"transvg"`` (the default) casts the stored box to integers
+as TransVG's ``pull_item`` does (``np.array(bbox, dtype=int)``: truncation toward zero) before
+its corners are formed — ``x2 = int(x) + int(w)`` for the refcoco family, ``int(x2)`` for
+flickr — so Acc@0.5 is scored against the boxes TransVG scores against; ``"exact"`` keeps the
+stored float box (what the native refer / Entities loaders give). The two differ by under one
+pixel per side, which moves the IoU of small boxes near the 0.5 edge.
 """
 
 from __future__ import annotations
@@ -39,6 +50,23 @@ INDEX_SPLITS = {"unc": ("train", "val", "testA", "testB"),
 COCO_IMAGE_DIRS = (Path("other", "images", "mscoco", "images", "train2014"),
                    Path("images", "mscoco", "images", "train2014"))
 FLICKR_IMAGE_DIRS = (Path("Flickr30k", "flickr30k_images"), Path("flickr30k-images"))
+BOX_PROTOCOLS = ("transvg", "exact")
+
+
+def _numpy_safe_globals() -> list:
+    """What numeric numpy arrays and scalars unpickle through, and nothing more: the array and
+    scalar reconstructors (also under the ``numpy.core`` name numpy 1 wrote), ``ndarray``,
+    ``dtype`` and the dtype classes of booleans, integers and floats (no object dtype)."""
+    from numpy._core import multiarray
+
+    dtype_classes = sorted({type(np.dtype(code)) for code in "?bhilqBHILQefd"}, key=str)
+    return [multiarray._reconstruct, multiarray.scalar,
+            (multiarray._reconstruct, "numpy.core.multiarray._reconstruct"),
+            (multiarray.scalar, "numpy.core.multiarray.scalar"),
+            np.ndarray, np.dtype, *dtype_classes]
+
+
+NUMPY_SAFE_GLOBALS = _numpy_safe_globals()
 
 
 def index_name(dataset: str, split_by: str | None) -> str:
@@ -60,7 +88,8 @@ def index_path(index_root, name: str, split: str) -> Path:
 
 
 def load_index(path) -> list:
-    """The entries of one ``.pth`` index, loaded with ``weights_only=True``.
+    """The entries of one ``.pth`` index, loaded with ``weights_only=True`` and the numeric numpy
+    types of ``NUMPY_SAFE_GLOBALS`` allowed (for this load only).
 
     Raises FileNotFoundError naming the path and the expected layout, ValueError naming the file
     when torch refuses or cannot read it, or when it is not a list.
@@ -70,7 +99,8 @@ def load_index(path) -> list:
         raise FileNotFoundError(f"{path.name} not found in {path.parent} (expected "
                                 f"<index_root>/<ds>/<ds>_<split>.pth: {path})")
     try:
-        entries = torch.load(path, map_location="cpu", weights_only=True)
+        with torch.serialization.safe_globals(NUMPY_SAFE_GLOBALS):
+            entries = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # refused globals and corrupt streams alike: report, never run
         raise ValueError(f"{path}: not a loadable TransVG index (weights_only load: "
                          f"{type(err).__name__}: {str(err).splitlines()[0]})") from None
@@ -91,8 +121,13 @@ def _box(value, where: str) -> np.ndarray:
     return box
 
 
-def parse_entry(entry, flickr: bool, where: str) -> tuple[str, np.ndarray, str]:
-    """``(img_file, box_xywh, phrase)`` of one index entry; ValueError naming ``where``."""
+def parse_entry(entry, flickr: bool, where: str,
+                box_protocol: str = "exact") -> tuple[str, np.ndarray, str]:
+    """``(img_file, box_xywh, phrase)`` of one index entry; ValueError naming ``where``.
+
+    ``box_protocol="transvg"`` truncates the stored numbers to integers before the corners
+    are formed (TransVG's ``pull_item``); ``"exact"`` keeps them.
+    """
     size = 3 if flickr else 5
     if not isinstance(entry, (tuple, list)) or len(entry) != size:
         raise ValueError(f"{where}: expected a {size}-tuple, got {type(entry).__name__} "
@@ -102,6 +137,8 @@ def parse_entry(entry, flickr: bool, where: str) -> tuple[str, np.ndarray, str]:
     if not isinstance(img_file, str) or not isinstance(phrase, str):
         raise ValueError(f"{where}: img_file and phrase must be strings")
     box = _box(bbox, where)
+    if box_protocol == "transvg":
+        box = np.trunc(box)  # numpy's int cast, as np.array(bbox, dtype=int) does
     if flickr:  # x1y1x2y2 → xywh
         box = np.array([box[0], box[1], box[2] - box[0], box[3] - box[1]])
     if box[2] <= 0 or box[3] <= 0:
@@ -127,11 +164,17 @@ class PthIndexDataset(Sequence):
     (the entry's position), ``ann_id`` None, ``sentence`` (the phrase), ``box_xywh`` (4,),
     ``category`` None, ``width`` / ``height`` None (read from the image when needed),
     ``grasps`` (0, 5), ``object_id`` / ``depth_path`` / ``world_path`` None.
-    Image files are checked to exist when the dataset is built.
+    Image files are checked to exist when the dataset is built. ``box_protocol``: see the
+    module docstring (``"transvg"``, the default, or ``"exact"``).
     """
 
     def __init__(self, data_root, dataset: str, split_by: str | None = "unc",
-                 split: str = "train", index_root=None, image_root=None):
+                 split: str = "train", index_root=None, image_root=None,
+                 box_protocol: str = "transvg"):
+        if box_protocol not in BOX_PROTOCOLS:
+            raise ValueError(f"box_protocol must be one of {', '.join(BOX_PROTOCOLS)}, "
+                             f"got {box_protocol!r}")
+        self.box_protocol = box_protocol
         name = index_name(dataset, split_by)
         if split not in INDEX_SPLITS[name]:
             raise ValueError(f"unknown split {split!r} for the {name!r} index; "
@@ -145,7 +188,8 @@ class PthIndexDataset(Sequence):
         self._check_images(image_dir)
 
     def _sample(self, i: int, entry, flickr: bool, image_dir: Path) -> dict:
-        img_file, box, phrase = parse_entry(entry, flickr, f"{self.path}: entry #{i}")
+        img_file, box, phrase = parse_entry(entry, flickr, f"{self.path}: entry #{i}",
+                                            self.box_protocol)
         image_path = safe_join(image_dir, img_file)
         return {"image_path": str(image_path), "image_id": img_file, "ref_id": i, "ann_id": None,
                 "sent_id": i, "sentence": phrase, "box_xywh": box, "category": None,
