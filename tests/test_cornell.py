@@ -13,6 +13,7 @@ from vlgrasp.data.cornell import (
     sample_paths,
     write_cornell_sample,
 )
+from vlgrasp.data.cornell_frames import SYNTHETIC_T_ROBOT_CAM
 from vlgrasp.data.cornell_pcd import pcd_header, unpack_rgb
 from vlgrasp.data.image_io import read_depth
 from vlgrasp.geometry import angle_diff
@@ -21,7 +22,7 @@ TOL = 0.5 * 10.0**-cornell.DECIMALS + 1e-9
 
 
 def _point_table(path) -> np.ndarray:
-    return np.loadtxt(path, skiprows=11, ndmin=2)
+    return np.loadtxt(path, skiprows=10, ndmin=2)
 
 
 def _assert_same_rects(read, written):
@@ -43,12 +44,12 @@ def test_pcd_header_and_pixel_index(cornell_root):
     sample = written[101]
     paths = sample_paths(root, 101)
     lines = paths["pcd"].read_text().splitlines()
-    assert lines[:11] == pcd_header(200).splitlines()
+    assert lines[:10] == pcd_header(200).splitlines()
     assert lines[0] == "# .PCD v.7 - Point Cloud Data file format"
-    assert lines[2] == "FIELDS x y z rgb index" and lines[10] == "DATA ascii"
+    assert lines[1] == "FIELDS x y z rgb index" and lines[9] == "DATA ascii"
     table = _point_table(paths["pcd"])
     np.testing.assert_array_equal(table[:, 4], sample["index"])
-    np.testing.assert_allclose(table[:, :3], sample["points"] * 1000.0, rtol=1e-6)
+    np.testing.assert_allclose(table[:, :3], sample["points"] * 1000.0, rtol=1e-6, atol=1e-4)
     # rgb holds the colour of the pixel the index names (row = index // 640, col = index % 640).
     rows, cols = sample["index"] // 640, sample["index"] % 640
     colours = unpack_rgb(table[:, 3].astype(np.float32))
@@ -67,7 +68,12 @@ def test_depth_from_pcd_equals_tiff(cornell_root):
                                rtol=1e-6)
     hole = np.ones((480, 640), bool)
     hole[rows, cols] = False
-    assert np.all(from_pcd[hole] == 0.0)
+    # Holes are inpainted from the points around them (GR-ConvNet's d.tiff), never left 0.
+    known = from_pcd[rows, cols]
+    assert known.min() - 1e-6 <= from_pcd[hole].min() and from_pcd[hole].max() <= known.max()
+    raw = read_pcd_depth(paths["pcd"], fill=False)
+    assert np.all(raw[hole] == 0.0)
+    np.testing.assert_allclose(raw[rows, cols], known, rtol=1e-6)  # inpainting's scaling
 
 
 def test_rects_round_trip_and_nan_skip(cornell_root):
@@ -119,7 +125,7 @@ def test_bad_header_and_truncation(cornell_root):
     path = sample_paths(root, 0)["pcd"]
     text = path.read_text()
     path.write_text(text.replace("FIELDS x y z rgb index", "FIELDS x y z index"))
-    with pytest.raises(ValueError, match=r"pcd0100\.txt:3: FIELDS"):
+    with pytest.raises(ValueError, match=r"pcd0100\.txt:2: FIELDS"):
         read_pcd_depth(path)
     path.write_text(text[: len(text) // 2].rsplit("\n", 1)[0] + "\n")
     with pytest.raises(ValueError, match="POINTS 200"):
@@ -170,21 +176,28 @@ def test_missing_tiff_falls_back_to_pcd_then_fails(cornell_root):
         data.load_sample(1)
 
 
-def test_planar_depth_is_each_points_z(cornell_root):
+def test_planar_depth_is_each_points_camera_z(cornell_root):
     root, written = cornell_root
     sample = written[0]
-    planar = CornellDataset(root, depth="pcd-planar").load_sample(0)["depth"]
+    planar = CornellDataset(root, depth="pcd-planar",
+                            T_robot_cam=SYNTHETIC_T_ROBOT_CAM).load_sample(0)["depth"]
     assert planar.dtype == np.float32 and planar.shape == (480, 640)
     rows, cols = sample["index"] // 640, sample["index"] % 640
-    np.testing.assert_allclose(planar[rows, cols], sample["points"][:, 2], rtol=1e-6)
+    np.testing.assert_allclose(planar[rows, cols], sample["points_cam"][:, 2], rtol=1e-6)
+    raw = read_pcd_depth(sample_paths(root, 0)["pcd"], kind="planar",
+                         T_robot_cam=SYNTHETIC_T_ROBOT_CAM, fill=False)
     hole = np.ones((480, 640), bool)
     hole[rows, cols] = False
-    assert np.all(planar[hole] == 0.0)
-    ranged = read_pcd_depth(sample_paths(root, 0)["pcd"])
-    off_axis = np.linalg.norm(sample["points"][:, :2], axis=1) > 1e-3
-    assert np.all(ranged[rows, cols][off_axis] > planar[rows, cols][off_axis])
+    assert np.all(raw[hole] == 0.0) and np.all(planar[hole] > 0.0)
     with pytest.raises(ValueError, match="depth kind must be one of"):
         read_pcd_depth(sample_paths(root, 0)["pcd"], kind="disparity")
+    # Cornell's points are robot-frame: a planar depth without the camera pose is refused.
+    with pytest.raises(ValueError, match="needs T_robot_cam"):
+        CornellDataset(root, depth="pcd-planar")
+    with pytest.raises(ValueError, match="needs T_robot_cam"):
+        read_pcd_depth(sample_paths(root, 0)["pcd"], kind="planar")
+    with pytest.raises(ValueError, match="T_robot_cam must be a rigid transform"):
+        CornellDataset(root, depth="pcd-planar", T_robot_cam=np.diag([2.0, 1, 1, 1]))
 
 
 def test_depth_argument_is_checked(tmp_path):

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from vlgrasp.data.cornell import CornellDataset, read_pcd_depth
+from vlgrasp.data.cornell_frames import SYNTHETIC_T_ROBOT_CAM
 from vlgrasp.data.image_io import read_depth
 from vlgrasp.data.jacquard import JacquardDataset
 from vlgrasp.data.refcoco import ReferDataset, load_refer
@@ -187,10 +188,13 @@ def test_jacquard_and_cornell_exports_read_back(dataset):
     assert c["rgb"].shape == (480, 640, 3) and len(c["grasps"]) > 0
     pcd = sorted((dataset / "cornell").glob("*/pcd*[0-9].txt"))[0]
     assert np.array_equal(read_pcd_depth(pcd), c["depth"])
-    # Cornell depth is the range: a little more than the table's z-distance off the axis.
-    assert 0.5 < float(np.median(c["depth"])) < 0.6
-    # planar depth (each point's z): the table is flat and the objects stand nearer
-    planar = CornellDataset(dataset / "cornell", depth="pcd-planar").load_sample(0)["depth"]
+    # Cornell depth is the range of robot-frame points: their distance from the robot base,
+    # 0.3-0.8 m for a table seen 0.5 m ahead of it.
+    assert 0.3 < float(c["depth"].min()) and float(c["depth"].max()) < 0.8
+    # planar depth (each point's camera z): the table is flat and the objects stand nearer
+    planar = CornellDataset(dataset / "cornell", depth="pcd-planar",
+                            T_robot_cam=SYNTHETIC_T_ROBOT_CAM).load_sample(0)["depth"]
+    assert 0.5 < float(np.median(planar)) < 0.6
     assert float(planar.max() - np.median(planar)) < 1e-3
     assert float(c["depth"].max() - np.median(c["depth"])) > 0.01
     assert float(planar.min()) < float(np.median(planar)) - 0.01

@@ -43,10 +43,12 @@ def add_benchmark_args(p: argparse.ArgumentParser) -> None:
                    help="crop side in image pixels (default --size; clipped to the image)")
     g.add_argument("--cornell-depth", choices=DEPTH_SOURCES, default="tiff",
                    help="cornell depth: tiff = d.tiff, each point's range as GR-ConvNet "
-                        "derives it (default; falls back to the point cloud); pcd = the same "
-                        "from the point cloud; pcd-planar = each point's z, the planar depth "
-                        "of the synthetic scenes and Jacquard — use it for a model trained "
-                        "on those (on range depth a flat table is a bowl)")
+                        "derives it, holes inpainted (default; falls back to the point "
+                        "cloud); pcd = the same from the point cloud; pcd-planar = each "
+                        "point's camera z through the synthetic export's fixed camera pose "
+                        "(vlgrasp.data.cornell_frames.SYNTHETIC_T_ROBOT_CAM; Cornell's "
+                        "points are robot-frame and its camera pose is not published, so "
+                        "this is for the synthetic export only)")
     s = p.add_argument_group("test fold (cornell / jacquard)")
     s.add_argument("--split-mode", choices=MODES, default=None,
                    help="score the test fold of an image-wise or object-wise split "
@@ -80,8 +82,11 @@ def _dataset(name: str, root: Path, cornell_depth: str = "tiff"):
         return JacquardDataset(root)
     if name == "cornell":
         from vlgrasp.data.cornell import CornellDataset
+        from vlgrasp.data.cornell_frames import SYNTHETIC_T_ROBOT_CAM
 
-        return CornellDataset(root, depth=cornell_depth)
+        planar = cornell_depth == "pcd-planar"
+        return CornellDataset(root, depth=cornell_depth,
+                              T_robot_cam=SYNTHETIC_T_ROBOT_CAM if planar else None)
     raise ValueError(f"unknown grasp dataset {name!r}: jacquard, cornell, synthetic")
 
 

@@ -14,10 +14,12 @@ import cv2
 import numpy as np
 
 from vlgrasp.data.cornell import write_cornell_sample
+from vlgrasp.data.cornell_frames import SYNTHETIC_T_ROBOT_CAM
 from vlgrasp.data.image_io import write_depth, write_rgb
 from vlgrasp.data.jacquard import write_jacquard_sample
 from vlgrasp.data.pth_index import write_index
 from vlgrasp.data.refcoco import REAL_IMAGE_DIR, write_refer_dataset
+from vlgrasp.geometry import transform_points
 from vlgrasp.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 IMAGE_SIZE = (24, 32)  # (height, width) of the RefCOCO fixture images
@@ -242,6 +244,24 @@ def write_pth_indices(root, refs_by_dataset: dict, instances: dict,
     return written
 
 
+def write_pth_numpy_index(path, entries: list[tuple], numpy1_names: bool = True) -> Path:
+    """``torch.save`` ``entries`` (numpy arrays and scalars inside) as the released TransVG
+    indices were written: torch's legacy (non-zip) format, and with ``numpy1_names`` the
+    globals spelt ``numpy.core.multiarray.*`` as numpy 1 wrote them (this numpy writes
+    ``numpy._core``; protocol-2 GLOBAL opcodes hold the name as plain text, so the spelling is
+    a byte replacement)."""
+    import io
+
+    import torch
+
+    buffer = io.BytesIO()
+    torch.save(entries, buffer, _use_new_zipfile_serialization=False)
+    data = buffer.getvalue()
+    if numpy1_names:
+        data = data.replace(b"numpy._core.multiarray", b"numpy.core.multiarray")
+    return atomic_write_bytes(path, data)
+
+
 def write_jacquard_fixture(root) -> dict:
     """Write a Jacquard root with 2 objects (samples 0 and 10 of one, 1 of the other).
 
@@ -262,19 +282,24 @@ def write_jacquard_fixture(root) -> dict:
 
 
 def _cornell_sample(rng, j: int, with_nan: bool) -> dict:
+    """One sample's content: ``points`` in robot-base-frame metres, as Cornell files hold them;
+    ``points_cam`` the same points in the frame of the synthetic export's camera."""
     rgb = rng.integers(0, 256, (480, 640, 3), dtype=np.uint8)
     index = np.sort(rng.choice(480 * 640, size=200, replace=False))
-    points = np.column_stack([rng.uniform(-0.2, 0.2, (200, 2)), rng.uniform(0.5, 0.8, 200)])
+    points_cam = np.column_stack([rng.uniform(-0.2, 0.2, (200, 2)), rng.uniform(0.5, 0.8, 200)])
+    points = transform_points(SYNTHETIC_T_ROBOT_CAM, points_cam)
     pos = np.array([[320.0, 240.0, 0.4, 60.0, 20.0], [100.5, 50.25, -1.0, 33.0, 15.0]])
     if with_nan:
         pos = np.vstack([pos[:1], [np.nan, 240.0, 0.0, 40.0, 10.0], pos[1:]])
     neg = np.array([[300.0, 200.0, 1.2, 80.0, 25.0]])
-    return {"j": j, "rgb": rgb, "points": points, "index": index, "pos": pos, "neg": neg}
+    return {"j": j, "rgb": rgb, "points": points, "points_cam": points_cam, "index": index,
+            "pos": pos, "neg": neg}
 
 
 def write_cornell_fixture(root) -> dict:
     """Write a Cornell root with samples j=0 (``01/pcd0100``, one NaN positive rectangle) and
-    j=101 (``02/pcd0201``). Returns ``{j: {rgb, points, index, pos, neg}}`` as written."""
+    j=101 (``02/pcd0201``). Returns ``{j: {rgb, points, points_cam, index, pos, neg}}`` as
+    written (``points`` in the robot-base frame)."""
     rng = np.random.default_rng(3)
     written = {}
     for j, with_nan in ((101, False), (0, True)):
@@ -283,6 +308,48 @@ def write_cornell_fixture(root) -> dict:
                              sample["pos"], sample["neg"])
         written[j] = sample
     return written
+
+
+# Lines as the released Cornell files hold them: the header of 01/pcd0100.txt (ten lines, no
+# VERSION), its first four point lines, and 01/pcd0132cpos.txt verbatim (trailing spaces on
+# three lines of four, "NaN NaN" corners).
+REAL_PCD_HEADER = ("# .PCD v.7 - Point Cloud Data file format\n"
+                   "FIELDS x y z rgb index\n"
+                   "SIZE 4 4 4 4 4\n"
+                   "TYPE F F F F U\n"
+                   "COUNT 1 1 1 1 1\n"
+                   "WIDTH {n}\n"
+                   "HEIGHT 1\n"
+                   "VIEWPOINT 0 0 0 1 0 0 0\n"
+                   "POINTS {n}\n"
+                   "DATA ascii\n")
+REAL_PCD_POINTS = ("1924.064 -647.111 -119.4176 0 25547\n"
+                   "1924.412 -649.678 -119.7147 0 25548\n"
+                   "1919.929 -650.5591 -116.9839 0 25549\n"
+                   "1920.276 -653.1166 -117.2799 0 25550\n")
+REAL_CPOS_0132 = ("283 286.999 \n284 315 \n313 314 \n312 285.999\n"
+                  "270 288.92 \n271 314 \n296 313 \n295 287.92\n"
+                  "NaN NaN \n256 313 \n277 313 \nNaN NaN\n"
+                  "NaN NaN \n236 314 \n259 314 \nNaN NaN\n"
+                  "233 289.772 \n236 316 \n262 313 \n259 286.772\n")
+
+
+def write_cornell_real_format_fixture(root) -> dict:
+    """Sample ``01/pcd0100`` written line by line in the released files' exact text (not
+    through the package's writer): the real header, the real first point lines plus two more
+    with a trailing space, ``pcd0132cpos.txt``'s rectangles as its cpos, one cneg rectangle,
+    a grey 640x480 ``r.png`` and no ``d.tiff``. Returns ``{"points": (N, 5) table}``."""
+    root = Path(root)
+    extra = "1921.5 -655.25 -117.5 0 26187 \n1922.75 -650.5 -118.25 0 26188 \n"
+    points = REAL_PCD_POINTS + extra
+    n = len(points.splitlines())
+    atomic_write_text(root / "01" / "pcd0100.txt", REAL_PCD_HEADER.format(n=n) + points)
+    atomic_write_text(root / "01" / "pcd0100cpos.txt", REAL_CPOS_0132)
+    atomic_write_text(root / "01" / "pcd0100cneg.txt",
+                      "250 290 \n300 290 \n300 270 \n250 270\n")
+    write_rgb(root / "01" / "pcd0100r.png", np.full((480, 640, 3), 128, np.uint8))
+    table = np.array([[float(v) for v in line.split()] for line in points.splitlines()])
+    return {"points": table}
 
 
 def write_cornell_objects_fixture(root, objects: int = 3, views: int = 2) -> dict:

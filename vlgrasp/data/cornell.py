@@ -1,11 +1,15 @@
 """Cornell grasping dataset: ``<root>/<nn>/pcdNNNN{r.png, .txt, d.tiff, cpos.txt, cneg.txt}``.
 
 * ``r.png``: 640x480 RGB.  ``.txt``: PCD v0.7 ASCII point cloud, fields ``x y z rgb index``; x y z
-  in millimetres in the camera frame, ``rgb`` the float32 bit pattern of ``0x00RRGGBB``, ``index``
-  = row * 640 + col.  ``d.tiff``: float32 depth in metres, the range sqrt(x²+y²+z²) / 1000 of the
-  point at each pixel and 0 where there is none (GR-ConvNet's derivation).
+  in millimetres in the robot-base frame (x forward, "relative to the base of the robot" as
+  Cornell's README says; see :mod:`vlgrasp.data.cornell_frames`), ``rgb`` the float32 bit
+  pattern of ``0x00RRGGBB``, ``index`` = row * 640 + col.  ``d.tiff``: float32 depth in metres
+  as GR-ConvNet's ``generate_cornell_depth.py`` makes it: the range sqrt(x²+y²+z²) / 1000 of
+  the point at each pixel, the pixels without a point inpainted (OpenCV Navier-Stokes, radius 1;
+  :func:`vlgrasp.data.cornell_pcd.fill_holes`).
 * ``cpos.txt`` / ``cneg.txt``: four ``x y`` lines (column, row) per rectangle, corner 0 → 1 along
-  the grasp axis; a rectangle with a NaN corner is skipped and counted.
+  the grasp axis, the corners counter-clockwise on screen; a rectangle with a NaN corner is
+  skipped and counted.
 
 Sample ``j`` (0-based) lives in folder ``nn = j // 100 + 1`` as ``NNNN = nn * 100 + j % 100``.
 """
@@ -20,7 +24,15 @@ from pathlib import Path
 
 import numpy as np
 
-from vlgrasp.data.cornell_pcd import PCD_SHAPE, format_pcd, pack_rgb, range_depth, read_pcd_depth
+from vlgrasp.data.cornell_frames import check_transform
+from vlgrasp.data.cornell_pcd import (
+    PCD_SHAPE,
+    fill_holes,
+    format_pcd,
+    pack_rgb,
+    range_depth,
+    read_pcd_depth,
+)
 from vlgrasp.data.image_io import read_depth, read_rgb, write_depth, write_rgb
 from vlgrasp.geometry import corners_to_rects, rects_to_corners
 from vlgrasp.io import atomic_write_text
@@ -91,11 +103,11 @@ def read_cornell_rects(path) -> tuple[np.ndarray, int]:
     return rects, int(has_nan.sum())
 
 
-def _check_points(rgb, points_cam_m, pixel_index) -> tuple[np.ndarray, np.ndarray]:
+def _check_points(rgb, points_robot_m, pixel_index) -> tuple[np.ndarray, np.ndarray]:
     """Validate writer inputs; return (xyz millimetres float32 (N, 3), index int64 (N,))."""
     if rgb.shape != (*PCD_SHAPE, 3) or rgb.dtype != np.uint8:
         raise ValueError(f"rgb must be uint8 {(*PCD_SHAPE, 3)}, got {rgb.dtype} {rgb.shape}")
-    points = np.asarray(points_cam_m, dtype=np.float64)
+    points = np.asarray(points_robot_m, dtype=np.float64)
     index = np.asarray(pixel_index)
     if points.ndim != 2 or points.shape[1] != 3 or index.shape != (len(points),):
         raise ValueError(f"points must be (N, 3) with pixel_index (N,), got {points.shape} "
@@ -111,23 +123,24 @@ def _check_points(rgb, points_cam_m, pixel_index) -> tuple[np.ndarray, np.ndarra
     return (points * 1000.0).astype(np.float32), index
 
 
-def write_cornell_sample(root, j: int, rgb: np.ndarray, points_cam_m: np.ndarray,
+def write_cornell_sample(root, j: int, rgb: np.ndarray, points_robot_m: np.ndarray,
                          pixel_index: np.ndarray, pos_rects: np.ndarray,
                          neg_rects: np.ndarray) -> dict[str, Path]:
     """Write the five files of 0-based sample ``j`` (atomic, deterministic); return their paths.
 
-    ``rgb`` (480, 640, 3) uint8; ``points_cam_m`` (N, 3) camera-frame metres (stored as float32
-    millimetres); ``pixel_index`` (N,) distinct ``row * 640 + col``; rects (N, 5) / (M, 5) in
-    the package convention. The d.tiff is computed from the float32 values the .txt stores, so
+    ``rgb`` (480, 640, 3) uint8; ``points_robot_m`` (N, 3) robot-base-frame metres, as the real
+    files hold them (stored as float32 millimetres); ``pixel_index`` (N,) distinct
+    ``row * 640 + col``; rects (N, 5) / (M, 5) in the package convention. The d.tiff is
+    GR-ConvNet's derivation (range, holes inpainted) of the float32 values the .txt stores, so
     ``read_pcd_depth`` of the .txt equals it exactly.
     """
     rgb = np.asarray(rgb)
-    xyz_mm, index = _check_points(rgb, points_cam_m, pixel_index)
+    xyz_mm, index = _check_points(rgb, points_robot_m, pixel_index)
     paths = sample_paths(root, j)
     write_rgb(paths["rgb"], rgb)
     colours = pack_rgb(rgb.reshape(-1, 3)[index])
     atomic_write_text(paths["pcd"], format_pcd(xyz_mm, colours, index))
-    write_depth(paths["depth"], range_depth(xyz_mm, index, rgb.shape[:2]))
+    write_depth(paths["depth"], fill_holes(range_depth(xyz_mm, index, rgb.shape[:2])))
     atomic_write_text(paths["pos"], format_cornell_rects(pos_rects))
     atomic_write_text(paths["neg"], format_cornell_rects(neg_rects))
     return paths
@@ -149,14 +162,23 @@ class CornellDataset(Sequence):
     ``pos_path``, ``neg_path`` and ``object_id`` (always None here: object-wise splits read
     each image's object from Cornell's ``z.txt``, see :mod:`vlgrasp.data.grasp_splits`).
     ``depth="tiff"`` reads d.tiff and falls back to the point cloud when it is missing;
-    ``depth="pcd"`` always derives it from the point cloud (the same range as d.tiff);
-    ``depth="pcd-planar"`` takes each point's z instead (planar depth, the convention of the
-    synthetic scenes and of Jacquard: a flat table is flat, not a bowl rising to the corners).
+    ``depth="pcd"`` always derives it from the point cloud (the same range as d.tiff, holes
+    inpainted alike); ``depth="pcd-planar"`` takes each point's z in the camera frame instead,
+    through ``T_robot_cam`` (the camera's pose in the robot-base frame of the points, metres;
+    required, since Cornell does not publish its camera's; the synthetic export's is
+    :data:`vlgrasp.data.cornell_frames.SYNTHETIC_T_ROBOT_CAM`) — the planar depth of the
+    synthetic scenes and of Jacquard, where a flat table is flat.
     """
 
-    def __init__(self, root, depth: str = "tiff"):
+    def __init__(self, root, depth: str = "tiff", T_robot_cam=None):
         if depth not in DEPTH_SOURCES:
             raise ValueError(f"depth must be one of {', '.join(DEPTH_SOURCES)}, got {depth!r}")
+        if depth == "pcd-planar":
+            if T_robot_cam is None:
+                raise ValueError("depth='pcd-planar' needs T_robot_cam (the camera pose in the "
+                                 "robot-base frame of Cornell's points)")
+            T_robot_cam = check_transform(T_robot_cam)
+        self.T_robot_cam = T_robot_cam
         self.root, self.depth = Path(root), depth
         if not self.root.is_dir():
             raise FileNotFoundError(f"{self.root}: Cornell root folder not found")
@@ -177,7 +199,7 @@ class CornellDataset(Sequence):
             return read_depth(sample["depth_path"])
         if sample["pcd_path"].is_file():
             kind = "planar" if self.depth == "pcd-planar" else "range"
-            return read_pcd_depth(sample["pcd_path"], shape, kind)
+            return read_pcd_depth(sample["pcd_path"], shape, kind, self.T_robot_cam)
         looked = [sample["pcd_path"]] if self.depth != "tiff" else [sample["depth_path"],
                                                                      sample["pcd_path"]]
         raise FileNotFoundError("no depth for sample: missing " + " and ".join(map(str, looked)))

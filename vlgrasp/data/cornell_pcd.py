@@ -1,10 +1,17 @@
 """The Cornell point-cloud text file (PCD v0.7, ``DATA ascii``, fields ``x y z rgb index``).
 
-A point line is ``x y z rgb index``: camera-frame millimetres, the float32 bit pattern of the
-packed colour ``0x00RRGGBB``, and the pixel ``index = row * width + col``. Depth is the range
-sqrt(x² + y² + z²) / 1000 in metres at each point's pixel and 0 elsewhere, as GR-ConvNet derives
-it. Values are float32 on disk (PCD ``TYPE F``), so coordinates are rounded to float32 before
-the range is taken — writer and reader then agree bit for bit.
+The header is the ten lines the real files carry (no ``VERSION`` line). A point line is
+``x y z rgb index``: millimetres in the robot-base frame (x forward; see
+:mod:`vlgrasp.data.cornell_frames`), the float32 bit pattern of the packed colour
+``0x00RRGGBB``, and the pixel ``index = row * width + col``.
+
+Depth as GR-ConvNet's ``generate_cornell_depth.py`` derives ``d.tiff`` (:func:`range_depth`,
+:func:`fill_holes`): each point's range sqrt(x² + y² + z²) / 1000 in metres at its pixel — the
+distance from the robot-base origin, since that is the frame of the coordinates — and the
+pixels without a point filled by OpenCV's Navier-Stokes inpainting. A camera-frame (planar)
+depth needs the camera's pose in the robot frame (:func:`planar_depth`). Values are float32
+on disk (PCD ``TYPE F``), so coordinates are rounded to float32 before any depth is taken —
+writer and reader then agree bit for bit.
 """
 
 from __future__ import annotations
@@ -12,7 +19,10 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+import cv2
 import numpy as np
+
+from vlgrasp.data.cornell_frames import points_in_camera
 
 PCD_SHAPE = (480, 640)
 PCD_FIELDS = ("x", "y", "z", "rgb", "index")
@@ -20,10 +30,10 @@ _FLOAT_FMT = "%.9g"  # 9 significant digits round-trip any float32, subnormal co
 
 
 def pcd_header(n_points: int) -> str:
-    """The 11 header lines of a Cornell PCD file with ``n_points`` points."""
+    """The 10 header lines of a Cornell PCD file with ``n_points`` points, as the real files
+    have them (``pcd0100.txt``: no ``VERSION`` line)."""
     return (
         "# .PCD v.7 - Point Cloud Data file format\n"
-        "VERSION .7\n"
         f"FIELDS {' '.join(PCD_FIELDS)}\n"
         "SIZE 4 4 4 4 4\n"
         "TYPE F F F F U\n"
@@ -49,16 +59,46 @@ def unpack_rgb(packed: np.ndarray) -> np.ndarray:
 
 
 def range_depth(xyz_mm: np.ndarray, index: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """(H, W) float32 metres: sqrt(x² + y² + z²) / 1000 of float32 ``xyz_mm`` at ``index``."""
+    """(H, W) float32 metres: sqrt(x² + y² + z²) / 1000 of float32 ``xyz_mm`` at ``index``, 0 at
+    pixels without a point (GR-ConvNet's per-point depth, before :func:`fill_holes`)."""
     xyz = np.asarray(xyz_mm, dtype=np.float32).astype(np.float64)
     return _scatter(np.sqrt((xyz**2).sum(axis=1)) / 1000.0, index, shape)
 
 
-def planar_depth(xyz_mm: np.ndarray, index: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """(H, W) float32 metres: z / 1000 of float32 ``xyz_mm`` at ``index`` — the distance along
-    the optical axis, the z-buffer convention of the synthetic scenes and of Jacquard."""
-    z = np.asarray(xyz_mm, dtype=np.float32).astype(np.float64)[:, 2]
-    return _scatter(z / 1000.0, index, shape)
+def planar_depth(xyz_mm: np.ndarray, index: np.ndarray, shape: tuple[int, int],
+                 T_robot_cam=None) -> np.ndarray:
+    """(H, W) float32 metres: each point's z in the camera frame, ``T_robot_cam⁻¹ · p_robot``
+    of the float32 robot-frame ``xyz_mm`` — the distance along the optical axis, the z-buffer
+    convention of the synthetic scenes and of Jacquard; 0 at pixels without a point.
+
+    Raises ValueError when ``T_robot_cam`` (the camera's pose in the robot-base frame, metres)
+    is missing or not a rigid transform: Cornell's points are not in the camera frame.
+    """
+    if T_robot_cam is None:
+        raise ValueError("planar depth needs T_robot_cam, the camera pose in the robot-base "
+                         "frame of the points (the synthetic export's is "
+                         "vlgrasp.data.cornell_frames.SYNTHETIC_T_ROBOT_CAM)")
+    p_robot_m = np.asarray(xyz_mm, dtype=np.float32).astype(np.float64).reshape(-1, 3) / 1000.0
+    return _scatter(points_in_camera(T_robot_cam, p_robot_m)[:, 2], index, shape)
+
+
+def fill_holes(depth: np.ndarray) -> np.ndarray:
+    """(H, W) float32: the zero pixels of ``depth`` filled as GR-ConvNet's ``d.tiff`` are.
+
+    The facts of its ``DepthImage.inpaint``: pad one pixel on each side by reflection (OpenCV's
+    default border, which its inpainting needs), take the zero pixels as the mask, divide by the
+    largest absolute value, ``cv2.inpaint`` with radius 1 and the Navier-Stokes method in
+    float32, drop the padding and multiply back. Pixels that hold a value keep it (to float32
+    rounding of the scaling). An image with no nonzero pixel is returned as is.
+    """
+    img = np.asarray(depth, dtype=np.float32)
+    scale = np.float32(np.abs(img).max()) if img.size else np.float32(0)
+    if scale == 0 or not np.isfinite(scale):
+        return img.copy()
+    padded = cv2.copyMakeBorder(img, 1, 1, 1, 1, cv2.BORDER_DEFAULT)
+    mask = (padded == 0).astype(np.uint8)
+    filled = cv2.inpaint(padded / scale, mask, 1, cv2.INPAINT_NS)
+    return (filled[1:-1, 1:-1] * scale).astype(np.float32)
 
 
 def _scatter(values: np.ndarray, index: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -68,7 +108,7 @@ def _scatter(values: np.ndarray, index: np.ndarray, shape: tuple[int, int]) -> n
     return depth.reshape(shape)
 
 
-DEPTH_KINDS = {"range": range_depth, "planar": planar_depth}
+DEPTH_KINDS = ("range", "planar")
 
 
 def format_pcd(xyz_mm: np.ndarray, colours: np.ndarray, index: np.ndarray) -> str:
@@ -155,15 +195,21 @@ def _all_good(table: np.ndarray, n_pixels: int) -> bool:
                 and (index >= 0).all() and (index < n_pixels).all())
 
 
-def read_pcd_depth(path, shape: tuple[int, int] = PCD_SHAPE, kind: str = "range") -> np.ndarray:
+def read_pcd_depth(path, shape: tuple[int, int] = PCD_SHAPE, kind: str = "range",
+                   T_robot_cam=None, fill: bool = True) -> np.ndarray:
     """Depth image (H, W) float32 metres from a Cornell PCD text file: each point's range
-    (``kind="range"``, GR-ConvNet's d.tiff) or its z (``"planar"``, see `planar_depth`).
+    (``kind="range"``, GR-ConvNet's d.tiff) or its camera z (``"planar"``, through
+    ``T_robot_cam``, see :func:`planar_depth`); pixels without a point are filled by
+    :func:`fill_holes` (``fill=False``: left 0).
 
     Raises ValueError naming the file (and line) for a header without ``FIELDS x y z rgb index``
-    or ``DATA ascii``, a malformed point line, or a point count differing from ``POINTS``.
+    or ``DATA ascii``, a malformed point line, or a point count differing from ``POINTS``;
+    ValueError for ``kind="planar"`` without a valid ``T_robot_cam``.
     """
     if kind not in DEPTH_KINDS:
         raise ValueError(f"depth kind must be one of {sorted(DEPTH_KINDS)}, got {kind!r}")
+    if kind == "planar":  # fail before parsing a 10 MB file
+        planar_depth(np.zeros((0, 3)), np.zeros(0, np.int64), (1, 1), T_robot_cam)
     path = Path(path)
     text = path.read_text(encoding="latin1")
     fields, offset, first_lineno = _split_header(text, path)
@@ -176,4 +222,7 @@ def read_pcd_depth(path, shape: tuple[int, int] = PCD_SHAPE, kind: str = "range"
     if len(table) != n_points:
         raise ValueError(f"{path}: {len(table)} point lines, header says POINTS {n_points} "
                          f"(file truncated?)")
-    return DEPTH_KINDS[kind](table[:, :3], table[:, 4].astype(np.int64), shape)
+    xyz_mm, index = table[:, :3], table[:, 4].astype(np.int64)
+    depth = (range_depth(xyz_mm, index, shape) if kind == "range"
+             else planar_depth(xyz_mm, index, shape, T_robot_cam))
+    return fill_holes(depth) if fill else depth

@@ -16,13 +16,14 @@ import numpy as np
 
 from vlgrasp.data import image_io
 from vlgrasp.data.cornell import write_cornell_sample
+from vlgrasp.data.cornell_frames import SYNTHETIC_CAMERA_EYE, SYNTHETIC_FOV_Y_DEG
 from vlgrasp.data.jacquard import write_jacquard_sample
 from vlgrasp.data.synthetic.bullet import pb
 from vlgrasp.data.synthetic.catalog import PRIMITIVES, SHAPE_PROB, TYPES, sample_spec
 from vlgrasp.data.synthetic.expressions import choose_expressions
 from vlgrasp.data.synthetic.grasps import GraspLabels, sample_grasps
 from vlgrasp.data.synthetic.scene import ROBOT_BASE, WORKSPACE_CENTER, CameraSpec, TableScene
-from vlgrasp.geometry import depth_to_points_cam, transform_points
+from vlgrasp.geometry import depth_to_points_cam, invert_transform, make_transform, transform_points
 from vlgrasp.world import Camera, World, WorldObject, save_world
 
 SPLITS = ("train", "val", "testA", "testB", "novel")
@@ -220,13 +221,25 @@ def _jacquard(cfg: GeneratorConfig, index: int, rng, scene: TableScene, out: Pat
     return name
 
 
+def cornell_T_robot_cam(camera: Camera) -> np.ndarray:
+    """The Cornell camera's pose in the robot-base frame, from the scene's own camera pose:
+    ``T_robot_cam = T_world_robot⁻¹ · T_world_cam``, the robot base at ``ROBOT_BASE`` facing
+    world +x (the identity rotation). For the export's camera it is the documented
+    :data:`vlgrasp.data.cornell_frames.SYNTHETIC_T_ROBOT_CAM`."""
+    T_world_robot = make_transform(np.eye(3), ROBOT_BASE)
+    return invert_transform(T_world_robot) @ camera.T_array()
+
+
 def _cornell(cfg: GeneratorConfig, index: int, rng, scene: TableScene, out: Path):
     if cfg.cornell_every <= 0 or index % cfg.cornell_every:
         return None
-    camera, rgb, depth, labels, g = _single_object(scene, rng, (640, 480), 0.55, 40.0)
+    camera, rgb, depth, labels, g = _single_object(
+        scene, rng, (640, 480), SYNTHETIC_CAMERA_EYE[2], SYNTHETIC_FOV_Y_DEG)
     p_cam = depth_to_points_cam(camera.K_array(), depth).reshape(-1, 3)
     valid = np.isfinite(p_cam).all(axis=1) & (depth.reshape(-1) > 0)
+    # Real Cornell files hold robot-base-frame points, so the export writes them so too.
+    p_robot = transform_points(cornell_T_robot_cam(camera), p_cam[valid])
     j = index // cfg.cornell_every
-    write_cornell_sample(out / "cornell", j, rgb, p_cam[valid], np.nonzero(valid)[0],
+    write_cornell_sample(out / "cornell", j, rgb, p_robot, np.nonzero(valid)[0],
                          g.positive, g.negative)
     return j
