@@ -12,14 +12,17 @@ Published numbers are copied as printed in 002 (seed text ``002_cbbdfb17e729b112
   own paper, not from 002.
 
 Our row is one test fold (or a holdout) of one checkpoint; published k-fold numbers are means
-over k separately trained models.
+over k separately trained models. Each table also says which edge its angle test took: ours
+counts a grasp correct when the angle differs by ``< 30°`` (the default), GR-ConvNet's metric by
+``<= 30°`` (``evaluate.py grasp --angle-inclusive``); GR-ConvNet's IoU is rasterised, ours exact.
 """
 
 from __future__ import annotations
 
 from vlgrasp.results_table import ResultsTable
 
-__all__ = ["CORNELL_002", "JACQUARD_002", "GRCONVNET_PAPER", "cornell_table", "jacquard_table"]
+__all__ = ["CORNELL_002", "JACQUARD_002", "GRCONVNET_PAPER", "cornell_table", "jacquard_table",
+           "metric_note"]
 
 PRINTED = "002 (split not stated)"
 CORNELL_COLUMNS = ["image-wise", "object-wise", PRINTED]
@@ -60,10 +63,23 @@ def _pct(value) -> float | None:
     return round(100.0 * float(value), 2)
 
 
+def metric_note(thresholds: dict | None) -> str:
+    """The rectangle metric as scored, with its angle edge: ``< 30°`` (strict, ours by default)
+    or ``<= 30°`` (GR-ConvNet's); ``thresholds`` are the ``rectangle_match`` options used."""
+    t = {"angle_threshold_deg": 30.0, "iou_threshold": 0.25, "angle_strict": True,
+         "iou_strict": True, **(thresholds or {})}
+    angle = f"{'<' if t['angle_strict'] else '<='} {t['angle_threshold_deg']:g}°"
+    iou = f"{'>' if t['iou_strict'] else '>='} {t['iou_threshold']:g}"
+    whose = ("ours; GR-ConvNet counts <= 30°, evaluate.py --angle-inclusive"
+             if t["angle_strict"] else "GR-ConvNet's edge; our default is < 30°")
+    return f"ours: correct = angle difference {angle} ({whose}) and rectangle IoU {iou}"
+
+
 def _protocol_notes(ours: dict) -> list[str]:
     labels = ("USES the ground-truth grasps at test time to place the crop"
               if ours.get("uses_labels_at_test_time") else "uses no label at test time")
-    return [f"ours: input mode {ours.get('mode')} ({labels}); J@1 = accuracy, "
+    return [metric_note(ours.get("thresholds")),
+            f"ours: input mode {ours.get('mode')} ({labels}); J@1 = accuracy, "
             f"J@5 = {_pct(ours.get('j5'))}, n = {ours.get('n')} test images, "
             f"{ours.get('ms_per_image')} ms per image",
             "ours is one test fold of one checkpoint; published k-fold numbers average k "
