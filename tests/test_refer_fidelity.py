@@ -10,7 +10,7 @@ import torch
 from conftest import make_fixtures
 
 from vlgrasp.data.pickle_safe import load_pickle
-from vlgrasp.data.pth_index import PthIndexDataset
+from vlgrasp.data.pth_index import PthIndexDataset, write_index
 
 # A Python-2 protocol-2 pickle, opcode by opcode, of what Python 2's pickle.dumps wrote for
 #   [{'sent': 'caf\xc3\xa9', 'raw': 'Caf\xe9 .', 'sent_id': 7, 'tokens': ['caf\xc3\xa9']}]
@@ -77,8 +77,7 @@ def test_anything_beyond_numeric_numpy_is_still_refused(tmp_path, payload):
 
 def test_transvg_box_protocol_is_the_pth_default(tmp_path):
     _image(tmp_path)
-    make_fixtures.write_pth_numpy_index(tmp_path / "unc" / "unc_val.pth",
-                                        [("a.jpg", None, np.array(BOX), "the cup", [])])
+    write_index(tmp_path / "unc" / "unc_val.pth", [("a.jpg", None, list(BOX), "the cup", [])])
     # TransVG: np.array(bbox, dtype=int) (truncation), then x2 = x1 + w, y2 = y1 + h.
     x1, y1, w, h = np.array(BOX, dtype=int)
     transvg_xywh = [x1, y1, (x1 + w) - x1, (y1 + h) - y1]
@@ -95,8 +94,7 @@ def test_transvg_box_protocol_is_the_pth_default(tmp_path):
 def test_transvg_box_protocol_on_flickr_corners(tmp_path):
     _image(tmp_path)
     corners = [2.6, 1.2, 19.9, 14.7]  # x1 y1 x2 y2, cast to int directly by TransVG
-    make_fixtures.write_pth_numpy_index(tmp_path / "flickr" / "flickr_test.pth",
-                                        [("a.jpg", np.array(corners), "a man")])
+    write_index(tmp_path / "flickr" / "flickr_test.pth", [("a.jpg", corners, "a man")])
     ds = PthIndexDataset(tmp_path, "flickr30k", None, "test", image_root=tmp_path)
     x1, y1, x2, y2 = np.array(corners, dtype=int)
     np.testing.assert_array_equal(ds[0]["box_xywh"], [x1, y1, x2 - x1, y2 - y1])
