@@ -19,7 +19,7 @@ Configs: configs/demo.yaml's `model.model` at the synthetic camera's 224² and
 configs/paper_r50.yaml's at `--paper-image` (002 gives no input size: 640² is TransVG's and
 gives 20×20 visual tokens).  The paper text branch is bert-base-uncased's architecture
 (`transformers.BertConfig()`, random weights: no bert-base checkpoint here) unless
-`--bert-path` names a local one; weights do not change the time.  The issue's target: the
+`--bert-path` names a local one; weights do not change the time.  The target: the
 demo config answers a query in under 50 ms (fp32, the Predictor's default).
 Writes benchmarks/results/model_speed.json (`--quick`: model_speed_quick.json; or `--out`).
 """

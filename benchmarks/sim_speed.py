@@ -4,7 +4,7 @@
 
 A trial is everything the runner does for one scene id: build and settle the scene, render it,
 choose the referred object and its command, plan, convert, execute (pre-grasp, approach, close,
-lift, hold 1 s) and render the after frame.  The acceptance target is under 5 s of wall time per
+lift, hold 1 s) and render the after frame.  The target is under 5 s of wall time per
 trial on this machine.  Writes benchmarks/results/sim_speed.json.
 """
 

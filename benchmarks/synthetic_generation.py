@@ -2,7 +2,7 @@
 
     python benchmarks/synthetic_generation.py [--scenes 200] [--full]
 
-`--full` also times the acceptance run: 1,000 scenes with 2 workers (target: under 3 minutes
+`--full` also times the full run: 1,000 scenes with 2 workers (target: under 3 minutes
 on a 2-core machine).  Writes benchmarks/results/synthetic_generation.json.
 """
 

@@ -18,7 +18,7 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-# name → (module, one-line help).  Each issue adds its commands here.
+# name → (module, one-line help): every subcommand of the `vlgrasp` command.
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "dataset": ("vlgrasp.data.synthetic.__main__", "generate the synthetic table-top dataset"),
     "predict": ("vlgrasp.predict_cli", "box and grasp for an instruction, from a checkpoint"),

@@ -1,6 +1,6 @@
 """The common resolver interface: `(utterance, observation) -> grounding dict`.
 
-Evaluation, the `vlgrasp` command and the simulator take resolvers as plain callables (DESIGN:
+Evaluation, the `vlgrasp` command and the simulator take resolvers as callables (docs/design.md:
 pass callables across boundaries).  A grounding dict has at least `object_ids`, `kind`,
 `confidence`, `action` and `ms`; `build_resolver(name, ...)` makes one:
 

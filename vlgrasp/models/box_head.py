@@ -9,9 +9,8 @@ heatmap drawn in the evaluation pictures.
 In training the mean runs over every token, which gives every score a gradient.  In evaluation
 it runs over the (2k+1)² tokens around the top score (`window` = k, default 2; None = every
 token): when the scores are split between two objects, the global mean lands between them on
-neither, while the local one frames the likelier.  On a demo checkpoint trained with the global
-mean only, val accuracy was 0.68 global, 0.74 with k = 1, 0.80 with k = 2, 0.79 with k = 3 (k = 1
-also cuts an object that straddles two cells when the top score hops between them).
+neither, while the local one frames the likelier; k = 1 cuts an object that straddles two cells
+when the top score hops between them (measurements: docs/experiments.md).
 """
 
 from __future__ import annotations

@@ -2,9 +2,8 @@
 
 002's decoder regresses one angle per pixel (as cos 2θ, sin 2θ) under an MSE.  Where an
 object's labels cross at different angles — most pixels of an irregular shape — the regression
-learns their mean, which is often no grasp at all: at the decoder's top Q peak of a demo
-checkpoint, on held-out shapes, its own angle passes the rectangle metric 0.70 of the time,
-while one of 12 angles at the same pixel passes 0.94 of the time.  The verifier asks, for a
+learns their mean, which is often no grasp at all, while at the decoder's top Q peak some
+other angle at the same pixel often is (docs/experiments.md).  The verifier asks, for a
 centre and an angle, the question a classifier can answer (as GQ-CNN does for Dex-Net's
 antipodal candidates): it reads the depth and the region mask in a square patch centred on the
 candidate and turned so that the grasp axis runs along the patch's x axis, and returns the
@@ -14,7 +13,7 @@ Post-processing (`vlgrasp.postprocess.verify_grasps`) scores a fan of angles at 
 decoder's peaks and keeps the best.
 
 Frames. `image`: pixels of the (H, W) depth, x right, y down, θ anticlockwise-positive on
-screen (DESIGN.md).  `patch`: the `patch`² crop, centred on the candidate, side `scale` × the
+screen (docs/design.md).  `patch`: the `patch`² crop, centred on the candidate, side `scale` × the
 region box's longer side (at least `min_px`), the image turned by -θ so that the candidate's
 axis is the patch's +x (`vlgrasp.models.grasp_window.window_affines`, φ = -θ).  The width
 read-out is a fraction of the patch side, converted to image px.
