@@ -9,11 +9,11 @@
 The demo fits a time budget (`--budget-min`, or `DEMO_BUDGET_MIN`; default 30 minutes): after
 the dataset it measures this machine (a few training steps of each stage, one evaluation batch,
 one simulated trial) and keeps the config's full schedule where it fits, or fewer epochs per
-stage (then fewer scenes per epoch, then fewer trials) where it does not, printing the plan and
+stage (then fewer scenes per epoch, trials and test images) where it does not, printing the plan and
 recording it in the summary (`schedule`, with the precision chosen in `precision`).
 `--budget-min 0` runs the config's schedule unmeasured; `--schedule 12,8,4,0` fixes the epochs.
 
-Every part fills its key of `runs/demo/summary.json` (DESIGN.md's layout) as soon as it is done;
+Every part fills its key of `runs/demo/summary.json` (layout: docs/design.md) once it is done;
 a part not reached is absent, never zero.
 """
 
@@ -73,7 +73,7 @@ def load_generator_config(path: Path, scenes: int | None = None) -> GeneratorCon
 
 
 def dataset_part(summary: dict) -> dict:
-    """The `dataset` part of the demo summary (DESIGN.md keys)."""
+    """The `dataset` part of the demo summary (docs/design.md keys)."""
     keys = ("dir", "scenes", "objects", "expressions", "grasps", "splits")
     return {k: summary[k] for k in keys}
 
