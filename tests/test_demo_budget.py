@@ -76,3 +76,8 @@ def test_stage_module_starts_in_its_stage_and_times_real_steps(tiny_synthetic, s
                          queries_per_image=2, num_workers=0)
     seconds = step_seconds(module, dm, "32-true", 0.5, stage, steps=2, warmup=1)
     assert 0 < seconds < 60
+
+
+def test_category_start_up_counts_once_per_category():
+    s = plan_schedule(FULL, EPOCH_S, 100, 1, 20, 1e4, trial_categories=4, category_s=10)
+    assert s.estimate_s["trials_s"] == 4 * (10 + 20 * 1)

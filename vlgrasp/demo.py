@@ -144,7 +144,9 @@ def _build_cli(config: Path, data_root: Path, extra: list[str] | None = None):
 def measure_epochs(config: Path, data_root: Path, stages: list[str]) -> dict:
     """Seconds of one full epoch of each of `stages` on this machine, at the precision the
     trainer chooses, from a few real steps each; with samples/s and the precision choice."""
+    t = time.perf_counter()
     cli = _build_cli(config, data_root)
+    build_s = time.perf_counter() - t
     dm = cli.datamodule
     dm.setup("fit")
     steps = len(dm.train_dataloader())
@@ -153,7 +155,7 @@ def measure_epochs(config: Path, data_root: Path, stages: list[str]) -> dict:
     step_s = {s: step_seconds(cli.model, dm, precision.precision, clip, s) for s in stages}
     per_step = dm.hparams.batch_images * dm.hparams.queries_per_image  # at most
     return {"epoch_s": {s: step_s[s] * steps for s in stages}, "step_s": step_s,
-            "steps_per_epoch": steps, "queries_per_step": per_step,
+            "steps_per_epoch": steps, "queries_per_step": per_step, "build_s": build_s,
             "precision": precision, "module": cli.model}
 
 
@@ -180,11 +182,13 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
           f"(a few steps of {', '.join(stages)}, one evaluation batch, one trial) ...",
           flush=True)
     m = measure_epochs(args.train_config, data_root, stages)
-    ev = eval_seconds(m.pop("module"), data_root, EVAL_SPLITS)
-    trial = trial_seconds(args.workers)
+    ev, per_image = eval_seconds(m.pop("module"), data_root, EVAL_SPLITS)
+    # A neural trial: the simulated grasp plus one query (about one evaluated image).
+    trial = trial_seconds(args.workers) + per_image / max(1, args.workers)
     available = clock.left() * (1.0 - MARGIN)
+    # Each category's trial workers load the model as this process just did.
     schedule = plan_schedule(full, m["epoch_s"], ev, trial, args.trials, available,
-                             len(TRIAL_CATEGORIES))
+                             len(TRIAL_CATEGORIES), category_s=m["build_s"])
     precision = m["precision"]
     rates = ", ".join(f"{s} {m['queries_per_step'] / m['step_s'][s]:.1f}" for s in stages)
     print(f"[demo] this machine: {precision.cpu.model if precision.cpu else 'GPU'}, "
@@ -198,6 +202,7 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
     epoch_s = {s: round(v, 2) for s, v in m["epoch_s"].items()}
     atomic_write_json(plan_path, {"schedule": schedule.to_dict(), "epoch_s": epoch_s,
                                   "step_s": m["step_s"], "evaluate_s": ev, "trial_s": trial,
+                                  "trial_category_s": m["build_s"],
                                   "precision": precision.to_dict()}, indent=2)
     summary.put("precision", precision.to_dict())
     return schedule, epoch_s

@@ -64,15 +64,16 @@ def _train_seconds(epochs: dict[str, int], epoch_s: dict[str, float], fraction: 
 
 def plan_schedule(full_epochs: dict[str, int], epoch_s: dict[str, float], eval_s: float,
                   trial_s: float, full_trials: int, available_s: float,
-                  trial_categories: int = 4) -> Schedule:
+                  trial_categories: int = 4, category_s: float = 0.0) -> Schedule:
     """The schedule that fits `available_s` seconds.
 
     `full_epochs` is the config's epochs per stage (stages with 0 epochs stay 0), `epoch_s`
-    the measured seconds of one full epoch of each stage, `eval_s` the evaluation's and
-    `trial_s` one trial's seconds.  Order of cuts: epochs, evenly (the stage furthest above
-    its share of the full schedule loses one, each keeps >= 1); then the share of train scenes
-    per epoch (down to `MIN_TRAIN_FRACTION`); then trials per category (down to
-    `MIN_TRIALS`); then the share of test images scored (down to `MIN_EVAL_FRACTION`).  When
+    the measured seconds of one full epoch of each stage, `eval_s` the evaluation's,
+    `trial_s` one trial's seconds and `category_s` the start-up of each category's trial run
+    (its worker processes loading the model).  Order of cuts: epochs, evenly (the stage
+    furthest above its share of the full schedule loses one, each keeps >= 1); then the share
+    of train scenes per epoch (down to `MIN_TRAIN_FRACTION`); then trials per category (down
+    to `MIN_TRIALS`); then the share of test images scored (down to `MIN_EVAL_FRACTION`).  When
     even that does not fit, the smallest schedule is returned with a cut saying so.
     """
     if available_s <= 0:
@@ -81,9 +82,12 @@ def plan_schedule(full_epochs: dict[str, int], epoch_s: dict[str, float], eval_s
     cuts: list[str] = []
     trials, scored = full_trials, 1.0
 
+    def trials_seconds(n_trials: int) -> float:
+        return trial_categories * (category_s + n_trials * trial_s)
+
     def total(fraction: float, n_trials: int) -> float:
         return (_train_seconds(epochs, epoch_s, fraction) + eval_s * scored
-                + n_trials * trial_categories * trial_s)
+                + trials_seconds(n_trials))
 
     while total(1.0, trials) > available_s and any(n > 1 for n in epochs.values()):
         # The stage with the largest share of its full length left loses an epoch.
@@ -95,18 +99,19 @@ def plan_schedule(full_epochs: dict[str, int], epoch_s: dict[str, float], eval_s
                     + "+".join(str(epochs.get(s, 0)) for s in full_epochs))
     fraction = 1.0
     if total(1.0, trials) > available_s:
-        room = available_s - eval_s - trials * trial_categories * trial_s
+        room = available_s - eval_s - trials_seconds(trials)
         fraction = max(MIN_TRAIN_FRACTION,
                        min(1.0, room / max(_train_seconds(epochs, epoch_s, 1.0), 1e-9)))
         fraction = math.floor(fraction * 100) / 100
         cuts.append(f"train scenes per epoch -> {fraction:.0%}")
     if total(fraction, trials) > available_s:
         room = available_s - eval_s - _train_seconds(epochs, epoch_s, fraction)
-        trials = max(MIN_TRIALS, min(trials, int(room / (trial_categories * trial_s))))
+        per_trial = trial_categories * trial_s
+        trials = max(MIN_TRIALS, min(trials, int((room - trial_categories * category_s)
+                                                 / per_trial)))
         cuts.append(f"trials per category {full_trials} -> {trials}")
     if total(fraction, trials) > available_s:
-        room = available_s - _train_seconds(epochs, epoch_s, fraction) \
-            - trials * trial_categories * trial_s
+        room = available_s - _train_seconds(epochs, epoch_s, fraction) - trials_seconds(trials)
         scored = max(MIN_EVAL_FRACTION, min(1.0, math.floor(room / eval_s * 100) / 100))
         cuts.append(f"test images scored -> {scored:.0%}")
     if total(fraction, trials) > available_s:
@@ -117,7 +122,7 @@ def plan_schedule(full_epochs: dict[str, int], epoch_s: dict[str, float], eval_s
                         full=not cuts, cuts=cuts)
     schedule.estimate_s = {"train_s": round(_train_seconds(epochs, epoch_s, fraction), 1),
                            "evaluate_s": round(eval_s * scored, 1),
-                           "trials_s": round(trials * trial_categories * trial_s, 1)}
+                           "trials_s": round(trials_seconds(trials), 1)}
     return schedule
 
 
@@ -203,9 +208,11 @@ def step_seconds(module, datamodule, precision: str, gradient_clip_val, stage: s
     return statistics.median(timer.times[warmup:] or timer.times)
 
 
-def eval_seconds(module, data_root, splits: tuple[str, ...], batch_images: int = 8) -> float:
-    """Estimated seconds of the demo's evaluation of `splits`: one timed `evaluate_batch` of
-    `batch_images` val images (after one warm-up batch), scaled to the splits' images."""
+def eval_seconds(module, data_root, splits: tuple[str, ...],
+                 batch_images: int = 8) -> tuple[float, float]:
+    """(seconds of the demo's evaluation of `splits`, seconds per image): one timed
+    `evaluate_batch` of `batch_images` val images (after a warm-up batch), scaled to the
+    splits' images."""
     import torch
 
     from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
@@ -221,7 +228,7 @@ def eval_seconds(module, data_root, splits: tuple[str, ...], batch_images: int =
         per_image = (time.perf_counter() - t) / max(len(batch["image_index"].unique()), 1)
     module.train()
     images = sum(len(SceneQueryDataset(data_root, "synthetic", "unc", s)) for s in splits)
-    return per_image * images
+    return per_image * images, per_image
 
 
 def trial_seconds(workers: int) -> float:
