@@ -42,10 +42,10 @@ from machine import describe, write_result
 from torch.utils.flop_counter import FlopCounterMode
 
 from vlgrasp.io import atomic_write_json
-from vlgrasp.losses import DEFAULT_WEIGHTS, LanguageGraspCriterion
+from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.models.config import build_language_grasp
+from vlgrasp.models.postprocess import GraspPostProcessor
 from vlgrasp.models.text_encoder import TextEncoder
-from vlgrasp.postprocess import GraspPostProcessor
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_MS = 50.0

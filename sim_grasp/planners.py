@@ -1,8 +1,8 @@
 """Grasp planners: callables `(rgb, depth, text, camera) -> grasp`, and a registry by name.
 
 A grasp is a mapping with keys `x`, `y` (px), `theta` (rad, anticlockwise in the image) and
-`width` (px at the object's top depth), as `vlgrasp.inference` predictors return it; extra keys
-(`quality`) are kept in the trial log.  The trial runner knows only the callable.
+`width` (px at the object's top depth), as `vlgrasp.inference.predictor` predictors return
+it; extra keys (`quality`) are kept in the trial log.  The trial runner knows only the callable.
 
 The `oracle` is privileged: it answers from the trial's ground truth, which the runner hands it
 through `set_truth(scene)` before each call (a planner without `set_truth` never sees it).
@@ -110,7 +110,9 @@ class NeuralPlanner:
     def load(self):
         """Load the predictor now (errors surface here, not in the first trial)."""
         if self._predictor is None:
-            from vlgrasp.inference import load_predictor  # the model side, imported lazily
+            from vlgrasp.inference.predictor import (
+                load_predictor,  # the model side, imported lazily
+            )
 
             self._predictor = load_predictor(self.ckpt)
         return self._predictor
@@ -179,7 +181,7 @@ class DCGPlanner:
         import torch
 
         from vlgrasp.data.transforms import depth_to_tensor
-        from vlgrasp.inference import load_predictor
+        from vlgrasp.inference.predictor import load_predictor
 
         if self._predictor is None:
             self._predictor = load_predictor(self.ckpt)

@@ -17,8 +17,8 @@ from lightning.pytorch.strategies import DDPStrategy
 from model_configs import tiny_config
 
 from vlgrasp.data.datamodules import QueryCollator, ReferDataModule
+from vlgrasp.evaluation.metrics import GraspMeter, GroundingMeter, grounding_iou
 from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.metrics import GraspMeter, GroundingMeter, grounding_iou
 
 ROOT = Path(__file__).resolve().parents[1]
 METRICS = ("val/acc", "val/miou", "val/j1", "val/refgrasp")

@@ -9,15 +9,15 @@ import torch
 
 from vlgrasp.data.grasp_augment import map_pixels, transform_rects
 from vlgrasp.data.grasp_maps import draw_grasp_maps, resize_rects
-from vlgrasp.geometry import angle_diff
-from vlgrasp.grasp_benchmark import (
+from vlgrasp.evaluation.grasp_benchmark import (
     INPUT_MODES,
     USES_LABELS,
     input_transform,
     predict_image_grasps,
 )
-from vlgrasp.metrics import grasp_hits
-from vlgrasp.postprocess import GraspPostProcessor
+from vlgrasp.evaluation.metrics import grasp_hits
+from vlgrasp.geometry import angle_diff
+from vlgrasp.models.postprocess import GraspPostProcessor
 
 HW = (480, 640)
 # h = w / 2, the jaw size the post-processor reports, so a perfect prediction is the rectangle.

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import json
 
-from vlgrasp.grasp_tables import (
+from vlgrasp.evaluation.tables import (
     CORNELL_002,
     JACQUARD_002,
     PRINTED,
     cornell_table,
     jacquard_table,
+    write_table,
 )
-from vlgrasp.results_table import write_table
 
 OURS = {"j1": 0.8125, "j5": 0.9375, "n": 16, "ms_per_image": 12.5, "mode": "label-free",
         "uses_labels_at_test_time": False}

@@ -11,13 +11,13 @@ from model_configs import tiny_config
 from test_training import eight_queries
 
 from vlgrasp.data.grasp_candidates import candidate_targets, sample_candidates
+from vlgrasp.evaluation.metrics import GraspMeter, rectangle_match
 from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.metrics import GraspMeter, rectangle_match
 from vlgrasp.models.config import VerifierConfig
 from vlgrasp.models.grasp_verifier import GraspVerifier, build_grasp_verifier
 from vlgrasp.models.grasp_window import sample_with, window_affines
 from vlgrasp.models.language_grasp import box_region
-from vlgrasp.postprocess import verify_grasps
+from vlgrasp.models.postprocess import verify_grasps
 
 H, W = 96, 128
 

@@ -14,7 +14,7 @@ import pytest
 import torch
 import yaml
 
-from vlgrasp.inference import CheckpointError, load_predictor
+from vlgrasp.inference.predictor import CheckpointError, load_predictor
 from vlgrasp.lit.cli import main as cli_main
 from vlgrasp.models.text_encoder import default_bert_path
 
@@ -169,8 +169,8 @@ def test_neural_resolver_answers_from_a_real_checkpoint(trained, tiny_synthetic)
 @pytest.mark.slow
 def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, tiny_synthetic):
     from vlgrasp.data.datamodules import SceneQueryDataset
-    from vlgrasp.evaluation import _batches
-    from vlgrasp.inference import load_module
+    from vlgrasp.evaluation.refer import _batches
+    from vlgrasp.inference.predictor import load_module
     from vlgrasp.lit.module import object_rows
 
     module = load_module(trained).eval()
@@ -191,8 +191,8 @@ def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, ti
 def train_metrics(trained, tiny_synthetic) -> tuple[dict, list[dict]]:
     """`evaluate_refer` on the fixture's train split, and that split's samples."""
     from vlgrasp.data.refcoco import ReferDataset
-    from vlgrasp.evaluation import evaluate_refer
-    from vlgrasp.inference import load_module
+    from vlgrasp.evaluation.refer import evaluate_refer
+    from vlgrasp.inference.predictor import load_module
 
     root = tiny_synthetic / "refcoco"
     metrics, _ = evaluate_refer(load_module(trained), root, "synthetic", "unc", "train")

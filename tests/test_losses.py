@@ -6,7 +6,7 @@ import torch
 
 from vlgrasp import geometry as g
 from vlgrasp.data.grasp_maps import draw_grasp_maps
-from vlgrasp.losses import DEFAULT_WEIGHTS, LanguageGraspCriterion, build_criterion
+from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion, build_criterion
 
 MAPS = ("quality", "cos2", "sin2", "width")
 

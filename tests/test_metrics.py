@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from vlgrasp.metrics import (
+from vlgrasp.evaluation.metrics import (
     GraspMeter,
     GroundingMeter,
     grasp_hits,

@@ -8,7 +8,7 @@ import torch
 
 from vlgrasp.data.grasp_maps import draw_grasp_maps
 from vlgrasp.geometry import angle_diff
-from vlgrasp.postprocess import (
+from vlgrasp.models.postprocess import (
     BoxPostProcessor,
     GraspPostProcessor,
     find_peaks,

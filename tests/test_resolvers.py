@@ -50,9 +50,9 @@ def test_the_neural_resolver_answers_through_load_predictor(monkeypatch, example
             seen["args"] = (rgb.shape, depth.shape, text)
             return {"box": list(target.bbox), "score": 0.8}
 
-    fake = types.ModuleType("vlgrasp.inference")
+    fake = types.ModuleType("vlgrasp.inference.predictor")
     fake.load_predictor = lambda ckpt: seen.setdefault("ckpt", ckpt) and FakePredictor()
-    monkeypatch.setitem(sys.modules, "vlgrasp.inference", fake)
+    monkeypatch.setitem(sys.modules, "vlgrasp.inference.predictor", fake)
     resolve = build_resolver("neural", checkpoint="model.ckpt")
     obs = Observation(world, np.zeros((224, 224, 3), np.uint8), np.ones((224, 224), np.float32))
     out = resolve(e.utterance, obs)

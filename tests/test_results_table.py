@@ -7,14 +7,15 @@ import json
 
 import pytest
 
-from vlgrasp.grounding_tables import (
+from vlgrasp.evaluation.tables import (
     CELLS,
     TABLE_II_COLUMNS,
+    ResultsTable,
     cell_of,
     published_table,
     record_result,
+    write_table,
 )
-from vlgrasp.results_table import ResultsTable, write_table
 
 
 def _table() -> ResultsTable:

@@ -10,7 +10,7 @@ import torch
 
 from vlgrasp.data.datamodules import SceneQueryDataset
 from vlgrasp.data.scene_objects import COLORS, IGNORE, SIZES, token_labels
-from vlgrasp.losses import LanguageGraspCriterion
+from vlgrasp.lit.criterion import LanguageGraspCriterion
 from vlgrasp.models.attribute_head import TokenAttributeHead
 
 

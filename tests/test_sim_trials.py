@@ -139,7 +139,8 @@ def test_registry_and_planner_contracts(tmp_path):
 
 
 class FakePredictor:
-    """Stands in for `vlgrasp.inference`'s predictor: a fixed grasp at the image centre."""
+    """Stands in for `vlgrasp.inference.predictor`'s predictor: a fixed grasp at the image
+    centre."""
 
     def predict(self, rgb, depth, text):
         assert rgb.shape == (224, 224, 3) and depth.shape == (224, 224) and text
@@ -151,9 +152,9 @@ def test_the_neural_planner_loads_its_predictor_lazily(tmp_path, monkeypatch):
     ckpt = tmp_path / "model.ckpt"
     ckpt.write_bytes(b"")
     loaded = []
-    fake = types.ModuleType("vlgrasp.inference")
+    fake = types.ModuleType("vlgrasp.inference.predictor")
     fake.load_predictor = lambda path: loaded.append(path) or FakePredictor()
-    monkeypatch.setitem(sys.modules, "vlgrasp.inference", fake)
+    monkeypatch.setitem(sys.modules, "vlgrasp.inference.predictor", fake)
     planner = make_planner("neural", ckpt=str(ckpt))
     assert loaded == []  # nothing is imported or loaded before the first trial
     run_trials(planner, "seen", trials=1, out=tmp_path / "run", progress=False)
@@ -165,13 +166,13 @@ def test_the_neural_planner_loads_its_predictor_lazily(tmp_path, monkeypatch):
 def test_cli_reports_a_checkpoint_that_does_not_load(tmp_path, monkeypatch, capsys):
     ckpt = tmp_path / "broken.ckpt"
     ckpt.write_bytes(b"not a checkpoint")
-    fake = types.ModuleType("vlgrasp.inference")
+    fake = types.ModuleType("vlgrasp.inference.predictor")
 
     def load_predictor(path):
         raise ValueError("bad magic number")
 
     fake.load_predictor = load_predictor
-    monkeypatch.setitem(sys.modules, "vlgrasp.inference", fake)
+    monkeypatch.setitem(sys.modules, "vlgrasp.inference.predictor", fake)
     with pytest.raises(SystemExit) as e:
         main(["--planner", "neural", "--ckpt", str(ckpt), "--trials", "1"])
     assert e.value.code == 1

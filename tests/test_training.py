@@ -8,9 +8,9 @@ import torch
 from model_configs import tiny_config
 
 from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
+from vlgrasp.evaluation.metrics import GraspMeter
 from vlgrasp.geometry import box_iou, xywh_to_xyxy
 from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.metrics import GraspMeter
 
 GRASP_STEPS = 300
 

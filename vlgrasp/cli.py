@@ -1,7 +1,8 @@
 """The `vlgrasp` console command: one dispatcher, each subcommand in the module that owns it.
 
-A subcommand module exposes `add_arguments(parser)` and `run(args) -> int`; it is imported only
-when its subcommand is used, so `vlgrasp --help` stays fast.
+A subcommand module exposes `add_arguments(parser)` and `run(args) -> int`, or, when it parses
+its own arguments (`train`: LightningCLI), `run_argv(argv) -> int`; it is imported only when its
+subcommand is used, so `vlgrasp --help` stays fast.
 """
 
 from __future__ import annotations
@@ -18,10 +19,14 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-# name → (module, one-line help).  Each issue adds its commands here.
+# name → (module, one-line help).
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "dataset": ("vlgrasp.data.synthetic.__main__", "generate the synthetic table-top dataset"),
-    "predict": ("vlgrasp.predict_cli", "box and grasp for an instruction, from a checkpoint"),
+    "train": ("vlgrasp.lit.cli", "train Language-Grasp from a YAML config (LightningCLI: fit, "
+              "validate, ...)"),
+    "evaluate": ("vlgrasp.evaluation.cli",
+                 "grounding / refgrasp / grasp metrics of a checkpoint (as evaluate.py)"),
+    "predict": ("vlgrasp.inference.cli", "box and grasp for an instruction, from a checkpoint"),
     "ground": ("vlgrasp.grounding.ground_command",
                "which objects an utterance refers to (dcg, dcg-upup, neural)"),
     "correct": ("vlgrasp.grounding.correct_command",
@@ -48,6 +53,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     module_name, sub = modules[argv[0]]
     module = importlib.import_module(module_name)
+    if hasattr(module, "run_argv"):
+        return int(module.run_argv(argv[1:]) or 0)
     module.add_arguments(sub)
     args = sub.parse_args(argv[1:])
     return int(module.run(args) or 0)

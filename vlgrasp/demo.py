@@ -105,10 +105,10 @@ def _group_lines(groups: dict, kind: str) -> list[str]:
 
 def evaluate(ckpt: Path, data_root: Path, out: Path) -> dict:
     """Grounding / grasp / refgrasp metrics per split, pictures under `out/<split>/`."""
-    from vlgrasp.evaluation import evaluate_refer
-    from vlgrasp.inference import load_module
-    from vlgrasp.metrics import GraspMeter
-    from vlgrasp.pictures import draw_queries
+    from vlgrasp.evaluation.metrics import GraspMeter
+    from vlgrasp.evaluation.pictures import draw_queries
+    from vlgrasp.evaluation.refer import evaluate_refer
+    from vlgrasp.inference.predictor import load_module
 
     module = load_module(ckpt)
     results, grasp_state = {}, None

@@ -20,7 +20,7 @@ import numpy as np
 __all__ = [
     "xywh_to_xyxy", "xyxy_to_xywh", "xyxy_to_cxcywh", "cxcywh_to_xyxy",
     "normalize_cxcywh", "denormalize_cxcywh", "box_iou", "box_giou",
-    "wrap_half_pi", "angle_diff",
+    "wrap_half_pi", "wrap_half_pi_tensor", "angle_diff",
     "rect_to_corners", "corners_to_rect", "rects_to_corners", "corners_to_rects",
     "jacquard_to_rect", "rect_to_jacquard", "rect_iou",
     "make_transform", "invert_transform", "transform_points", "quat_to_matrix",
@@ -122,6 +122,14 @@ def wrap_half_pi(theta):
     # Float rounding can land exactly on +pi/2; fold it onto the closed end of the range.
     t = np.where(t >= np.pi / 2, t - np.pi, t)
     return float(t) if t.ndim == 0 else t
+
+
+def wrap_half_pi_tensor(theta):
+    """The torch twin of :func:`wrap_half_pi`: a tensor of angles (rad) → [-pi/2, pi/2), same
+    dtype and device (``atan2 / 2`` can return exactly +pi/2). Tensor methods only, so this
+    module needs no torch import."""
+    t = (theta + math.pi / 2).remainder(math.pi) - math.pi / 2
+    return (t - math.pi).where(t >= math.pi / 2, t)
 
 
 def angle_diff(theta_a, theta_b):

@@ -11,8 +11,8 @@ opening of the label it overlaps most.
 
 Frame: `image` pixels (x right, y down, θ anticlockwise-positive on screen; DESIGN.md).  The
 IoU is estimated on a regular grid of points in the candidate rectangle (16 × 8 by default:
-it agrees with the exact polygon IoU of `vlgrasp.metrics` on > 99 % of the validity calls a
-training batch makes), so a batch's targets are one tensor expression, not a Python loop of
+it agrees with the exact polygon IoU of `vlgrasp.evaluation.metrics` on > 99 % of the validity
+calls a training batch makes), so a batch's targets are one tensor expression, not a Python loop of
 polygon clippings.
 """
 
@@ -23,7 +23,7 @@ import math
 import numpy as np
 import torch
 
-from vlgrasp.postprocess import wrap_half_pi
+from vlgrasp.geometry import wrap_half_pi_tensor
 
 
 def sample_candidates(rects: np.ndarray, box: np.ndarray, height: int, width: int, n: int,
@@ -81,7 +81,7 @@ def candidate_targets(centres: torch.Tensor, theta: torch.Tensor, rects, angle_d
     area_c = (w * h)[..., 0]  # (1, M)
     inter = inside.float().mean(-1) * area_c  # (N, M)
     overlap = inter / (area_c + (g[:, 3] * g[:, 4])[None] - inter).clamp(min=1e-9)
-    diff = wrap_half_pi(theta[:, None] - g[None, :, 2])  # (N, M)
+    diff = wrap_half_pi_tensor(theta[:, None] - g[None, :, 2])  # (N, M)
     overlap = torch.where(diff.abs() < math.radians(angle_deg), overlap, torch.zeros_like(overlap))
     best, which = overlap.max(1)  # (N,)
     width = torch.where(best > 0, g[which, 3], torch.zeros_like(best))

@@ -61,9 +61,9 @@ def build_resolver(name: str, checkpoint: str | None = None, memory: str | None 
 def neural_resolver(checkpoint: str) -> Resolver:
     """Answer from a checkpoint: predicted box → the world object of highest IoU."""
     try:
-        from vlgrasp.inference import load_predictor
+        from vlgrasp.inference.predictor import load_predictor
     except ImportError as e:
-        raise ValueError(f"the neural resolver needs vlgrasp.inference ({e})") from None
+        raise ValueError(f"the neural resolver needs vlgrasp.inference.predictor ({e})") from None
     predictor = load_predictor(checkpoint)
 
     def resolve(utterance: str, observation: Observation) -> dict:

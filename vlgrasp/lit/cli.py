@@ -1,4 +1,4 @@
-"""LightningCLI glue: `python train.py fit --config configs/<name>.yaml`.
+"""LightningCLI glue: `vlgrasp train fit --config configs/<name>.yaml` (or `python train.py ...`).
 
 The YAML mirrors `LanguageGraspModule.__init__` (key `model`) and `ReferDataModule.__init__`
 (key `data`); `--help` lists every argument with its docstring.  Checkpoints (last and best by
@@ -8,6 +8,7 @@ The YAML mirrors `LanguageGraspModule.__init__` (key `model`) and `ReferDataModu
 from __future__ import annotations
 
 import os
+import sys
 
 from lightning.pytorch.cli import LightningCLI
 
@@ -25,3 +26,11 @@ def main(args=None) -> LanguageGraspCLI:
     os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
     return LanguageGraspCLI(LanguageGraspModule, ReferDataModule, args=args,
                             save_config_kwargs={"overwrite": True})
+
+
+def run_argv(argv: list[str]) -> int:
+    """`vlgrasp train ARGS...`: LightningCLI on `argv` (e.g. `fit --config configs/demo.yaml`),
+    read from the command line so that its usage names `vlgrasp train`."""
+    sys.argv = ["vlgrasp train", *argv]
+    main()
+    return 0

@@ -27,12 +27,12 @@ from vlgrasp.data.grasp_candidates import candidate_targets, sample_candidates
 from vlgrasp.data.grasp_maps import draw_grasp_maps
 from vlgrasp.data.scene_objects import token_labels
 from vlgrasp.distributed import all_reduce_sums, is_distributed
+from vlgrasp.evaluation.metrics import GraspMeter, GroundingMeter
+from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.lit.text_cache import TextFeatureCache
-from vlgrasp.losses import DEFAULT_WEIGHTS, LanguageGraspCriterion
-from vlgrasp.metrics import GraspMeter, GroundingMeter
 from vlgrasp.models.box_refiner import refiner_inputs
 from vlgrasp.models.config import ModelConfig, build_language_grasp, normalize_config
-from vlgrasp.postprocess import BoxPostProcessor, GraspPostProcessor
+from vlgrasp.models.postprocess import BoxPostProcessor, GraspPostProcessor
 
 STAGES = ("attributes", "grounding", "grasp", "joint")
 

@@ -10,7 +10,7 @@ antipodal candidates): it reads the depth and the region mask in a square patch 
 candidate and turned so that the grasp axis runs along the patch's x axis, and returns the
 logit that the grasp is valid, and the opening it should have (an auxiliary target of
 training: the decoder's width at the peak scores better, so post-processing keeps that).
-Post-processing (`vlgrasp.postprocess.verify_grasps`) scores a fan of angles at the
+Post-processing (`vlgrasp.models.postprocess.verify_grasps`) scores a fan of angles at the
 decoder's peaks and keeps the best.
 
 Frames. `image`: pixels of the (H, W) depth, x right, y down, θ anticlockwise-positive on
@@ -44,7 +44,7 @@ class GraspVerifier(nn.Module):
     `widths`: the conv channels; the first keeps the patch's resolution, each further one
     halves it. The flattened last map (its layout says where the edges are relative to the
     centre) goes through an MLP of `hidden` units. `angles` and `peaks` are the inference
-    settings of `vlgrasp.postprocess.verify_grasps` (angles tried at each of the first
+    settings of `vlgrasp.models.postprocess.verify_grasps` (angles tried at each of the first
     `peaks` Q peaks). `margin`: the region box grows by this share of its size on each side
     (the decoder's region, `vlgrasp.models.language_grasp.REGION_MARGIN`).
     """

@@ -18,9 +18,9 @@ from vlgrasp.models.fusion import Fusion
 from vlgrasp.models.grasp_decoder import GraspDecoder
 from vlgrasp.models.grasp_verifier import GraspVerifier
 from vlgrasp.models.grasp_window import GraspWindow
+from vlgrasp.models.postprocess import verify_grasps
 from vlgrasp.models.text_encoder import TextEncoder
 from vlgrasp.models.visual_encoder import VisualEncoder
-from vlgrasp.postprocess import verify_grasps
 
 REGION_MARGIN = 0.1  # the coarse region: the box grown by 10 % of its size on each side
 

@@ -13,8 +13,8 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from vlgrasp.data.image_io import read_depth, read_rgb  # noqa: E402
+from vlgrasp.data.query_batch import rgb_batch  # noqa: E402
 from vlgrasp.data.visualize import GREEN, RED, draw_box, draw_grasps  # noqa: E402
-from vlgrasp.evaluation import rgb_batch  # noqa: E402
 
 
 @torch.no_grad()

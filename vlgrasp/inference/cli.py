@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     from vlgrasp.data.image_io import read_depth, read_rgb
-    from vlgrasp.inference import CheckpointError, load_predictor
+    from vlgrasp.inference.predictor import CheckpointError, load_predictor
 
     try:
         predictor = load_predictor(args.ckpt, bf16=args.bf16)

@@ -15,13 +15,11 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 import torch
 
 from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
 from vlgrasp.data.synthetic.expressions import STRATEGIES, WORD_GROUPS, expression_groups
-from vlgrasp.data.transforms import check_pair, depth_to_tensor, rgb_to_tensor
-from vlgrasp.metrics import GraspMeter, GroundingMeter
+from vlgrasp.evaluation.metrics import GraspMeter, GroundingMeter
 
 
 def _batches(dataset, batch_images: int):
@@ -107,7 +105,7 @@ def _summarise(meters: dict) -> dict:
 
 
 def _picture_sample(batch: dict, res: dict, i: int) -> dict:
-    """What `vlgrasp.pictures` needs to redraw query `i` of a batch."""
+    """What `vlgrasp.evaluation.pictures` needs to redraw query `i` of a batch."""
     b = int(batch["image_index"][i])
     return {"image_path": batch["image_paths"][b], "depth_path": batch["depth_paths"][b],
             "sentence": batch["sentences"][i], "true_box": batch["box_xywh"][i].numpy(),
@@ -119,21 +117,8 @@ def evaluate_grasp_images(module, dataset, size: int = 224, bf16: bool = False,
     """Label-free J@1 / J@5 on a Jacquard or Cornell dataset object (`load_sample(i)` gives
     `depth`, `grasps`): the image is resized to `size`², the region is the whole image, and
     predicted rectangles are mapped back to the original pixels. The other input modes, test
-    folds and thresholds: `vlgrasp.grasp_benchmark.evaluate_grasp_benchmark`."""
-    from vlgrasp.grasp_benchmark import evaluate_grasp_benchmark
+    folds and thresholds: `vlgrasp.evaluation.grasp_benchmark.evaluate_grasp_benchmark`."""
+    from vlgrasp.evaluation.grasp_benchmark import evaluate_grasp_benchmark
 
     return evaluate_grasp_benchmark(module, dataset, mode="label-free", size=size, bf16=bf16,
                                     **thresholds)
-
-
-def rgb_batch(rgb: np.ndarray, depth: np.ndarray | None, sentences: list[str]) -> dict:
-    """A one-image batch for `module.evaluate_batch` from raw arrays; `inpainted` counts the
-    depth pixels that had to be filled (0 without depth)."""
-    batch = {"images": rgb_to_tensor(rgb)[None], "sentences": sentences,
-             "image_index": torch.zeros(len(sentences), dtype=torch.long), "depth": None,
-             "inpainted": 0}
-    if depth is not None:
-        check_pair(rgb, depth)
-        d, batch["inpainted"] = depth_to_tensor(depth)
-        batch["depth"] = d[None]
-    return batch

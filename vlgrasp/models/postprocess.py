@@ -22,6 +22,7 @@ import torch
 import torch.nn.functional as F
 
 from vlgrasp.box_ops import box_cxcywh_to_xyxy
+from vlgrasp.geometry import wrap_half_pi_tensor
 
 __all__ = [
     "GraspPostProcessor", "BoxPostProcessor", "find_peaks", "gaussian_blur", "gaussian_kernel1d",
@@ -109,13 +110,6 @@ def find_peaks(q: torch.Tensor, top_n: int, min_distance: int,
     return peaks
 
 
-def wrap_half_pi(theta: torch.Tensor) -> torch.Tensor:
-    """Angles (rad) → [-pi/2, pi/2) (``atan2 / 2`` can return exactly +pi/2); the torch twin
-    of :func:`vlgrasp.geometry.wrap_half_pi`."""
-    t = torch.remainder(theta + math.pi / 2, math.pi) - math.pi / 2
-    return torch.where(t >= math.pi / 2, t - math.pi, t)
-
-
 def _check_maps(quality, cos2, sin2, width) -> None:
     for name, t in (("quality", quality), ("cos2", cos2), ("sin2", sin2), ("width", width)):
         if t.dim() != 4 or t.shape[1] != 1 or t.shape != quality.shape:
@@ -165,7 +159,7 @@ class GraspPostProcessor:
         c, s = cos2.float(), sin2.float()
         if self.smooth_angle:
             c, s = gaussian_blur(c, self.sigma), gaussian_blur(s, self.sigma)
-        theta = wrap_half_pi(0.5 * torch.atan2(s[:, 0], c[:, 0]))  # (B, H, W)
+        theta = wrap_half_pi_tensor(0.5 * torch.atan2(s[:, 0], c[:, 0]))  # (B, H, W)
         opening = width.float()[:, 0] * self.width_scale  # (B, H, W)
         return [self._grasps(q[b], theta[b], opening[b]) for b in range(q.shape[0])]
 

@@ -31,7 +31,7 @@ from vlgrasp.data.grasp_augment import (
     warp_image,
     window_transform,
 )
-from vlgrasp.metrics import GraspMeter
+from vlgrasp.evaluation.metrics import GraspMeter
 
 __all__ = ["INPUT_MODES", "USES_LABELS", "input_transform", "predict_image_grasps",
            "evaluate_grasp_benchmark"]
@@ -94,8 +94,8 @@ def evaluate_grasp_benchmark(module, dataset, indices=None, mode: str = "label-f
     """J@k and latency over ``dataset`` (anything with ``load_sample(i)`` → ``depth``,
     ``grasps``), or over ``indices`` of it.
 
-    ``thresholds`` go to :func:`vlgrasp.metrics.rectangle_match`. Returns ``{"j1", "j5", "n",
-    "ms_per_image", "mode", "uses_labels_at_test_time"}``; ``ms_per_image`` times input
+    ``thresholds`` go to :func:`vlgrasp.evaluation.metrics.rectangle_match`. Returns ``{"j1",
+    "j5", "n", "ms_per_image", "mode", "uses_labels_at_test_time"}``; ``ms_per_image`` times input
     preparation, network and post-processing (not file reading), averaged over images.
     """
     if mode not in INPUT_MODES:

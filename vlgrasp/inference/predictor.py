@@ -61,7 +61,7 @@ class Predictor:
         Returns `box` [x, y, w, h] px, `grasp` {x, y, theta, width, quality} (None without
         depth), `grasps` (top_n of them), `inpainted` depth pixels and `ms`.
         """
-        from vlgrasp.evaluation import rgb_batch
+        from vlgrasp.data.query_batch import rgb_batch
 
         start = time.perf_counter()
         batch = rgb_batch(rgb, depth, [text])

@@ -26,7 +26,7 @@ from vlgrasp.data.grasp_splits import (
     sample_key,
     write_split,
 )
-from vlgrasp.grasp_benchmark import INPUT_MODES, evaluate_grasp_benchmark
+from vlgrasp.evaluation.grasp_benchmark import INPUT_MODES, evaluate_grasp_benchmark
 
 __all__ = ["add_benchmark_args", "metric_options", "select_split", "run_benchmark"]
 
@@ -68,7 +68,8 @@ def add_benchmark_args(p: argparse.ArgumentParser) -> None:
 
 
 def metric_options(args) -> dict:
-    """Keyword arguments of :func:`vlgrasp.metrics.rectangle_match` from the parsed flags."""
+    """Keyword arguments of :func:`vlgrasp.evaluation.metrics.rectangle_match` from the parsed
+    flags."""
     return {"angle_threshold_deg": args.angle_threshold, "iou_threshold": args.iou_threshold,
             "angle_strict": not args.angle_inclusive, "iou_strict": not args.iou_inclusive}
 
@@ -109,8 +110,7 @@ def _split_desc(split: dict, fold: int) -> str:
 
 
 def _write_table(args, split: dict, result: dict) -> list[str]:
-    from vlgrasp.grasp_tables import cornell_table, jacquard_table
-    from vlgrasp.results_table import write_table
+    from vlgrasp.evaluation.tables import cornell_table, jacquard_table, write_table
 
     desc = _split_desc(split, args.fold)
     if args.dataset == "cornell":

@@ -76,8 +76,9 @@ def rectangle_match(pred, gts, angle_threshold_deg: float = 30.0, iou_threshold:
 def grasp_hits(preds, gts, k=(1, 5), **thresholds) -> dict[str, bool]:
     """J@k for one image: ``{"j<k>": any of the top k predictions matches}``.
 
-    ``preds`` is ``(N, 5+)`` best first (e.g. :class:`vlgrasp.postprocess.GraspPostProcessor`'s
-    rows); ``N`` may be 0 or below ``k``. ``thresholds`` go to :func:`rectangle_match`.
+    ``preds`` is ``(N, 5+)`` best first (e.g.
+    :class:`vlgrasp.models.postprocess.GraspPostProcessor`'s rows); ``N`` may be 0 or below
+    ``k``. ``thresholds`` go to :func:`rectangle_match`.
     """
     p = _np(preds)
     p = p.reshape(-1, p.shape[-1]) if p.size else np.zeros((0, 5))
