@@ -44,7 +44,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from vlgrasp.io import atomic_write_json
 from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.models.config import build_language_grasp
-from vlgrasp.models.postprocess import GraspPostProcessor
+from vlgrasp.models.postprocess import GraspPostProcessor, VerifierPostProcessor
 from vlgrasp.models.text_encoder import TextEncoder
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -182,7 +182,7 @@ def forward(model, batch: dict, grasp_boxes=None, verify: bool = False) -> dict:
         depth = batch["depth"] if index is None else batch["depth"][index]
         boxes = out["pred_boxes"] if grasp_boxes is None else grasp_boxes
         peaks = GraspPostProcessor()(out["quality"], out["cos2"], out["sin2"], out["width"])
-        model.verify(depth, boxes, peaks)
+        VerifierPostProcessor(model.grasp_verifier)(depth, boxes, peaks)
     return out
 
 

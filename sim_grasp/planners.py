@@ -178,20 +178,11 @@ class DCGPlanner:
         return rect_to_grasp(rects[0])
 
     def _decoder_grasp(self, rgb, depth, bbox) -> dict:
-        import torch
-
-        from vlgrasp.data.transforms import depth_to_tensor
         from vlgrasp.inference.predictor import load_predictor
 
         if self._predictor is None:
             self._predictor = load_predictor(self.ckpt)
-        module = self._predictor.module
-        H, W = depth.shape
-        x, y, w, h = bbox
-        box = torch.tensor([[(x + w / 2) / W, (y + h / 2) / H, w / W, h / H]])  # (1, 4)
-        with torch.no_grad():
-            g = module.grasps_in(depth_to_tensor(depth)[0][None], box)[0]  # depth (1, 1, H, W)
-        if len(g) == 0:
+        grasps = self._predictor.grasps_in_box(rgb, depth, bbox)
+        if not grasps:
             raise RuntimeError("the grasp decoder found no grasp in the object's box")
-        gx, gy, theta, width, _h, q = g[0].tolist()[:6]
-        return {"x": gx, "y": gy, "theta": theta, "width": width, "quality": q}
+        return grasps[0]

@@ -17,7 +17,7 @@ from vlgrasp.evaluation.grasp_benchmark import (
 )
 from vlgrasp.evaluation.metrics import grasp_hits
 from vlgrasp.geometry import angle_diff
-from vlgrasp.models.postprocess import GraspPostProcessor
+from vlgrasp.models.postprocess import GraspPostProcessor, VerifierPostProcessor
 
 HW = (480, 640)
 # h = w / 2, the jaw size the post-processor reports, so a perfect prediction is the rectangle.
@@ -45,10 +45,7 @@ class KnownAnswerModule(torch.nn.Module):
         super().__init__()
         self.net = KnownAnswerDecoder()
         self.grasp_post = GraspPostProcessor()
-
-    def decode_grasps(self, maps: dict, depth: torch.Tensor, boxes: torch.Tensor) -> list:
-        """`LanguageGraspModule.decode_grasps` without a verifier: the peaks alone."""
-        return self.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])
+        self.verify_post = VerifierPostProcessor(None)  # no verifier: the peaks alone
 
 
 def test_label_free_stretches_the_whole_image():

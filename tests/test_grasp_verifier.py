@@ -159,7 +159,7 @@ def _verified_j1(module, batch) -> float:
         placed.append(torch.tensor([[r[0], r[1], r[2] + math.pi / 2, r[3], r[3] / 2, 1.0]]))
     depth = batch["depth"][batch["image_index"]]
     meter = GraspMeter()
-    verified = module.net.verify(depth, batch["boxes"], placed)
+    verified = module.verify_post(depth, batch["boxes"], placed)
     for grasp, gts in zip(verified, batch["grasps"], strict=True):
         meter.update(grasp.numpy(), gts)
     return meter.compute()["j1"]

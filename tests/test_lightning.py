@@ -14,7 +14,7 @@ import pytest
 import torch
 import yaml
 
-from vlgrasp.inference.predictor import CheckpointError, load_predictor
+from vlgrasp.inference.predictor import CheckpointError, answer, load_predictor
 from vlgrasp.lit.cli import main as cli_main
 from vlgrasp.models.text_encoder import default_bert_path
 
@@ -180,7 +180,8 @@ def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, ti
     assert len(rows) < len(batch["sentences"])  # some object has several sentences
     res = module.evaluate_batch(batch)
     assert "pred_boxes_coarse" in res["out"]  # the demo config refines its boxes
-    once = module.grasps_in(batch["depth"][batch["image_index"][rows]], batch["boxes"][rows])
+    objects = {"depth": batch["depth"], "image_index": batch["image_index"][rows]}
+    once = answer(module, objects, boxes=batch["boxes"][rows])["grasps"]
     assert len(res["grasps_gt_box"]) == len(batch["sentences"])
     for i, j in enumerate(inverse):
         assert torch.equal(batch["boxes"][i], batch["boxes"][rows[j]])

@@ -71,6 +71,7 @@ def predict_image_grasps(module, depth: np.ndarray, T_net_img: np.ndarray, size:
     import torch  # here, not at import time: `evaluate.py grasp --help` stays quick
 
     from vlgrasp.data.transforms import depth_to_tensor
+    from vlgrasp.inference.predictor import answer
 
     net_depth = warp_image(np.asarray(depth, dtype=np.float32), T_net_img, (size, size),
                            nearest=True)
@@ -78,10 +79,10 @@ def predict_image_grasps(module, depth: np.ndarray, T_net_img: np.ndarray, size:
     device = next(module.parameters()).device
     region = torch.tensor([FULL_REGION], device=device)  # (1, 4)
     d = d[None].to(device)  # (1, 1, size, size)
+    image = {"depth": d, "image_index": torch.zeros(1, dtype=torch.long, device=device)}
     with torch.no_grad():
         with torch.autocast(device.type, dtype=torch.bfloat16, enabled=bf16):
-            maps = module.net.grasp(d, region)
-        g = module.decode_grasps(maps, d, region)[0]
+            g = answer(module, image, boxes=region)["grasps"][0]
     g = g.float().cpu().numpy()  # (N, 6)
     out = g.copy()
     out[:, :5] = transform_rects(g[:, :5], np.linalg.inv(T_net_img))

@@ -15,20 +15,18 @@ import torch  # noqa: E402
 from vlgrasp.data.image_io import read_depth, read_rgb  # noqa: E402
 from vlgrasp.data.query_batch import rgb_batch  # noqa: E402
 from vlgrasp.data.visualize import GREEN, RED, draw_box, draw_grasps  # noqa: E402
+from vlgrasp.inference.predictor import answer  # noqa: E402
 
 
 @torch.no_grad()
 def query_maps(module, rgb: np.ndarray, depth: np.ndarray, sentence: str) -> dict:
     """Everything a picture shows for one query: box, grasps, maps (H, W) and attention."""
     batch = rgb_batch(rgb, depth, [sentence])
-    out = module.ground(batch, need_attention=True)
-    boxes = out["pred_boxes"].float()
-    maps = module.net.grasp(batch["depth"], boxes)
-    grasps = module.decode_grasps(maps, batch["depth"], boxes)[0]
+    res = answer(module, batch, need_attention=True, keep_maps=True)
+    out, maps, grasps = res["out"], res["maps"], res["grasps"][0]
     Hz, Wz = out["grid"]
     attention = out.get("text_attention", out["box_attention"])[0].float().view(Hz, Wz)
-    H, W = rgb.shape[:2]
-    box = module.box_post(out["pred_boxes"].float(), torch.tensor([[W, H]]))[0]
+    box = res["box_xywh"][0]
     angle = 0.5 * torch.atan2(maps["sin2"], maps["cos2"])
     return {"box": box.numpy(), "grasps": grasps.numpy(),
             "quality": maps["quality"][0, 0].float().numpy(),

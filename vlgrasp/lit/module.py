@@ -28,11 +28,16 @@ from vlgrasp.data.grasp_maps import draw_grasp_maps
 from vlgrasp.data.scene_objects import token_labels
 from vlgrasp.distributed import all_reduce_sums, is_distributed
 from vlgrasp.evaluation.metrics import GraspMeter, GroundingMeter
+from vlgrasp.inference.predictor import answer
 from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.lit.text_cache import TextFeatureCache
 from vlgrasp.models.box_refiner import refiner_inputs
 from vlgrasp.models.config import ModelConfig, build_language_grasp, normalize_config
-from vlgrasp.models.postprocess import BoxPostProcessor, GraspPostProcessor
+from vlgrasp.models.postprocess import (
+    BoxPostProcessor,
+    GraspPostProcessor,
+    VerifierPostProcessor,
+)
 
 STAGES = ("attributes", "grounding", "grasp", "joint")
 
@@ -119,6 +124,7 @@ class LanguageGraspModule(L.LightningModule):
         self.text_cache = TextFeatureCache() if cache_text and cfg.text.freeze else None
         self.box_post = BoxPostProcessor()
         self.grasp_post = GraspPostProcessor()
+        self.verify_post = VerifierPostProcessor(self.net.grasp_verifier)
         self._meters: dict[str, object] = {}
 
     def _speed_up(self, channels_last: bool, compile_parts: bool) -> None:
@@ -324,34 +330,20 @@ class LanguageGraspModule(L.LightningModule):
     @torch.no_grad()
     def evaluate_batch(self, batch: dict, grasps: bool = True,
                        need_attention: bool = False) -> dict:
-        """Predicted boxes (Q, 4) xywh px, and grasps (lists of (N, 6)) in the ground-truth
-        box and in the predicted box, for a collated batch."""
-        out = self.ground(batch, need_attention)
-        H, W = batch["images"].shape[-2:]
-        sizes = torch.tensor([[W, H]] * len(out["pred_boxes"]), device=self.device)
-        result = {"box_xywh": self.box_post(out["pred_boxes"].float(), sizes), "out": out}
-        if grasps and batch["depth"] is not None:
+        """Predicted boxes `box_xywh` (Q, 4) px, the grounding outputs `out` and, with depth
+        and `grasps`, grasps (lists of (N, 6)) in the ground-truth box (`grasps_gt_box`) and
+        in the predicted box (`grasps_pred_box`), for a collated batch: the query path
+        (`vlgrasp.inference.predictor.answer`) on the sentences and on the true boxes."""
+        res = answer(self, batch, grasps=grasps, need_attention=need_attention)
+        result = {"box_xywh": res["box_xywh"], "out": res["out"]}
+        if "grasps" in res:
             # The true box is the same for every sentence about one object: decode it once.
             rows, inverse = object_rows(batch)
-            once = self.grasps_in(batch["depth"][batch["image_index"][rows]], batch["boxes"][rows])
+            objects = {"depth": batch["depth"], "image_index": batch["image_index"][rows]}
+            once = answer(self, objects, boxes=batch["boxes"][rows])["grasps"]
             result["grasps_gt_box"] = [once[j] for j in inverse]
-            result["grasps_pred_box"] = self.grasps_in(batch["depth"][batch["image_index"]],
-                                                       out["pred_boxes"])
+            result["grasps_pred_box"] = res["grasps"]
         return result
-
-    def grasps_in(self, depth: torch.Tensor, boxes: torch.Tensor) -> list[torch.Tensor]:
-        """Post-processed grasps (a (N, 6) tensor per row, best first) in `boxes` (Q, 4) of
-        `depth` (Q, 1, H, W): the decoder's maps through `decode_grasps`."""
-        return self.decode_grasps(self.net.grasp(depth, boxes), depth, boxes)
-
-    @torch.no_grad()
-    def decode_grasps(self, maps: dict, depth: torch.Tensor, boxes: torch.Tensor
-                      ) -> list[torch.Tensor]:
-        """The decoder's `maps` (each (Q, 1, H, W)) of queries with `depth` (Q, 1, H, W) and
-        `boxes` (Q, 4) → grasps (a (N, 6) tensor per query, best first): the peaks of the
-        post-processor, re-angled by the grasp verifier when the model has one."""
-        grasps = self.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])
-        return self.net.verify(depth, boxes, grasps)
 
     @torch.no_grad()
     def category_hits(self, batch: dict) -> tuple[int, int]:

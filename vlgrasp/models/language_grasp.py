@@ -18,7 +18,6 @@ from vlgrasp.models.fusion import Fusion
 from vlgrasp.models.grasp_decoder import GraspDecoder
 from vlgrasp.models.grasp_verifier import GraspVerifier
 from vlgrasp.models.grasp_window import GraspWindow
-from vlgrasp.models.postprocess import verify_grasps
 from vlgrasp.models.text_encoder import TextEncoder
 from vlgrasp.models.visual_encoder import VisualEncoder
 
@@ -44,7 +43,8 @@ class LanguageGrasp(nn.Module):
     (`vlgrasp.models.attribute_head`); inference never calls it.  `box_refiner`, when given,
     re-frames the box head's box from a full-resolution crop (`vlgrasp.models.box_refiner`).
     `grasp_verifier`, when given, judges candidate grasps (`vlgrasp.models.grasp_verifier`):
-    post-processing re-angles the decoder's peaks with it (`verify_grasps`)."""
+    post-processing re-angles the decoder's peaks with it
+    (`vlgrasp.models.postprocess.VerifierPostProcessor`)."""
 
     def __init__(self, text_encoder: TextEncoder, visual_encoder: VisualEncoder, fusion: Fusion,
                  box_head: PooledBoxHead, grasp_decoder: GraspDecoder,
@@ -104,30 +104,6 @@ class LanguageGrasp(nn.Module):
         if self.grasp_window is not None:
             return self.grasp_window(self.grasp_decoder, depth, region, boxes)
         return self.grasp_decoder(depth, region)
-
-    def verify(self, depth: torch.Tensor, boxes: torch.Tensor, grasps: list[torch.Tensor]
-               ) -> list[torch.Tensor]:
-        """`grasps` (a (N, 6) tensor per query, best first, image px) of the queries with
-        `depth` (Q, 1, H, W) and `boxes` (Q, 4), re-angled by the verifier; unchanged
-        without one, and for whole-image regions (the grasp benchmarks): the verifier learnt
-        patches scaled to one object's box."""
-        v = self.grasp_verifier
-        if v is None:
-            return grasps
-        objects = ((boxes[:, 2] < 1) | (boxes[:, 3] < 1)).nonzero().squeeze(1).cpu()
-        if len(objects) < len(boxes):
-            picked = self.verify(depth[objects], boxes[objects], [grasps[i] for i in objects])
-            out = [g.cpu() for g in grasps]
-            for j, i in enumerate(objects.tolist()):
-                out[i] = picked[j]
-            return out
-
-        def score(rows: torch.Tensor, centres: torch.Tensor, theta: torch.Tensor):
-            rows = rows.to(depth.device)
-            out = v(depth, rows, boxes[rows], centres.to(depth.device), theta.to(depth.device))
-            return out["logit"].cpu()
-
-        return verify_grasps([g.cpu() for g in grasps], score, v.angles, v.peaks)
 
     def forward(self, images: torch.Tensor, input_ids: torch.Tensor,
                 attention_mask: torch.Tensor, depth: torch.Tensor | None = None,

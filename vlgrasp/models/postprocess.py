@@ -1,6 +1,8 @@
-"""Post-processors: grasp heatmaps → ranked grasps, normalised boxes → COCO pixel boxes.
+"""Post-processors: grasp heatmaps → ranked grasps, ranked grasps → verified grasps, normalised
+boxes → COCO pixel boxes.
 
-Both run under ``torch.no_grad()`` and never touch the model (DETR's ``PostProcess`` split).
+Each runs under ``torch.no_grad()``; none is part of the model (DETR's ``PostProcess`` split):
+:class:`VerifierPostProcessor` receives the grasp verifier it runs.
 
 :class:`GraspPostProcessor` follows GR-ConvNet's ``post_process_output`` + ``detect_grasps``:
 Gaussian-smooth Q, take local maxima at least ``min_distance`` apart, keep the best ``top_n``,
@@ -26,7 +28,7 @@ from vlgrasp.geometry import wrap_half_pi_tensor
 
 __all__ = [
     "GraspPostProcessor", "BoxPostProcessor", "find_peaks", "gaussian_blur", "gaussian_kernel1d",
-    "verify_grasps",
+    "verify_grasps", "VerifierPostProcessor",
 ]
 
 # Smoothed Q values closer than this to a peak's value belong to the peak's flat top. A flat top
@@ -225,3 +227,44 @@ def verify_grasps(grasps: list[torch.Tensor], score, num_angles: int = 24,
     for g, chosen in zip(out, best.split(kept), strict=True):
         g[:len(chosen), 2] = chosen.to(g.dtype)  # query-ordered, as `rows` is
     return out
+
+
+class VerifierPostProcessor:
+    """Ranked grasps → the same grasps with their first peaks re-angled by a grasp verifier.
+
+    Args:
+        verifier: a `vlgrasp.models.grasp_verifier.GraspVerifier` (its `angles` and `peaks`
+            set the fan of angles and how many peaks are tried), or None: grasps pass
+            unchanged.
+
+    Runs after :class:`GraspPostProcessor`, on the queries' depth and boxes; see
+    :func:`verify_grasps` for what a verified grasp keeps of the decoder's.
+    """
+
+    def __init__(self, verifier=None):
+        self.verifier = verifier
+
+    @torch.no_grad()
+    def __call__(self, depth: torch.Tensor, boxes: torch.Tensor, grasps: list[torch.Tensor]
+                 ) -> list[torch.Tensor]:
+        """`grasps` (a (N, 6) tensor per query, best first, image px) of the queries with
+        `depth` (Q, 1, H, W) and `boxes` (Q, 4) normalised cxcywh, re-angled by the verifier
+        (on the CPU); unchanged without one, and for whole-image regions (the grasp
+        benchmarks): the verifier learnt patches scaled to one object's box."""
+        v = self.verifier
+        if v is None:
+            return grasps
+        objects = ((boxes[:, 2] < 1) | (boxes[:, 3] < 1)).nonzero().squeeze(1).cpu()
+        if len(objects) < len(boxes):
+            picked = self(depth[objects], boxes[objects], [grasps[i] for i in objects])
+            out = [g.cpu() for g in grasps]
+            for j, i in enumerate(objects.tolist()):
+                out[i] = picked[j]
+            return out
+
+        def score(rows: torch.Tensor, centres: torch.Tensor, theta: torch.Tensor):
+            rows = rows.to(depth.device)
+            out = v(depth, rows, boxes[rows], centres.to(depth.device), theta.to(depth.device))
+            return out["logit"].cpu()
+
+        return verify_grasps([g.cpu() for g in grasps], score, v.angles, v.peaks)
