@@ -14,7 +14,6 @@ trainer:
   devices: 4
   num_nodes: 1
   strategy: ddp_find_unused_parameters_true
-  max_epochs: 90
   precision: bf16-mixed
   gradient_clip_val: 0.1
   default_root_dir: runs/paper_r50_ddp

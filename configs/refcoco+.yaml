@@ -14,7 +14,6 @@ seed_everything: 0
 trainer:
   accelerator: auto
   devices: 1
-  max_epochs: 90
   precision: bf16-mixed
   gradient_clip_val: 0.1
   default_root_dir: runs/refcoco+

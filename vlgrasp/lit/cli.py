@@ -3,6 +3,8 @@
 The YAML mirrors `LanguageGraspModule.__init__` (key `model`) and `ReferDataModule.__init__`
 (key `data`); `--help` lists every argument with its docstring.  Checkpoints (last and best by
 `val/score`), CSV and TensorBoard logs go under the trainer's `default_root_dir`.
+`trainer.max_epochs` follows from the model's stages (`vlgrasp.lit.stages`): a config leaves
+it out, and one that gives another value is refused with both numbers.
 """
 
 from __future__ import annotations
@@ -14,11 +16,22 @@ from lightning.pytorch.cli import LightningCLI
 
 from vlgrasp.data.datamodules import ReferDataModule
 from vlgrasp.lit.module import LanguageGraspModule
+from vlgrasp.lit.stages import STAGES, StageSchedule, check_max_epochs
 
 
 class LanguageGraspCLI(LightningCLI):
     def add_arguments_to_parser(self, parser) -> None:
         parser.link_arguments("seed_everything", "data.seed")
+
+    def before_instantiate_classes(self) -> None:
+        """Set `trainer.max_epochs` to the stages' sum; ValueError when it is given and
+        differs (naming the config files and every stage's length)."""
+        cfg = self.config[self.subcommand] if self.subcommand else self.config
+        schedule = StageSchedule({s.epochs_arg: getattr(cfg.model, s.epochs_arg, 0)
+                                  for s in STAGES})
+        configs = [str(c) for c in (cfg.get("config") or [])]
+        where = ", ".join(configs) or "the command line"
+        cfg.trainer.max_epochs = check_max_epochs(cfg.trainer.max_epochs, schedule, where)
 
 
 def main(args=None) -> LanguageGraspCLI:

@@ -23,13 +23,12 @@ import numpy as np
 import torch
 
 from vlgrasp.data.dihedral import random_dihedral
-from vlgrasp.data.grasp_candidates import candidate_targets, sample_candidates
-from vlgrasp.data.grasp_maps import draw_grasp_maps
-from vlgrasp.data.scene_objects import token_labels
 from vlgrasp.distributed import all_reduce_sums, is_distributed
 from vlgrasp.evaluation.metrics import GraspMeter, GroundingMeter
 from vlgrasp.inference.predictor import answer
+from vlgrasp.lit import targets
 from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion
+from vlgrasp.lit.stages import STAGE_NAMES, StageSchedule
 from vlgrasp.lit.text_cache import TextFeatureCache
 from vlgrasp.models.box_refiner import refiner_inputs
 from vlgrasp.models.config import ModelConfig, build_language_grasp, normalize_config
@@ -39,7 +38,7 @@ from vlgrasp.models.postprocess import (
     VerifierPostProcessor,
 )
 
-STAGES = ("attributes", "grounding", "grasp", "joint")
+STAGES = STAGE_NAMES  # the stage names in order (the table: vlgrasp.lit.stages.STAGES)
 
 
 def object_rows(batch: dict) -> tuple[list[int], list[int]]:
@@ -143,19 +142,13 @@ class LanguageGraspModule(L.LightningModule):
         return self
 
     # -- stages ------------------------------------------------------------------------------
-    def _stage_edges(self) -> np.ndarray:
-        h = self.hparams
-        return np.cumsum([0, h.get("attribute_epochs", 0), h.grounding_epochs, h.grasp_epochs,
-                          h.joint_epochs])
+    @property
+    def schedule(self) -> StageSchedule:
+        """The stages' epochs (`vlgrasp.lit.stages`), from the hyper-parameters."""
+        return StageSchedule(self.hparams)
 
     def stage_of(self, epoch: int) -> str:
-        ends = self._stage_edges()[1:-1]  # where attributes, grounding and grasp end
-        return STAGES[int(np.searchsorted(ends, epoch, side="right"))]
-
-    def _stage_bounds(self, epoch: int) -> tuple[int, int]:
-        edges = self._stage_edges()
-        k = STAGES.index(self.stage_of(epoch))
-        return int(edges[k]), int(edges[k + 1])
+        return self.schedule.stage_of(epoch).name
 
     # -- forward pieces ----------------------------------------------------------------------
     def encode_text(self, sentences: list[str]) -> dict:
@@ -194,60 +187,34 @@ class LanguageGraspModule(L.LightningModule):
         self.net.answer_refined(out, images, batch["depth"], batch["image_index"])
 
     def grasp_targets(self, batch: dict, keep: list[int]) -> dict:
-        """Q / angle / width target maps of the queries `keep` (their objects' rectangles).
-
-        Each rectangle is drawn with a jaw of at least half its opening — the post-processor's
-        h = w / 2 habit (GR-ConvNet) — so that thin jaw labels (a 2 cm Panda finger is ~8 px
-        here) still give the heads enough pixels to learn from.
-        """
-        H, W = batch["depth"].shape[-2:]
-        maps = []
-        for i in keep:
-            rects = np.asarray(batch["grasps"][i], dtype=np.float64).reshape(-1, 5).copy()
-            rects[:, 4] = np.maximum(rects[:, 4], rects[:, 3] / 2)
-            maps.append(draw_grasp_maps(rects, (H, W)))
-        return {k: torch.from_numpy(np.stack([m[k] for m in maps]))[:, None].to(self.device)
-                for k in ("quality", "cos2", "sin2", "width")}
+        """The decoder's target maps of the queries `keep` (`vlgrasp.lit.targets`)."""
+        return targets.grasp_targets(batch, keep, self.device)
 
     def verifier_step(self, batch: dict, rows: list[int],
                       rng: np.random.Generator | None = None) -> tuple[dict, dict]:
         """Outputs and targets of the grasp verifier on `verifier_candidates` candidate
         grasps around the object of each query in `rows` (`vlgrasp.data.grasp_candidates`;
         drawn from `rng`, by default a generator seeded with the global step)."""
-        H, W = batch["depth"].shape[-2:]
-        n = self.hparams.verifier_candidates
         if rng is None:
             rng = np.random.default_rng(int(self.global_step))
-        centres, theta, valid, width, owner = [], [], [], [], []
-        for i in rows:
-            rects = np.asarray(batch["grasps"][i], dtype=np.float64).reshape(-1, 5)
-            c, t = sample_candidates(rects, batch["boxes"][i].cpu().numpy(), H, W, n, rng)
-            v, w = candidate_targets(c, t, rects)
-            centres.append(c)
-            theta.append(t)
-            valid.append(v)
-            width.append(w)
-            owner += [i] * n
-        owner = torch.tensor(owner)
+        c = targets.verifier_candidates(batch, rows, self.hparams.verifier_candidates, rng)
+        owner = c["owner"]
         dev = self.device
         out = self.net.grasp_verifier(batch["depth"], batch["image_index"][owner].to(dev),
-                                      batch["boxes"][owner].to(dev), torch.cat(centres).to(dev),
-                                      torch.cat(theta).to(dev))
-        targets = {"verify_valid": torch.cat(valid).to(dev),
-                   "verify_width_frac": torch.cat(width).to(dev) / out["side"]}
-        return {"verify_logit": out["logit"], "verify_width_frac": out["width_frac"]}, targets
+                                      batch["boxes"][owner].to(dev), c["centres"].to(dev),
+                                      c["theta"].to(dev))
+        labels = {"verify_valid": c["valid"].to(dev),
+                  "verify_width_frac": c["width"].to(dev) / out["side"]}
+        return {"verify_logit": out["logit"], "verify_width_frac": out["width_frac"]}, labels
 
     def token_labels(self, batch: dict, grid: tuple[int, int]) -> torch.Tensor | None:
         """(B, 3, Hz·Wz) labels of the attribute head from the batch's `objects`; None when
         the head is off or the layout has no object table."""
         head = self.net.attribute_head
-        objects = batch.get("objects")
-        if head is None or not objects or any(o is None for o in objects):
+        if head is None:
             return None
         num_categories = head.heads["category"].out_features - 1  # the last is background
-        size = tuple(batch["images"].shape[-2:])
-        labels = [token_labels(o, grid, size, num_categories) for o in objects]
-        return torch.from_numpy(np.stack(labels)).to(self.device)
+        return targets.token_labels(batch, grid, num_categories, self.device)
 
     def attribute_step(self, batch: dict, generator: torch.Generator | None = None
                        ) -> tuple[dict, dict]:
@@ -284,36 +251,52 @@ class LanguageGraspModule(L.LightningModule):
 
     # -- training ----------------------------------------------------------------------------
     def training_step(self, batch: dict, batch_idx: int):
-        stage = self.stage_of(self.current_epoch)
-        outputs, targets = {}, {}
-        if stage == "attributes":
-            outputs, targets = self.attribute_step(batch)
-        if stage in ("grounding", "joint"):
-            outputs.update(self.ground(batch))
-            targets["boxes"] = batch["boxes"]
-            labels = self.token_labels(batch, outputs["grid"])
-            if labels is not None:
-                targets["token_labels"] = labels
-        if stage in ("grasp", "joint") and batch["depth"] is not None:
-            rows = self._grasp_rows(batch)
-            if rows:
-                idx = batch["image_index"][rows]
-                maps = self.net.grasp(batch["depth"][idx], batch["boxes"][rows])
-                outputs.update(maps)
-                targets.update(self.grasp_targets(batch, rows))
-                if self.net.grasp_verifier is not None:
-                    v_out, v_targets = self.verifier_step(batch, rows)
-                    outputs.update(v_out)
-                    targets.update(v_targets)
-        if not targets or (stage == "grasp" and "quality" not in targets):
+        """The steps of the current epoch's stage (`vlgrasp.lit.stages.STAGES`), summed."""
+        index = self.schedule.index_of(self.current_epoch)
+        stage = self.schedule.stage_of(self.current_epoch)
+        outputs, labels = {}, {}
+        for step in stage.steps:
+            out, lab = getattr(self, f"_{step}_outputs")(batch)
+            outputs.update(out)
+            labels.update(lab)
+        if not labels or (stage.needs_grasps and "quality" not in labels):
             return self._nothing_to_learn()  # no grasp labels in this batch
-        losses = self.criterion(outputs, targets)
+        losses = self.criterion(outputs, labels)
         n = len(batch["sentences"])
         self.log_dict({f"train/{k}": v for k, v in losses.items() if k != "loss"},
                       batch_size=n)
         self.log("train/loss", losses["loss"], prog_bar=True, batch_size=n)
-        self.log("stage", float(STAGES.index(stage)), prog_bar=True, batch_size=n)
+        self.log("stage", float(index), prog_bar=True, batch_size=n)
         return losses["loss"]
+
+    def _attributes_outputs(self, batch: dict) -> tuple[dict, dict]:
+        return self.attribute_step(batch)
+
+    def _ground_outputs(self, batch: dict) -> tuple[dict, dict]:
+        """Grounding outputs; targets: the true boxes and, with an object table, token labels."""
+        outputs = self.ground(batch)
+        labels = {"boxes": batch["boxes"]}
+        tokens = self.token_labels(batch, outputs["grid"])
+        if tokens is not None:
+            labels["token_labels"] = tokens
+        return outputs, labels
+
+    def _grasp_outputs(self, batch: dict) -> tuple[dict, dict]:
+        """The decoder's maps in the true boxes of `_grasp_rows` (and the verifier's outputs
+        on candidates around them); nothing without depth or grasp labels."""
+        if batch["depth"] is None:
+            return {}, {}
+        rows = self._grasp_rows(batch)
+        if not rows:
+            return {}, {}
+        idx = batch["image_index"][rows]
+        outputs = self.net.grasp(batch["depth"][idx], batch["boxes"][rows])
+        labels = self.grasp_targets(batch, rows)
+        if self.net.grasp_verifier is not None:
+            v_out, v_labels = self.verifier_step(batch, rows)
+            outputs.update(v_out)
+            labels.update(v_labels)
+        return outputs, labels
 
     def _nothing_to_learn(self):
         """None skips the step in one process; under DDP the other ranks would wait for this
@@ -365,7 +348,7 @@ class LanguageGraspModule(L.LightningModule):
             self._meters["category"]["n"] += n
             return
         # The decoder is untrained during the grounding stage: its maps are not worth scoring.
-        trained = STAGES.index(stage) > STAGES.index("grounding")
+        trained = self.schedule.grasps_trained(self.current_epoch)
         res = self.evaluate_batch(batch, grasps=trained)
         self._meters["grounding"].update(res["box_xywh"].cpu().numpy(),
                                          batch["box_xywh"].numpy())
@@ -418,7 +401,7 @@ class LanguageGraspModule(L.LightningModule):
         """Warm-up then cosine to 5 %, restarted at each stage's first step."""
         n = self.trainer.num_training_batches  # inf until the train loader exists
         per_epoch = max(int(n), 1) if math.isfinite(n) else 1
-        first, last = self._stage_bounds(step // per_epoch)
+        first, last = self.schedule.bounds(step // per_epoch)
         local = step - first * per_epoch
         total = max((last - first) * per_epoch, 1)
         warm = min(1.0, (local + 1) / max(self.hparams.warmup_steps, 1))
