@@ -1,4 +1,5 @@
-# The README's two commands: `make demo` and `make test`. Each creates .venv when missing.
+# The README's two commands: `make demo` and `make test` (`make test-fast`: without the slow
+# tests). Each creates .venv when missing.
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
@@ -7,7 +8,7 @@ STAMP := $(VENV)/.installed
 TORCH_SPEC ?= torch==2.14.1 torchvision==0.29.1
 PYTEST_ARGS ?=
 
-.PHONY: demo test lint install clean-demo
+.PHONY: demo test test-fast lint install clean-demo
 
 install: $(STAMP)
 
@@ -29,6 +30,9 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)
+
+test-fast: $(STAMP)
+	$(PY) -m pytest -m "not slow" $(PYTEST_ARGS)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check vlgrasp sim_grasp tests benchmarks

@@ -1,23 +1,11 @@
-"""Shared pytest fixtures."""
+"""Shared pytest fixtures (shared functions: `helpers.py`)."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
-
-
-def _load(name: str, path: Path):
-    """Import a helper module by file path (``tests/`` is not a package)."""
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-make_fixtures = _load("vlgrasp_test_make_fixtures", Path(__file__).parent / "data" /
-                      "make_fixtures.py")
+from helpers import ROOT, SMALL, fit_args, make_fixtures
 
 
 @pytest.fixture
@@ -57,6 +45,24 @@ def tiny_synthetic(tmp_path_factory) -> Path:
                           cornell_every=6)
     generate_dataset(cfg, out, workers=1, progress=False)
     return out
+
+
+@pytest.fixture(scope="session")
+def trained(tiny_synthetic, tmp_path_factory) -> Path:
+    """last.ckpt of one short fit of the demo config (depths reduced) on `tiny_synthetic`: two
+    epochs of the visual pre-training stage, with checkpoints; made once per session."""
+    from vlgrasp.lit.cli import main as cli_main
+
+    out = tmp_path_factory.mktemp("fit")
+    args = fit_args(ROOT / "configs/demo.yaml", tiny_synthetic, out,
+                    "--model.attribute_epochs", "2", "--model.grounding_epochs", "0",
+                    "--model.grasp_epochs", "0", "--trainer.enable_checkpointing", "true",
+                    "--trainer.callbacks+=lightning.pytorch.callbacks.ModelCheckpoint",
+                    f"--trainer.callbacks.dirpath={out / 'ckpt'}",
+                    "--trainer.callbacks.save_last=true", *SMALL)
+    cli = cli_main(args)
+    assert cli.trainer.global_step > 0 and cli.trainer.max_epochs == 2
+    return out / "ckpt" / "last.ckpt"
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import make_fixtures
+from helpers import make_fixtures
 
 from vlgrasp.data.datamodules import SceneQueryDataset, load_queries
 from vlgrasp.data.flickr30k import Flickr30kDataset

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "benchmarks" / "model_speed.py"
 TINY = ["--quick", "--demo-image", "64", "--paper-image", "64", "--paper-text", "minilm",
         "--depths", "1", "2", "--warmup", "0", "--repeats", "1", "--batch", "2",

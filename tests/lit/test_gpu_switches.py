@@ -7,7 +7,7 @@ from __future__ import annotations
 import lightning as L
 import pytest
 import torch
-from model_configs import tiny_config
+from helpers import tiny_config
 from torch import nn
 
 from vlgrasp.data.datamodules import ReferDataModule

@@ -13,14 +13,14 @@ import numpy as np
 import pytest
 import torch
 import yaml
+from helpers import tiny_config
 from lightning.pytorch.strategies import DDPStrategy
-from model_configs import tiny_config
 
 from vlgrasp.data.datamodules import QueryCollator, ReferDataModule
 from vlgrasp.evaluation.metrics import GraspMeter, GroundingMeter, grounding_iou
 from vlgrasp.lit.module import LanguageGraspModule
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 METRICS = ("val/acc", "val/miou", "val/j1", "val/refgrasp")
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from model_configs import tiny_config
+from helpers import tiny_config
 
 from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
 from vlgrasp.evaluation.metrics import GraspMeter

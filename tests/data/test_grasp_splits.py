@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import make_fixtures
+from helpers import make_fixtures
 
 from vlgrasp.data import grasp_splits as gs
 from vlgrasp.data.cornell import sample_paths

@@ -10,15 +10,14 @@ from pathlib import Path
 import pytest
 import torch
 import yaml
-from conftest import make_fixtures
-from model_configs import tiny_config
+from helpers import make_fixtures, tiny_config
 from test_lightning import SMALL, fit_args
 
 from vlgrasp.lit.cli import main as cli_main
 from vlgrasp.lit.module import LanguageGraspModule
 from vlgrasp.models.text_encoder import default_bert_path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BENCHMARKS = {"refcoco.yaml": ("refcoco", "unc", "testA"),
               "refcoco+.yaml": ("refcoco+", "unc", "testA"),
               "refcocog.yaml": ("refcocog", "umd", "test"),

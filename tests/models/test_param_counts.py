@@ -13,7 +13,7 @@ from torch import nn
 
 from vlgrasp.models.param_count import paper_model, parameter_counts
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def linear(i: int, o: int) -> int:

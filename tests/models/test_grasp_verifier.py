@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from model_configs import tiny_config
+from helpers import tiny_config
 from test_training import eight_queries
 
 from vlgrasp.data.grasp_candidates import candidate_targets, sample_candidates

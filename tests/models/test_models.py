@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from model_configs import tiny_config
+from helpers import tiny_config
 from transformers import BertModel, BertTokenizerFast
 
 from vlgrasp.models.box_head import PooledBoxHead

@@ -10,13 +10,11 @@ import sys
 from pathlib import Path
 
 import pytest
-import test_lightning
-from conftest import make_fixtures
+from helpers import make_fixtures
 
 from vlgrasp.data.grasp_splits import load_split
 
-ROOT = Path(__file__).resolve().parents[1]
-trained = test_lightning.trained  # the module-scoped tiny fit of test_lightning, reused
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _evaluate_module():

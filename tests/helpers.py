@@ -1,0 +1,55 @@
+"""Helpers shared by the tests (import as `from helpers import ...`; `tests/` is on the path
+through its conftest): the repository root, the fixture writers of `tests/data/make_fixtures.py`,
+a small model configuration (fast on CPU) and the arguments of a short training run."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+from vlgrasp.models.config import (
+    DecoderConfig,
+    FusionConfig,
+    ModelConfig,
+    TextConfig,
+    VisualConfig,
+)
+
+ROOT = Path(__file__).resolve().parents[1]  # the repository
+
+
+def _load(name: str, path: Path):
+    """Import a helper module by file path (``tests/`` is not a package)."""
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+make_fixtures = _load("vlgrasp_test_make_fixtures", Path(__file__).parent / "data" /
+                      "make_fixtures.py")
+
+
+def tiny_config(freeze_text: bool = True) -> ModelConfig:
+    return ModelConfig(
+        d_model=64, dropout=0.0, text=TextConfig(freeze=freeze_text),
+        visual=VisualConfig(backbone="tiny", num_layers=1, nhead=4, dim_feedforward=128,
+                            widths=[16, 32, 48, 64]),
+        fusion=FusionConfig(num_blocks=2, nhead=4, ffn_text=128, ffn_visual=128),
+        decoder=DecoderConfig(widths=[8, 16, 32], d_model=32, num_layers=2, nhead=4,
+                              dim_feedforward=64),
+        box_hidden=64)
+
+
+# The demo config made shallower (depths only) for training runs in tests.
+SMALL = ["--model.model.visual.num_layers", "1", "--model.model.fusion.num_blocks", "1",
+         "--model.model.decoder.num_layers", "1"]
+
+
+def fit_args(config: Path, data: Path, out: Path, *extra: str) -> list[str]:
+    """`vlgrasp train` arguments: fit `config` on the synthetic root `data` into `out`, one
+    process, no logger, checkpoints or callbacks unless `extra` adds them."""
+    return ["fit", "--config", str(config), "--data.data_root", str(data / "refcoco"),
+            "--data.num_workers", "0", "--data.batch_images", "2",
+            "--trainer.default_root_dir", str(out), "--trainer.logger", "false",
+            "--trainer.enable_checkpointing", "false", "--trainer.callbacks", "null", *extra]
