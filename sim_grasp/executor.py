@@ -1,6 +1,6 @@
 """A planar image grasp executed by the Panda: pixel + depth → world pose → motion → outcome.
 
-The grasp `(x, y, θ, w)` is read in the observation the planner saw (DESIGN.md conventions: θ
+The grasp `(x, y, θ, w)` is read in the observation the planner saw (docs/design.md conventions: θ
 anticlockwise-positive in the image, `w` the opening in px at the object's top depth).  Its
 centre pixel is back-projected through the camera's `K` and `T_world_cam` at the top depth under
 the rectangle (the nearest surface between the jaws, so a mug's rim, not its inside), the width
@@ -28,7 +28,7 @@ from vlgrasp.geometry import backproject_pixels, make_transform, pixel_length_to
 from vlgrasp.world import Camera
 
 SUCCESS = "success"
-# Outcomes of an executed grasp (the issue's list) ...
+# Outcomes of an executed grasp ...
 FAILURES = ("ik_failed", "collision_on_approach", "missed", "wrong_object", "dropped",
             "unreachable")
 # ... and of a trial that never got to execute one (bad input; the run goes on).

@@ -6,8 +6,8 @@
    referring grasp) with pictures;
 4. run 20 simulated Panda trials per category of 002 Table I with the trained model.
 
-Every part fills its key of `runs/demo/summary.json` (DESIGN.md's layout) as soon as it is done;
-a part not reached is absent, never zero.
+Every part fills its key of `runs/demo/summary.json` (the layout of docs/design.md) as soon as
+it is done; a part not reached is absent, never zero.
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ def load_generator_config(path: Path, scenes: int | None = None) -> GeneratorCon
 
 
 def dataset_part(summary: dict) -> dict:
-    """The `dataset` part of the demo summary (DESIGN.md keys)."""
+    """The `dataset` part of the demo summary (docs/design.md keys)."""
     keys = ("dir", "scenes", "objects", "expressions", "grasps", "splits")
     return {k: summary[k] for k in keys}
 

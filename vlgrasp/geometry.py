@@ -1,6 +1,6 @@
 """Boxes, planar grasp rectangles, rigid transforms and pinhole cameras — small pure functions.
 
-Conventions (DESIGN.md):
+Conventions (docs/design.md):
 
 * Image pixel ``(x, y)`` = (column, row), origin top-left, y pointing down; pixel centres sit at
   integer coordinates. Boxes ``xyxy`` / ``xywh`` / ``cxcywh`` are in pixels unless named ``_norm``.

@@ -2,7 +2,7 @@
 
 Writes go to a temporary file in the target's own directory, are fsync'ed, then renamed over the
 target with ``os.replace``; an interrupted run therefore leaves either the old file or the new one,
-never a truncated one (DESIGN.md, "Speed, scale and faults").
+never a truncated one (docs/design.md, "Speed, scale and faults").
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """World model (``vlgrasp.world/1``) and LG-TAP observation history (JSON Lines).
 
-The JSON layout is DESIGN.md's, key for key and in that order; :meth:`World.to_dict` writes it
+The JSON layout is docs/design.md's, key for key and in that order; :meth:`World.to_dict` writes it
 back exactly (numbers keep their JSON spelling because values are stored as parsed). Unknown keys
 of an object, a detection or the top level travel in ``extras`` and are written after the known
 ones — evaluation files add ``track_id`` that way. Bad input raises :class:`WorldSchemaError`
@@ -240,7 +240,7 @@ class World:
         )
 
     def to_dict(self) -> dict:
-        """The DESIGN.md JSON layout, ``schema`` first; absent optional parts are omitted."""
+        """The docs/design.md JSON layout, ``schema`` first; absent optional parts are omitted."""
         out: dict = {"schema": SCHEMA, "time": self.time}
         _put(out, "camera", None if self.camera is None else self.camera.to_dict())
         _put(out, "robot", None if self.robot_base is None else {"base": list(self.robot_base)})

@@ -9,7 +9,7 @@ within `angle_deg` of its angle and the rectangle (x, y, θ, w_label, w_label / 
 post-processor's h = w / 2 — overlaps that label with IoU above `iou`; its width target is the
 opening of the label it overlaps most.
 
-Frame: `image` pixels (x right, y down, θ anticlockwise-positive on screen; DESIGN.md).  The
+Frame: `image` pixels (x right, y down, θ anticlockwise-positive on screen; docs/design.md).  The
 IoU is estimated on a regular grid of points in the candidate rectangle (16 × 8 by default:
 it agrees with the exact polygon IoU of `vlgrasp.evaluation.metrics` on > 99 % of the validity
 calls a training batch makes), so a batch's targets are one tensor expression, not a Python loop of

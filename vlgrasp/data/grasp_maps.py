@@ -1,6 +1,6 @@
 """Ground-truth grasp heatmaps (Q, cos 2θ, sin 2θ, W) drawn the way GR-ConvNet draws them.
 
-Each ground-truth rectangle ``(x, y, theta, w, h)`` (DESIGN.md conventions) paints its *centre
+Each ground-truth rectangle ``(x, y, theta, w, h)`` (docs/design.md conventions) paints its *centre
 region* — the same rectangle shrunk along the grasp axis to ``w / shrink`` with the full jaw size
 ``h`` — into four maps:
 
@@ -93,7 +93,7 @@ def resize_rects(rects, sx: float, sy: float, half_pixel: bool = False) -> np.nd
 
     ``half_pixel=False`` scales coordinates plainly, ``x' = sx * x`` (GR-ConvNet's habit).
     ``half_pixel=True`` uses ``x' = sx * (x + 0.5) - 0.5``, the exact match of ``cv2.resize``
-    when pixel centres sit at integer coordinates (DESIGN.md).
+    when pixel centres sit at integer coordinates (docs/design.md).
     """
     if not (sx > 0 and sy > 0):
         raise ValueError(f"resize_rects: scale factors must be > 0, got sx={sx}, sy={sy}")

@@ -8,7 +8,7 @@ size) of the object it lies on, from every object of the image, not only the ref
 
 An object row is `(x, y, w, h, category, color, size)`: the COCO box in pixels, then class
 indices, −1 where unknown.  Categories are indexed by the sorted category ids of
-`instances.json`; colours and sizes by the world schema's vocabulary (DESIGN.md).
+`instances.json`; colours and sizes by the world schema's vocabulary (docs/design.md).
 """
 
 from __future__ import annotations

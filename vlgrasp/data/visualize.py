@@ -1,7 +1,7 @@
 """Drawing helpers: boxes, grasp rectangles and captions on RGB images, and contact sheets.
 
 Pure functions on numpy images (H, W, 3) uint8 RGB; OpenCV does the drawing.  Grasp rectangles
-follow DESIGN.md (x, y, θ, w, h); the jaw edges (across the axis) are drawn thicker, as the
+follow docs/design.md (x, y, θ, w, h); the jaw edges (across the axis) are drawn thicker, as the
 grasp literature draws them, so the closing direction is visible.
 """
 

@@ -2,7 +2,8 @@
 
 Pure numpy (torch tensors are accepted and converted). The comparisons are options because the
 literature differs: the rectangle metric is usually "angle < 30° and IoU > 0.25" (strict both
-ways, DESIGN.md), referring accuracy "IoU ≥ 0.5" (DESIGN.md) though 002 says "exceeds 0.5".
+ways, docs/design.md), referring accuracy "IoU ≥ 0.5" (docs/design.md) though 002 says
+"exceeds 0.5".
 
 Ties. A value within ``TIE_TOL`` of its threshold counts as EQUAL to it, so a hand-built case on
 the edge (an angle of exactly 30°, an IoU of exactly 0.25) answers by the strict / non-strict flag

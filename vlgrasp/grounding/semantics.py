@@ -7,7 +7,7 @@ the objects it picks out; the dataset generator writes only descriptions that pi
 their target *with a margin* (`clear_referent`), so a resolver judged on them is judged on
 language, not on pixel-level ties.
 
-Spatial words are read in the camera image as a person looking at it would say them (DESIGN.md):
+Spatial words are read in the camera image as a person looking at it says them (docs/design.md):
 left = smaller column, front = larger row.  Positions are bbox centres in image-normalised
 coordinates (u/W, v/H), so the thresholds below do not depend on the image size.
 """

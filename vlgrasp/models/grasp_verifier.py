@@ -14,7 +14,7 @@ Post-processing (`vlgrasp.models.postprocess.verify_grasps`) scores a fan of ang
 decoder's peaks and keeps the best.
 
 Frames. `image`: pixels of the (H, W) depth, x right, y down, θ anticlockwise-positive on
-screen (DESIGN.md).  `patch`: the `patch`² crop, centred on the candidate, side `scale` × the
+screen (docs/design.md).  `patch`: the `patch`² crop, centred on the candidate, side `scale` × the
 region box's longer side (at least `min_px`), the image turned by -θ so that the candidate's
 axis is the patch's +x (`vlgrasp.models.grasp_window.window_affines`, φ = -θ).  The width
 read-out is a fraction of the patch side, converted to image px.

@@ -14,7 +14,7 @@ augmentation of the grasp literature, done here by the sampling grid alone: the 
 in the image frame, and the pasted angle maps are turned back).
 
 Frames. `image`: pixels of the (H, W) input, x right, y down; angles anticlockwise-positive on
-screen (DESIGN.md). `window`: the `size`² crop; the image turned ANTICLOCKWISE by `phi` about
+screen (docs/design.md). `window`: the `size`² crop; the image turned ANTICLOCKWISE by `phi` about
 the window centre and scaled by `size / side`, so a grasp at θ in the image is at θ + φ in the
 window. Normalised coordinates are `F.affine_grid`'s: [-1, 1] over the image or the window
 (align_corners=False).

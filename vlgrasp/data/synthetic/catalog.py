@@ -1,6 +1,6 @@
 """The object vocabulary of the synthetic table-top: types, colours, sizes and their assets.
 
-Every resolver, corpus and dataset of the package speaks these words (DESIGN.md, world model).
+Every resolver, corpus and dataset of the package speaks these words (docs/design.md, world model).
 An `ObjectSpec` is everything needed to build one object in PyBullet; `sample_spec` draws one
 from a pool with a caller-supplied `numpy.random.Generator`, so a scene is a pure function of
 its seed.

@@ -11,7 +11,7 @@ candidate is kept when
 * neither finger, at the pre-grasp opening, would land on a neighbouring object.
 
 Rejected candidates are the negative rectangles of the Cornell export.  Rectangles are returned
-in the image convention of DESIGN.md: (x, y, θ, w, h) px, θ anticlockwise-positive.
+in the image convention of docs/design.md: (x, y, θ, w, h) px, θ anticlockwise-positive.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 World frame: metres, z up, the table surface at z = 0, the robot base at the origin facing +x,
 the workspace a square around `WORKSPACE_CENTER`.  The default camera looks straight down from
 above the workspace with image "up" along world +x, so that image *left* is world +y and image
-*front* (larger row) is nearer the robot, as DESIGN.md's spatial words require.
+*front* (larger row) is nearer the robot, as docs/design.md's spatial words require.
 
 `TableScene` owns nothing but a PyBullet client id: building is deterministic given the specs and
 the `numpy.random.Generator`, because every build starts from `resetSimulation`.
