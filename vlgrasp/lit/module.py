@@ -8,7 +8,10 @@ The next `grounding_epochs` train the grounding (text projection, visual branch,
 head, and the box refiner when there is one) with L1 + GIoU; the next `grasp_epochs` train
 the grasp decoder alone on ground-truth boxes with the heatmap MSE (and the grasp verifier, when
 there is one, on candidate grasps around those objects); `joint_epochs` then train
-everything with both losses.  AdamW with lower learning rates for the pretrained parts (BERT,
+everything with both losses.  The schedule is a table, `vlgrasp.lit.stages.STAGES`, that
+`training_step` runs and that sets the trainer's `max_epochs`; the targets come from
+`vlgrasp.lit.targets`, the query path of validation from `vlgrasp.inference.predictor.answer`.
+AdamW with lower learning rates for the pretrained parts (BERT,
 and a pretrained backbone), linear warm-up and a cosine decay restarted at each stage,
 gradient clipping from the Trainer.
 """
@@ -28,7 +31,7 @@ from vlgrasp.evaluation.metrics import GraspMeter, GroundingMeter
 from vlgrasp.inference.predictor import answer
 from vlgrasp.lit import targets
 from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion
-from vlgrasp.lit.stages import STAGE_NAMES, StageSchedule
+from vlgrasp.lit.stages import StageSchedule
 from vlgrasp.lit.text_cache import TextFeatureCache
 from vlgrasp.models.box_refiner import refiner_inputs
 from vlgrasp.models.config import ModelConfig, build_language_grasp, normalize_config
@@ -37,9 +40,6 @@ from vlgrasp.models.postprocess import (
     GraspPostProcessor,
     VerifierPostProcessor,
 )
-
-STAGES = STAGE_NAMES  # the stage names in order (the table: vlgrasp.lit.stages.STAGES)
-
 
 def object_rows(batch: dict) -> tuple[list[int], list[int]]:
     """(`rows`, `inverse`): the first query about each referred object of a batch (one image
