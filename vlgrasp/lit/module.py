@@ -41,6 +41,7 @@ from vlgrasp.models.postprocess import (
     VerifierPostProcessor,
 )
 
+
 def object_rows(batch: dict) -> tuple[list[int], list[int]]:
     """(`rows`, `inverse`): the first query about each referred object of a batch (one image
     and one true box) and, for every query, the position of its object's row in `rows`."""
