@@ -50,7 +50,8 @@ def tiny_synthetic(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def trained(tiny_synthetic, tmp_path_factory) -> Path:
     """last.ckpt of one short fit of the demo config (depths reduced) on `tiny_synthetic`: two
-    epochs of the visual pre-training stage, with checkpoints; made once per session."""
+    epochs of the visual pre-training stage, a checkpoint after each (`epoch=0-*.ckpt` beside
+    last.ckpt); made once per session."""
     from vlgrasp.lit.cli import main as cli_main
 
     out = tmp_path_factory.mktemp("fit")
@@ -59,7 +60,9 @@ def trained(tiny_synthetic, tmp_path_factory) -> Path:
                     "--model.grasp_epochs", "0", "--trainer.enable_checkpointing", "true",
                     "--trainer.callbacks+=lightning.pytorch.callbacks.ModelCheckpoint",
                     f"--trainer.callbacks.dirpath={out / 'ckpt'}",
-                    "--trainer.callbacks.save_last=true", *SMALL)
+                    "--trainer.callbacks.save_last=true", "--trainer.callbacks.save_top_k=-1",
+                    "--trainer.callbacks.save_on_train_epoch_end=true",
+                    *SMALL)
     cli = cli_main(args)
     assert cli.trainer.global_step > 0 and cli.trainer.max_epochs == 2
     return out / "ckpt" / "last.ckpt"

@@ -45,12 +45,15 @@ def test_every_config_passes_fast_dev_run(config, tiny_synthetic, tmp_path):
 
 @pytest.mark.slow
 def test_resume_continues_the_step_count(trained, tiny_synthetic, tmp_path):
-    before = torch.load(trained, weights_only=True)["global_step"]
+    """Resumed from the first epoch's checkpoint, the fit runs the schedule's second epoch (the
+    stages, and so max_epochs, are the checkpoint's hyper-parameters)."""
+    first = next(trained.parent.glob("epoch=0-*.ckpt"))
+    before = torch.load(first, weights_only=True)["global_step"]
     args = fit_args(ROOT / "configs/demo.yaml", tiny_synthetic, tmp_path,
-                    "--model.attribute_epochs", "3", "--model.grounding_epochs", "0",
-                    "--model.grasp_epochs", "0", "--ckpt_path", str(trained), *SMALL)
+                    "--model.attribute_epochs", "2", "--model.grounding_epochs", "0",
+                    "--model.grasp_epochs", "0", "--ckpt_path", str(first), *SMALL)
     cli = cli_main(args)
-    assert cli.trainer.current_epoch == 3
+    assert cli.trainer.max_epochs == 2 and cli.trainer.current_epoch == 2
     assert cli.trainer.global_step > before
 
 
