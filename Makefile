@@ -1,4 +1,5 @@
-# The README's two commands: `make demo` and `make test`. Each creates .venv when missing.
+# The README's two commands: `make demo` and `make test` (`make test-fast`: without the slow
+# tests). Each creates .venv when missing.
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
@@ -10,7 +11,7 @@ PYTEST_ARGS ?=
 # training schedule to fit (0: the config's full schedule, unmeasured).
 DEMO_BUDGET_MIN ?= 30
 
-.PHONY: demo test lint install clean-demo
+.PHONY: demo test test-fast lint install clean-demo
 
 install: $(STAMP)
 
@@ -32,6 +33,9 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)
+
+test-fast: $(STAMP)
+	$(PY) -m pytest -m "not slow" $(PYTEST_ARGS)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check vlgrasp sim_grasp tests benchmarks

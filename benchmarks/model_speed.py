@@ -42,10 +42,10 @@ from machine import describe, write_result
 from torch.utils.flop_counter import FlopCounterMode
 
 from vlgrasp.io import atomic_write_json
-from vlgrasp.losses import DEFAULT_WEIGHTS, LanguageGraspCriterion
+from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.models.config import build_language_grasp
+from vlgrasp.models.postprocess import GraspPostProcessor, VerifierPostProcessor
 from vlgrasp.models.text_encoder import TextEncoder
-from vlgrasp.postprocess import GraspPostProcessor
 from vlgrasp.precision import cpu_info, probe_bf16, resolve_precision
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -183,7 +183,7 @@ def forward(model, batch: dict, grasp_boxes=None, verify: bool = False) -> dict:
         depth = batch["depth"] if index is None else batch["depth"][index]
         boxes = out["pred_boxes"] if grasp_boxes is None else grasp_boxes
         peaks = GraspPostProcessor()(out["quality"], out["cos2"], out["sin2"], out["width"])
-        model.verify(depth, boxes, peaks)
+        VerifierPostProcessor(model.grasp_verifier)(depth, boxes, peaks)
     return out
 
 

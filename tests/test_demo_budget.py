@@ -61,7 +61,7 @@ def test_describe_names_the_cut():
 
 @pytest.mark.parametrize("stage", ["grounding", "grasp"])
 def test_stage_module_starts_in_its_stage_and_times_real_steps(tiny_synthetic, stage):
-    from model_configs import tiny_config
+    from helpers import tiny_config
 
     from vlgrasp.data.datamodules import ReferDataModule
     from vlgrasp.demo_budget import stage_module, step_seconds

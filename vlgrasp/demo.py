@@ -9,8 +9,8 @@
 The demo fits a time budget (`--budget-min`, or `DEMO_BUDGET_MIN`; default 30 minutes): after
 the dataset it measures this machine (a few training steps of each stage, one evaluation batch,
 one simulated trial) and keeps the config's full schedule where it fits, or fewer epochs per
-stage (then fewer scenes per epoch, trials and test images) where it does not, printing the plan and
-recording it in the summary (`schedule`, with the precision chosen in `precision`).
+stage (then fewer scenes per epoch, trials and test images) where it does not, printing the
+plan and recording it in the summary (`schedule`, with the precision chosen in `precision`).
 `--budget-min 0` runs the config's schedule unmeasured; `--schedule 12,8,4,0` fixes the epochs.
 
 Every part fills its key of `runs/demo/summary.json` (layout: docs/design.md) once it is done;
@@ -248,10 +248,10 @@ def _first_images(data_root: Path, split: str, fraction: float) -> int | None:
 def evaluate(ckpt: Path, data_root: Path, out: Path, fraction: float = 1.0) -> dict:
     """Grounding / grasp / refgrasp metrics per split, pictures under `out/<split>/`;
     `fraction` < 1 scores only that share of each split's images (a budget cut)."""
-    from vlgrasp.evaluation import evaluate_refer
-    from vlgrasp.inference import load_module
-    from vlgrasp.metrics import GraspMeter
-    from vlgrasp.pictures import draw_queries
+    from vlgrasp.evaluation.metrics import GraspMeter
+    from vlgrasp.evaluation.pictures import draw_queries
+    from vlgrasp.evaluation.refer import evaluate_refer
+    from vlgrasp.inference.predictor import load_module
 
     module = load_module(ckpt)
     results, grasp_state = {}, None
