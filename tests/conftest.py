@@ -71,3 +71,12 @@ def refer_benchmarks(tmp_path) -> tuple[Path, dict]:
 def flickr30k_root(tmp_path) -> Path:
     """A Flickr30K Entities root (Annotations/, Sentences/, flickr30k-images/, split lists)."""
     return make_fixtures.write_flickr30k_fixture(tmp_path / "flickr30k")["root"]
+
+
+dcg_helpers = _load("vlgrasp_test_dcg_helpers", Path(__file__).parent / "dcg_helpers.py")
+
+
+@pytest.fixture(scope="session")
+def dcg_cache(tmp_path_factory):
+    """The DCG grounders' model cache for this test session (one training per grounder)."""
+    yield from dcg_helpers.session_cache(tmp_path_factory)

@@ -6,7 +6,6 @@ import json
 
 import numpy as np
 import pytest
-from dcg_helpers import session_cache
 
 from vlgrasp.cli import main
 from vlgrasp.grounding.corpora.corrections003 import build_worlds
@@ -16,10 +15,7 @@ from vlgrasp.grounding.dcg.build import REFERRING
 from vlgrasp.grounding.dcg.corpus import load_corpus
 from vlgrasp.world import save_world
 
-
-@pytest.fixture(scope="module", autouse=True)
-def dcg_cache(tmp_path_factory):
-    yield from session_cache(tmp_path_factory)
+pytestmark = pytest.mark.usefixtures("dcg_cache")
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +85,7 @@ def test_batch_reports_a_bad_line_and_goes_on_with_memory(files, capsys, tmp_pat
     memory = tmp_path / "memory.json"
     rc, _, err = run(capsys, "ground", "--resolver", "dcg-upup", "--memory", str(memory),
                      "--batch", str(src), "--out", str(out))
-    assert rc == 0 and "5 line(s), 3 error(s)" in err
+    assert rc == 1 and "5 line(s), 3 error(s)" in err
     got = [json.loads(line) for line in out.read_text().splitlines()]
     assert [g["id"] for g in got] == ["a", None, "c", "d", "e"]
     assert (got[0]["kind"], got[0]["action"]) == ("unknown_perceived", "learn")
@@ -119,5 +115,5 @@ def test_correct_batch(files, capsys, tmp_path):
     out = tmp_path / "out.jsonl"
     rc, _, _ = run(capsys, "correct", "--batch", str(src), "--out", str(out))
     got = [json.loads(line) for line in out.read_text().splitlines()]
-    assert rc == 0 and got[0]["symbols"][0]["landmark"] == "top"
+    assert rc == 1 and got[0]["symbols"][0]["landmark"] == "top"
     assert got[1]["id"] == 2 and "text" in got[1]["error"]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pytest
-from dcg_helpers import session_cache
 
 from vlgrasp.grounding.corpora.corrections003 import CONTEXTS, build_worlds
 from vlgrasp.grounding.dcg import symbols as sym
@@ -13,9 +12,7 @@ from vlgrasp.grounding.dcg.corrections import merge
 WORLDS = build_worlds()
 
 
-@pytest.fixture(scope="module", autouse=True)
-def dcg_cache(tmp_path_factory):
-    yield from session_cache(tmp_path_factory)
+pytestmark = pytest.mark.usefixtures("dcg_cache")
 
 
 @pytest.fixture(scope="module")

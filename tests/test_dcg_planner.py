@@ -5,17 +5,13 @@ from __future__ import annotations
 import pickle
 
 import pytest
-from dcg_helpers import session_cache
 
 from sim_grasp.engine import Engine
 from sim_grasp.planners import make_planner
 from sim_grasp.scene import load_scene
 from vlgrasp.data.synthetic.scene import TableScene
 
-
-@pytest.fixture(scope="module", autouse=True)
-def dcg_cache(tmp_path_factory):
-    yield from session_cache(tmp_path_factory)
+pytestmark = pytest.mark.usefixtures("dcg_cache")
 
 
 def test_the_dcg_planner_grasps_the_object_it_resolves():

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from dcg_helpers import session_cache
 
 from vlgrasp.grounding.dcg import learn
 from vlgrasp.grounding.dcg.build import REFERRING, build_dcg_grounder, load_corpora
@@ -21,10 +20,7 @@ from vlgrasp.grounding.dcg.training import (
     vocabulary_of,
 )
 
-
-@pytest.fixture(scope="module", autouse=True)
-def dcg_cache(tmp_path_factory):
-    yield from session_cache(tmp_path_factory)
+pytestmark = pytest.mark.usefixtures("dcg_cache")
 
 
 @pytest.fixture(scope="module")

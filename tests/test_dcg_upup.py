@@ -11,7 +11,6 @@ import time
 
 import numpy as np
 import pytest
-from dcg_helpers import session_cache
 
 from vlgrasp.grounding.corpora.upup001 import appearance_prototypes, perceive
 from vlgrasp.grounding.corpora.worlds import default_camera, table_world
@@ -22,9 +21,7 @@ CAM = default_camera()
 PROTOS = appearance_prototypes()
 
 
-@pytest.fixture(scope="module", autouse=True)
-def dcg_cache(tmp_path_factory):
-    yield from session_cache(tmp_path_factory)
+pytestmark = pytest.mark.usefixtures("dcg_cache")
 
 
 def world(*objs, seed: int = 0):

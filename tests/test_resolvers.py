@@ -7,7 +7,6 @@ import types
 
 import numpy as np
 import pytest
-from dcg_helpers import session_cache
 
 from vlgrasp.grounding.dcg.build import REFERRING
 from vlgrasp.grounding.dcg.corpus import load_corpus
@@ -18,10 +17,7 @@ from vlgrasp.grounding.resolvers import (
     images_for_world,
 )
 
-
-@pytest.fixture(scope="module", autouse=True)
-def dcg_cache(tmp_path_factory):
-    yield from session_cache(tmp_path_factory)
+pytestmark = pytest.mark.usefixtures("dcg_cache")
 
 
 @pytest.fixture(scope="module")

@@ -1,25 +1,32 @@
-"""Batch mode of `vlgrasp ground` / `vlgrasp correct`: JSON Lines in, JSON Lines out.
+"""The shared runner of `vlgrasp ground` / `vlgrasp correct`: one query, or JSON Lines.
 
 An input line is ``{"id", "text", "world" | "world_path", "context"?}`` (`world` a
 `vlgrasp.world/1` object, `world_path` a file, relative to the input file's folder).  Every
 input line gets one output line, in order, with the same `id`: the result, or
-``{"id", "line", "error"}`` when that line is bad — the batch goes on.  Blank lines are
-skipped.  The output file is written atomically at the end.
+``{"id", "line", "error"}`` when that line is bad — the batch goes on, and the command exits 1
+when any line failed (`BATCH_EXIT_HELP`).  A line that is not UTF-8 is one bad line; text that
+cannot be written as UTF-8 (a lone surrogate from a ``\\ud800`` escape) is written escaped.
+Blank lines are skipped.  The output file is written atomically at the end.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
 from vlgrasp.io import atomic_write_text, dumps_json
-from vlgrasp.world import World, load_world
+from vlgrasp.world import World, WorldSchemaError, load_world
 
 # A line's handler: (text, world, context) → result dict; raises ValueError / KeyError on bad
 # input (the message goes into the line's error).
 Handler = Callable[[str, World, str | None], dict]
+BATCH_EXIT_HELP = ("Exit status: 0 answered (with --batch: every line), 1 bad input (with "
+                   "--batch: at least one line failed; each failed line has an 'error'), "
+                   "2 bad arguments.")
+_ERRORS = (WorldSchemaError, ValueError, KeyError, OSError)
 
 
 def read_request(d: dict, base: Path) -> tuple[str, World, str | None]:
@@ -32,6 +39,8 @@ def read_request(d: dict, base: Path) -> tuple[str, World, str | None]:
     if "world" in d:
         world = World.from_dict(d["world"], source="world")
     elif "world_path" in d:
+        if not isinstance(d["world_path"], str):
+            raise ValueError("'world_path' must be text")
         path = Path(d["world_path"])
         world = load_world(path if path.is_absolute() else base / path)
     else:
@@ -48,25 +57,81 @@ def run_batch(in_path: str | os.PathLike, out_path: str | os.PathLike,
     in_path = Path(in_path)
     base = in_path.parent
     out, errors = [], 0
-    for lineno, line in enumerate(in_path.read_text(encoding="utf-8").splitlines(), start=1):
-        if not line.strip():
+    for lineno, raw in enumerate(in_path.read_bytes().splitlines(), start=1):
+        if not raw.strip():
             continue
-        rid = None
+        rid, result = None, None
         try:
-            d = json.loads(line)
+            d = json.loads(raw.decode("utf-8"))
             rid = d.get("id") if isinstance(d, dict) else None
             result = {"id": rid, **handle(*read_request(d, base))}
+        except UnicodeDecodeError as e:
+            message = f"not UTF-8 (byte {e.start + 1} of the line)"
         except json.JSONDecodeError as e:
-            result, errors = _error(rid, lineno, f"invalid JSON: {e.msg}"), errors + 1
-        except (ValueError, KeyError, OSError) as e:
-            result, errors = _error(rid, lineno, str(e).strip("'\"")), errors + 1
-        out.append(dumps_json(result))
+            message = f"invalid JSON: {e.msg} (column {e.colno})"
+        except _ERRORS as e:
+            message = error_text(e)
+        if result is None:
+            result, errors = _error(rid, lineno, message), errors + 1
+        out.append(writable(dumps_json(result)))
     atomic_write_text(out_path, "".join(out))
     return len(out), errors
 
 
+def error_text(e: BaseException) -> str:
+    """A person's message of `e`: a KeyError's own text without its repr quotes (other
+    messages are kept verbatim: their quotes belong to the names they quote)."""
+    if isinstance(e, KeyError) and len(e.args) == 1:
+        key = e.args[0]
+        return key if isinstance(key, str) and " " in key else f"missing key {key!r}"
+    return str(e)
+
+
+def writable(text: str) -> str:
+    """`text`, with what UTF-8 cannot hold (lone surrogates) escaped as ``\\udxxx``."""
+    try:
+        text.encode("utf-8")
+        return text
+    except UnicodeEncodeError:
+        return text.encode("utf-8", "backslashreplace").decode("utf-8")
+
+
 def _error(rid, lineno: int, message: str) -> dict:
     return {"id": rid, "line": lineno, "error": f"line {lineno}: {message}"}
+
+
+def run_command(prog: str, args, handle: Handler, single: Callable[[], dict]) -> int:
+    """Run a grounding command: `--batch` through `handle`, else `single()` printed as JSON.
+
+    Returns the exit status of `BATCH_EXIT_HELP`; errors go to stderr prefixed with `prog`.
+    """
+    if args.batch is not None:
+        try:
+            lines, errors = run_batch(args.batch, args.out, handle)
+        except OSError as e:
+            print(f"{prog}: error: {e}", file=sys.stderr)
+            return 1
+        print(f"{prog}: {lines} line(s), {errors} error(s) → {args.out}", file=sys.stderr)
+        return 1 if errors else 0
+    try:
+        result = single()
+    except _ERRORS as e:
+        print(f"{prog}: error: {writable(error_text(e))}", file=sys.stderr)
+        return 1
+    sys.stdout.write(writable(dumps_json(result)))
+    return 0
+
+
+def text_argument(value: str | None, name: str = "--text") -> str | None:
+    """A command-line text, refused when it was not valid UTF-8 (Python hands such bytes over
+    as lone surrogates, which would otherwise be dropped silently)."""
+    if value is None:
+        return None
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ValueError(f"{name} is not valid UTF-8 text") from None
+    return value
 
 
 def batch_args_problem(args, single_usage: str) -> str | None:

@@ -6,8 +6,7 @@
 Prints one JSON object: `symbols` — the correction's planner symbols (`constraint {type:
 velocity|orientation, value}`, `cost {type: reward|penalty, object, landmark}`, `goal {type:
 grasp|place, object, landmark}`) — the prior command's `context` symbols, the `merged` plan,
-`confidence`, the phrase groundings and `ms`.  Exit status: 0 answered, 1 bad input, 2 bad
-arguments.
+`confidence`, the phrase groundings and `ms`.
 """
 
 from __future__ import annotations
@@ -16,13 +15,20 @@ import argparse
 import sys
 from pathlib import Path
 
-from vlgrasp.grounding.batch import batch_args_problem, run_batch
-from vlgrasp.io import dumps_json
-from vlgrasp.world import WorldSchemaError, load_world
+from vlgrasp.grounding.batch import (
+    BATCH_EXIT_HELP,
+    batch_args_problem,
+    run_command,
+    text_argument,
+)
+from vlgrasp.world import load_world
+
+PROG = "vlgrasp correct"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = __doc__.split("\n\n")[0]
+    p.epilog = BATCH_EXIT_HELP
     p.add_argument("--context", help="the prior command (e.g. 'pick up the cup')")
     p.add_argument("--text", help="the correction")
     p.add_argument("--world", type=Path, help="a vlgrasp.world/1 JSON file")
@@ -31,28 +37,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    problem = _check(args)
+    problem = batch_args_problem(
+        args, "give --world and --text (and --context), or --batch IN.jsonl --out OUT.jsonl")
     if problem:
-        print(f"vlgrasp correct: error: {problem}", file=sys.stderr)
+        print(f"{PROG}: error: {problem}", file=sys.stderr)
         return 2
+    try:
+        text = text_argument(args.text)
+        context = text_argument(args.context, "--context")
+    except ValueError as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 1
     from vlgrasp.grounding.dcg.build import build_corrections_grounder
     grounder = build_corrections_grounder()
-    if args.batch is not None:
-        def handle(text, world, context):
-            return grounder.correct(context, text, world).to_dict()
-        lines, errors = run_batch(args.batch, args.out, handle)
-        print(f"vlgrasp correct: {lines} line(s), {errors} error(s) → {args.out}",
-              file=sys.stderr)
-        return 0
-    try:
-        result = grounder.correct(args.context, args.text, load_world(args.world)).to_dict()
-    except (WorldSchemaError, ValueError, OSError) as e:
-        print(f"vlgrasp correct: error: {e}", file=sys.stderr)
-        return 1
-    sys.stdout.write(dumps_json(result))
-    return 0
 
+    def handle(line_text, world, line_context):
+        return grounder.correct(line_context, line_text, world).to_dict()
 
-def _check(args) -> str | None:
-    return batch_args_problem(
-        args, "give --world and --text (and --context), or --batch IN.jsonl --out OUT.jsonl")
+    def single():
+        return grounder.correct(context, text, load_world(args.world)).to_dict()
+
+    return run_command(PROG, args, handle, single)

@@ -2,15 +2,16 @@
 
     vlgrasp ground --resolver dcg|dcg-upup|neural --world W.json --text "pick up the red cube"
                    [--memory M.json] [--checkpoint C.ckpt [--rgb R.png --depth D.tiff]]
+    vlgrasp ground --resolver dcg-upup --world W.json --views V1.json,V2.json --text "..."
     vlgrasp ground --resolver ... --batch IN.jsonl --out OUT.jsonl [--memory M.json]
 
 Prints one JSON object: `object_ids` (possibly several, possibly empty), `kind`
 (known_perceived, unknown_perceived, known_hypothetical, unknown_hypothetical), `confidence`,
-`action` (none, explore, learn), the phrase groundings and `ms` (inference time, parse
-included).  Below the 0.75 confidence threshold `object_ids` is empty and `best_guess` says
-what it would have been.  With --memory (dcg-upup) what is learned persists, also between
-the lines of a batch.  Exit status: 0 answered, 1 bad input (the message names it), 2 bad
-arguments.
+`action` (none, explore, learn), the phrase groundings, the parse `tree` and `ms` (inference
+time, parse included).  Below the 0.75 confidence threshold `object_ids` is empty and
+`best_guess` says what it would have been.  With --memory (dcg-upup) what is learned persists,
+also between the lines of a batch.  With --views (dcg-upup) an `explore` answer moves on to the
+next view until the phrase grounds or the views run out; `path` lists the views used.
 """
 
 from __future__ import annotations
@@ -19,18 +20,27 @@ import argparse
 import sys
 from pathlib import Path
 
-from vlgrasp.grounding.batch import batch_args_problem, run_batch
+from vlgrasp.grounding.batch import (
+    BATCH_EXIT_HELP,
+    batch_args_problem,
+    run_command,
+    text_argument,
+)
 from vlgrasp.grounding.resolvers import RESOLVERS, Observation, build_resolver, images_for_world
-from vlgrasp.io import dumps_json
-from vlgrasp.world import World, WorldSchemaError, load_world
+from vlgrasp.world import World, load_world
+
+PROG = "vlgrasp ground"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = __doc__.split("\n\n")[0]
+    p.epilog = BATCH_EXIT_HELP
     p.add_argument("--resolver", choices=RESOLVERS, default="dcg", help="default dcg")
     p.add_argument("--world", type=Path, help="a vlgrasp.world/1 JSON file")
     p.add_argument("--text", help="the utterance")
     p.add_argument("--memory", type=Path, help="dcg-upup: learned-symbol memory (JSON)")
+    p.add_argument("--views", help="dcg-upup: comma-separated worlds seen after each "
+                                   "exploratory move, tried in order when the answer is explore")
     p.add_argument("--checkpoint", help="neural: model checkpoint")
     p.add_argument("--rgb", type=Path, help="neural: RGB image (default: next to the world)")
     p.add_argument("--depth", type=Path, help="neural: depth TIFF (default: next to the world)")
@@ -41,29 +51,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     problem = _check(args)
     if problem:
-        print(f"vlgrasp ground: error: {problem}", file=sys.stderr)
+        print(f"{PROG}: error: {problem}", file=sys.stderr)
         return 2
     try:
+        text = text_argument(args.text)
         resolver = build_resolver(args.resolver, checkpoint=args.checkpoint,
                                   memory=args.memory)
     except ValueError as e:
-        print(f"vlgrasp ground: error: {e}", file=sys.stderr)
+        print(f"{PROG}: error: {e}", file=sys.stderr)
         return 1
-    if args.batch is not None:
-        def handle(text, world, _context):
-            return _resolve(resolver, args, text, world, None)
-        lines, errors = run_batch(args.batch, args.out, handle)
-        print(f"vlgrasp ground: {lines} line(s), {errors} error(s) → {args.out}",
-              file=sys.stderr)
-        return 0
-    try:
+
+    def handle(line_text, world, _context):
+        return _resolve(resolver, args, line_text, world, None)
+
+    def single():
         world = load_world(args.world)
-        result = _resolve(resolver, args, args.text, world, args.world)
-    except (WorldSchemaError, ValueError, OSError) as e:
-        print(f"vlgrasp ground: error: {e}", file=sys.stderr)
-        return 1
-    sys.stdout.write(dumps_json(result))
-    return 0
+        if args.views:
+            return _explore(resolver, args, text, world)
+        return _resolve(resolver, args, text, world, args.world)
+
+    return run_command(PROG, args, handle, single)
 
 
 def _check(args) -> str | None:
@@ -73,7 +80,25 @@ def _check(args) -> str | None:
         return problem
     if args.memory is not None and args.resolver != "dcg-upup":
         return "--memory works with --resolver dcg-upup"
+    if getattr(args, "views", None) and (args.resolver != "dcg-upup" or args.batch):
+        return "--views works with --resolver dcg-upup and one --world / --text"
     return None
+
+
+def _explore(resolver, args, text: str, world: World) -> dict:
+    """Ground in `world`, then in each view in turn while the answer is `explore`."""
+    views = [Path(v) for v in args.views.split(",") if v.strip()]
+    path = [str(args.world)]
+    result = _resolve(resolver, args, text, world, args.world)
+    for view in views:
+        if result.get("action") != "explore":
+            break
+        path.append(str(view))
+        result = _resolve(resolver, args, text, load_world(view), view)
+    result["path"] = path
+    if result.get("action") == "explore":
+        result["message"] = (f"the views ran out ({len(views)}) before the phrase grounded")
+    return result
 
 
 def _resolve(resolver, args, text: str, world: World, world_path) -> dict:
