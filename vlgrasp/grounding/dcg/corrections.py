@@ -15,7 +15,12 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from vlgrasp.grounding.dcg.grounder import CONFIDENCE_THRESHOLD, DCGGrounder, phrase_table
+from vlgrasp.grounding.dcg.grounder import (
+    CONFIDENCE_THRESHOLD,
+    DCGGrounder,
+    confidence_of,
+    phrase_table,
+)
 from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.symbols import Symbol
 from vlgrasp.grounding.parser import parse
@@ -77,9 +82,7 @@ class CorrectionsGrounder:
         best = self.dcg.infer(tree, self.dcg.scene(world), ctx)[0]
         root = best.phrases[len(tree.phrases()) - 1].symbols
         planners = sorted(s for s in root if s.is_planner)
-        confidence = 1.0
-        for r in best.phrases.values():
-            confidence *= r.probability
+        confidence = confidence_of(best)  # per-phrase minimum, as the DCG grounder
         out = Correction(symbols=planners, context=list(ctx), merged=merge(ctx, planners),
                          confidence=confidence, confident=confidence >= self.threshold,
                          phrases=phrase_table(tree, best), tree=str(tree))

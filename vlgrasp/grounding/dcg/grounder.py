@@ -3,10 +3,17 @@
 `DCGGrounder.ground` parses the text, builds the scene's groundings, runs the beam search and
 reads the answer off the root phrase: the objects of the goals it expresses ("pick up the red
 cube" → grasp(obj3)), else the objects it expresses ("the red cube"), else those of the
-highest phrase below it that expresses objects.  The answer's confidence is the probability of
-the whole inferred grounding (every phrase's correspondence assignment, 001 §4.2); below
-`threshold` (0.75, as 001) the grounder says so — `object_ids` is empty, `confident` false and
-`best_guess` holds what it would otherwise have answered.
+highest phrase below it that expresses objects — but never below a noun phrase that grounds to
+nothing: "the third cube from the left" with three cubes is no answer, not the child "cube"'s
+objects (the message names the phrase that did not ground).
+
+The answer's confidence is the *least* probable phrase assignment of the inferred grounding
+(each phrase's p(Φ_i | ...) of 001 §4.2, minimum over phrases).  001 thresholds the product over
+all phrases, which falls with every phrase a sentence has ("a bit slower" loses to "slower"
+with the same symbol); the minimum does not grow or shrink with sentence length, and one
+doubtful phrase still sinks the whole answer.  Below `threshold` (0.75, as 001) the grounder
+says so — `object_ids` is empty, `confident` false and `best_guess` holds what it would
+otherwise have answered.  A world without objects is never a confident answer.
 """
 
 from __future__ import annotations
@@ -98,15 +105,21 @@ class DCGGrounder:
         return result
 
     def answer(self, tree: Tree, scene: GroundingScene, best: Hypothesis) -> Grounding:
-        ids, symbols = answer_of(tree, best)
-        confidence = _confidence(best)
+        ids, symbols, ungrounded = answer_with_failures(tree, best)
+        confidence = confidence_of(best)
         kinds = [scene.by_id[i].kind for i in ids if i in scene.by_id]
         g = Grounding(object_ids=ids, kind=kinds[0] if kinds else None, confidence=confidence,
                       phrases=phrase_table(tree, best), symbols=symbols, tree=str(tree))
-        if confidence < self.threshold:
+        problem = None
+        if not scene.objects:
+            problem = "the world has no objects"
+        elif ungrounded and not ids and not symbols:
+            problem = f"{ungrounded!r} grounds to no object"
+        elif confidence < self.threshold:
+            problem = f"p = {confidence:.2f} < {self.threshold:.2f}"
+        if problem:
             g.confident, g.best_guess, g.object_ids = False, ids, []
-            g.message = (f"not confident: p = {confidence:.2f} < {self.threshold:.2f}; "
-                         f"no object is given")
+            g.message = f"not confident: {problem}; no object is given"
         return g
 
     def __call__(self, utterance: str, observation) -> dict:
@@ -114,30 +127,39 @@ class DCGGrounder:
         return self.ground(utterance, observation.world).to_dict()
 
 
-def _confidence(h: Hypothesis) -> float:
-    p = 1.0
-    for r in h.phrases.values():
-        p *= r.probability
-    return p
+def confidence_of(h: Hypothesis) -> float:
+    """The least probable phrase assignment of `h` (length-independent; see the module)."""
+    return min((r.probability for r in h.phrases.values()), default=0.0)
 
 
 def answer_of(tree: Tree, h: Hypothesis) -> tuple[list[str], list[Symbol]]:
-    """(object ids, planner symbols) the root expresses, descending to the first phrase with
-    objects when the root has none."""
+    """(object ids, planner symbols) the root expresses (see `answer_with_failures`)."""
+    ids, planners, _ = answer_with_failures(tree, h)
+    return ids, planners
+
+
+def answer_with_failures(tree: Tree, h: Hypothesis) -> tuple[list[str], list[Symbol], str]:
+    """(object ids, planner symbols, text of the first noun phrase that grounded to nothing).
+
+    Breadth-first from the root to the first phrase with goal objects or objects; a noun
+    phrase without any is a failed reference and its children are not searched."""
     phrases = tree.phrases()
     index = {id(n): i for i, n in enumerate(phrases)}
     root_syms = h.phrases[index[id(tree)]].symbols
     planners = [s for s in root_syms if s.is_planner]
-    queue = [tree]
+    queue, failed = [tree], ""
     while queue:
         node = queue.pop(0)
         syms = h.phrases[index[id(node)]].symbols
         goals = [s.object for s in syms if s.kind == "goal" and s.object]
         objects = goals or [s.object for s in syms if s.kind == "object"]
         if objects:
-            return list(dict.fromkeys(objects)), planners
+            return list(dict.fromkeys(objects)), planners, failed
+        if node.label == "NP" and not any(s.is_planner for s in syms):
+            failed = failed or node.text()
+            continue
         queue += node.child_phrases()
-    return [], planners
+    return [], planners, failed
 
 
 def phrase_table(tree: Tree, h: Hypothesis) -> list[dict]:
