@@ -25,6 +25,7 @@ from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.symbols import Symbol
 from vlgrasp.grounding.parser import parse
 from vlgrasp.grounding.semantics import PLACES
+from vlgrasp.grounding.utterance import normalise, sentences
 from vlgrasp.world import World
 
 PARTS = ("top", "side", "handle", "bottom", "opposite_handle")
@@ -75,17 +76,29 @@ class CorrectionsGrounder:
         return tuple(s for s in best.phrases[len(tree.phrases()) - 1].symbols if s.is_planner)
 
     def correct(self, context: str | None, text: str, world: World) -> Correction:
-        """Ground `text` after the prior command `context` (None: no context)."""
+        """Ground `text` after the prior command `context` (None: no context).
+
+        Each sentence of the correction ("By the handle. Slowly.") is normalised and grounded
+        in the same context; their symbols are merged, the least confident decides."""
         t0 = time.perf_counter()
-        ctx = self.context_symbols(context, world) if context else ()
-        tree = parse(text)
-        best = self.dcg.infer(tree, self.dcg.scene(world), ctx)[0]
-        root = best.phrases[len(tree.phrases()) - 1].symbols
-        planners = sorted(s for s in root if s.is_planner)
-        confidence = confidence_of(best)  # per-phrase minimum, as the DCG grounder
+        ctx = self.context_symbols(normalise(context), world) if context else ()
+        scene = self.dcg.scene(world)
+        planners, said, unsaid, phrases, trees = [], [], [], [], []
+        for k, sentence in enumerate(sentences(text)):
+            tree = parse(normalise(sentence))
+            best = self.dcg.infer(tree, scene, ctx)[0]
+            root = best.phrases[len(tree.phrases()) - 1].symbols
+            found = [s for s in root if s.is_planner]
+            # a sentence that says nothing ("Thanks.") does not count against the others
+            (said if found else unsaid).append(confidence_of(best))
+            planners += [s for s in found if s not in planners]
+            phrases += [{**p, "sentence": k} for p in phrase_table(tree, best)]
+            trees.append(str(tree))
+        confidence = min(said or unsaid)
+        planners = sorted(planners)
         out = Correction(symbols=planners, context=list(ctx), merged=merge(ctx, planners),
                          confidence=confidence, confident=confidence >= self.threshold,
-                         phrases=phrase_table(tree, best), tree=str(tree))
+                         phrases=phrases, tree=" ".join(trees))
         if not out.confident:
             out.message = (f"not confident: p = {confidence:.2f} < {self.threshold:.2f}; "
                            f"the prior command stands")

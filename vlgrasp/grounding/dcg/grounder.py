@@ -28,6 +28,7 @@ from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.symbols import Symbol
 from vlgrasp.grounding.dcg.vocabulary import Vocabulary
 from vlgrasp.grounding.parser import Tree, parse
+from vlgrasp.grounding.utterance import normalise, sentences
 from vlgrasp.world import World
 
 CONFIDENCE_THRESHOLD = 0.75
@@ -95,7 +96,20 @@ class DCGGrounder:
         return infer(tree, scene, self.space, self.model, self.vocab, context, self.beam_width)
 
     def ground(self, text: str, world: World, context: tuple[Symbol, ...] = ()) -> Grounding:
-        """Ground `text` in `world`; `ParseError` (a ValueError) for text that cannot be read."""
+        """Ground `text` in `world`; `ParseError` (a ValueError) for text that cannot be read.
+
+        Each sentence of `text` is normalised (`utterance`) and grounded alone; several are
+        merged by `merge_sentences`."""
+        t0 = time.perf_counter()
+        parts = [normalise(s) for s in sentences(text)]
+        results = [self.ground_sentence(p, world, context) for p in parts]
+        result = results[0] if len(results) == 1 else merge_sentences(results, self.threshold)
+        result.ms = (time.perf_counter() - t0) * 1000.0
+        return result
+
+    def ground_sentence(self, text: str, world: World,
+                        context: tuple[Symbol, ...] = ()) -> Grounding:
+        """Ground one sentence as written (no splitting, no normalisation)."""
         t0 = time.perf_counter()
         tree = parse(text)
         scene = self.scene(world)
@@ -125,6 +139,29 @@ class DCGGrounder:
     def __call__(self, utterance: str, observation) -> dict:
         """The resolver interface: (utterance, observation with `.world`) → grounding dict."""
         return self.ground(utterance, observation.world).to_dict()
+
+
+def merge_sentences(results: list[Grounding], threshold: float) -> Grounding:
+    """One answer of several sentences: the objects of the first sentence that names any, the
+    planner symbols of all, the least confidence of the sentences that say something (a
+    sentence that grounds to nothing, "Thanks.", is listed in the message, not counted)."""
+    said = [g for g in results if g.object_ids or g.best_guess or g.symbols] or results
+    first = next((g for g in said if g.object_ids or g.best_guess), said[0])
+    symbols = list(dict.fromkeys(s for g in said for s in g.symbols))
+    confidence = min(g.confidence for g in said)
+    confident = all(g.confident for g in said)
+    phrases = [{**p, "sentence": k} for k, g in enumerate(results) for p in g.phrases]
+    out = Grounding(object_ids=list(first.object_ids), kind=first.kind, confidence=confidence,
+                    phrases=phrases, symbols=symbols, confident=confident,
+                    best_guess=list(first.best_guess or first.object_ids),
+                    tree=" ".join(g.tree for g in results))
+    notes = [g.message for g in said if g.message]
+    notes += [f"sentence {k + 1} grounds to nothing" for k, g in enumerate(results)
+              if g not in said]
+    if not confident:
+        out.object_ids = []
+    out.message = "; ".join(notes)
+    return out
 
 
 def confidence_of(h: Hypothesis) -> float:

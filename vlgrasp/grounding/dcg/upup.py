@@ -47,6 +47,7 @@ from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.training import DEFAULT_L2, fit
 from vlgrasp.grounding.dcg.vocabulary import Vocabulary
 from vlgrasp.grounding.parser import parse
+from vlgrasp.grounding.utterance import normalise, sentences
 from vlgrasp.io import atomic_write_json, read_json
 from vlgrasp.world import World, WorldObject
 
@@ -177,7 +178,7 @@ class UpupGrounder:
     def ground(self, text: str, world: World) -> Grounding:
         """Ground, choose the action, and learn when the action is `learn`."""
         t0 = time.perf_counter()
-        tree = parse(text)
+        tree = parse(" ".join(normalise(s) for s in sentences(text)))
         scene = self.dcg.scene(world)
         best = self.dcg.infer(tree, scene)[0]
         g = self.dcg.answer(tree, scene, best)
