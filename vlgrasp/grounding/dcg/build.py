@@ -73,20 +73,24 @@ def prepared_corpora(corpora: list[Corpus], hypothetical_types=None) -> list[lea
 
 
 def trained(corpora: list[Corpus], space: SymbolSpace, hypothetical_types=None,
-            l2: float = DCG_L2, key_extra: str = "",
-            use_cache: bool = True) -> tuple[LogLinearModel, Vocabulary, dict]:
-    """(model, vocabulary, info) trained on `corpora`, from the cache when it has them."""
-    key = _cache_key(corpora, space, hypothetical_types, l2, key_extra)
+            l2: float = DCG_L2, key_extra: str = "", use_cache: bool = True,
+            generalise: str = "off") -> tuple[LogLinearModel, Vocabulary, dict]:
+    """(model, vocabulary, info) trained on `corpora`, from the cache when it has them.
+
+    `generalise` (see `Vocabulary`): "off" trains 001's lexical features alone; otherwise the
+    similarity-class atoms are trained beside them and unseen words resolve at inference."""
+    key = _cache_key(corpora, space, hypothetical_types, l2, f"{key_extra}:{generalise}")
     path = cache_dir() / f"{key}.json"
     if use_cache and path.exists():
         try:
             d = read_json(path)
-            return (LogLinearModel.from_dict(d["model"]), Vocabulary.from_dict(d["vocabulary"]),
-                    d["info"])
+            return (LogLinearModel.from_dict(d["model"]),
+                    Vocabulary.from_dict(d["vocabulary"], generalise), d["info"])
         except (ValueError, KeyError):
             pass  # a stale or foreign file: train again
     prepared = prepared_corpora(corpora, hypothetical_types)
     vocab = learn.build_vocabulary(prepared, unknown_words(corpora))
+    vocab.generalise = generalise
     model, report = learn.train(prepared, space, vocab, l2=l2)
     info = {"fingerprint": key, "report": report.to_dict()}
     if use_cache:
@@ -119,35 +123,39 @@ def _cache_key(corpora, space, hypothetical_types, l2, extra) -> str:
 
 def build_dcg_grounder(corpus_paths=(REFERRING,), splits=None, l2: float = DCG_L2,
                        threshold: float = CONFIDENCE_THRESHOLD, beam_width: int = DEFAULT_BEAM,
-                       use_cache: bool = True) -> DCGGrounder:
+                       use_cache: bool = True, generalise: str = "similar") -> DCGGrounder:
     """The table-top referring DCG (`vlgrasp ground --resolver dcg`)."""
     corpora = load_corpora(corpus_paths, splits)
     space = SymbolSpace()
-    model, vocab, _ = trained(corpora, space, None, l2, "dcg", use_cache)
+    model, vocab, _ = trained(corpora, space, None, l2, "dcg", use_cache, generalise)
     return DCGGrounder(model, vocab, space, threshold=threshold, beam_width=beam_width)
 
 
 def build_corrections_grounder(corpus_paths=(CORRECTIONS,), splits=None,
                                l2: float = CORRECTIONS_L2,
                                threshold: float = CONFIDENCE_THRESHOLD,
-                               use_cache: bool = True) -> CorrectionsGrounder:
+                               use_cache: bool = True,
+                               generalise: str = "similar") -> CorrectionsGrounder:
     """The corrections DCG of 003 (`vlgrasp correct`)."""
     corpora = load_corpora(corpus_paths, splits)
-    model, vocab, _ = trained(corpora, CORRECTION_SPACE, None, l2, "corrections", use_cache)
+    model, vocab, _ = trained(corpora, CORRECTION_SPACE, None, l2, "corrections", use_cache,
+                              generalise)
     dcg = DCGGrounder(model, vocab, CORRECTION_SPACE, threshold=threshold, name="corrections")
     return CorrectionsGrounder(dcg, threshold)
 
 
 def build_upup_grounder(memory_path=None, corpus_paths=(REFERRING, UPUP), splits=("train",),
                         l2: float = UPUP_L2, threshold: float = CONFIDENCE_THRESHOLD,
-                        use_cache: bool = True) -> UpupGrounder:
+                        use_cache: bool = True, generalise: str = "forms") -> UpupGrounder:
     """DCG-UPUP-Away (`vlgrasp ground --resolver dcg-upup [--memory M.json]`).
 
     Trained on the train splits (the 001 corpus keeps its trial pool for the acquisition
-    benchmark); `memory_path` is read now and rewritten after each learned symbol.
+    benchmark); `memory_path` is read now and rewritten after each learned symbol.  Its
+    vocabulary generalises by word forms only: an unknown noun ("cone") must stay unknown so it
+    can be learned, and MiniLM puts most unseen nouns near some known one.
     """
     corpora = load_corpora(corpus_paths, splits)
-    model, vocab, info = trained(corpora, UPUP_SPACE, TYPES, l2, "upup", use_cache)
+    model, vocab, info = trained(corpora, UPUP_SPACE, TYPES, l2, "upup", use_cache, generalise)
     base = DCGGrounder(model, vocab, UPUP_SPACE, threshold=threshold,
                        hypothetical_types=tuple(sorted(set(TYPES) | vocab.types())),
                        name="dcg-upup")

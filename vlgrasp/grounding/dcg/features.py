@@ -55,18 +55,31 @@ def phrase_info(node: Tree, vocab: Vocabulary, is_root: bool,
                 context: tuple[Symbol, ...] = ()) -> PhraseInfo:
     label = node.label
     atoms = [f"L:{label}", "ROOT" if is_root else "INNER"]
-    unknown_nouns, unknown_other = [], []
+    unknown_nouns, unknown_other, meant = [], [], []
     for word, tag in node.own_words():
-        w = word if vocab.is_known(word) else UNK
+        resolved = vocab.resolve(word)
+        if resolved is not None and resolved[1] == "similar":
+            # an unseen word near a known one: its similarity class and meanings, not the
+            # known word's own atoms (see vocabulary.resolve); the weights decide the trust
+            atoms += [f"T:{tag}", f"SIM:{resolved[0]}", "M:similar"]
+            meant.append(resolved[0])
+            continue
+        if resolved is not None and resolved[1] != "known":
+            atoms.append(f"M:{resolved[1]}")
+            word = resolved[0]  # an inflection or misspelling of a known word is that word
+        w = word if resolved is not None else UNK
         atoms += [f"W:{w}", f"T:{tag}", f"LW:{label}:{w}"]
         if w == UNK:
             (unknown_nouns if tag in NOUN_TAGS else unknown_other).append(word)
+        else:
+            atoms += [f"SIM:{w}"] if vocab.generalise != "off" else []
+            meant.append(w)
     if unknown_nouns:
         atoms.append("UNKN")
     kids = node.child_phrases()
     atoms += [f"C:{c.label}" for c in kids] or ["LEAF"]
     atoms += [f"X:{s.type}" for s in context if s.kind == "goal"]
-    meanings = vocab.meanings([w for w, _ in node.own_words()])
+    meanings = vocab.meanings(meant)
     return PhraseInfo(tuple(dict.fromkeys(atoms)), meanings, tuple(unknown_nouns + unknown_other),
                       tuple((p, v) for p, v in meanings.items() if v))
 

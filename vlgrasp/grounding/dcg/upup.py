@@ -157,7 +157,8 @@ class UpupGrounder:
     def _dcg_from_memory(self) -> DCGGrounder:
         m = self.memory
         if m.model is not None and m.vocabulary is not None and m.base == self.fingerprint:
-            return self._dcg(LogLinearModel.from_dict(m.model), Vocabulary.from_dict(m.vocabulary))
+            return self._dcg(LogLinearModel.from_dict(m.model), Vocabulary.from_dict(m.vocabulary,
+                                                                      self.base.vocab.generalise))
         if not m.symbols:
             return self.base
         vocab = self.base.vocab

@@ -10,12 +10,24 @@ the extreme there of their group, and a relation, region, goal, constraint or co
 the phrases that contain it express symbols of that kind with one shared value.  The
 symbol-type and property-match features read the lexicon, so a word learned online (DCG-UPUP)
 is usable at once, before any retraining.
+
+`resolve(word)` generalises beyond the list: an unknown word that is an inflection ("cubes")
+or a misspelling ("cbue", `wordmatch`) of a lexicon word stands for it outright — the features
+are the known word's.  When `generalise` is "similar", a word that is neither but is near a
+lexicon word by MiniLM cosine ("tiny" → "small", `similarity`) brings that word's meanings and
+its ``SIM:`` similarity-class atom, which every known word also emits beside its own ``W:``
+atom: the L-BFGS weights decide how much a similarity class is evidence.  `generalise` "off"
+is the lexical-only DCG (001's features alone), "forms" adds lemmas and spelling.
 """
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 from dataclasses import dataclass, field
+
+from vlgrasp.grounding.dcg import similarity as sim
+from vlgrasp.grounding.dcg.wordmatch import lemma_candidates, spelling_match, squeezed
 
 OBJECT_PROPERTIES = ("type", "color", "size", "place")
 SYMBOL_PROPERTIES = ("relation", "region", "goal", "constraint", "cost")
@@ -31,9 +43,41 @@ class Vocabulary:
 
     known: frozenset[str]
     lexicon: dict[str, dict[str, str]] = field(default_factory=dict)
+    generalise: str = field(default="off", compare=False)  # off | forms | similar
+    _resolved: dict = field(default_factory=dict, compare=False, repr=False)
 
     def is_known(self, word: str) -> bool:
         return word in self.known
+
+    def resolve(self, word: str) -> tuple[str, str] | None:
+        """(known word, how: known | lemma | spelling | similar) `word` stands for, or None."""
+        if word in self.known:
+            return word, "known"
+        if self.generalise == "off":
+            return None
+        if word not in self._resolved:
+            self._resolved[word] = self._resolve_unknown(word)
+        return self._resolved[word]
+
+    def _resolve_unknown(self, word: str) -> tuple[str, str] | None:
+        if not word.isalpha():
+            return None
+        for form in squeezed(word):
+            if form in self.known:
+                return form, "spelling"
+        for form in lemma_candidates(word):
+            if form in self.lexicon:
+                return form, "lemma"
+        match = spelling_match(word, [w for w in self.lexicon if len(w) > 2])
+        if match is not None:
+            return match, "spelling"
+        if self.generalise == "similar" and sim.env_enabled() and len(word) > 2:
+            known = tuple((w, json.dumps(m, sort_keys=True)) for w, m in self.lexicon.items()
+                          if w.isalpha() and len(w) > 2)
+            near = sim.similar_words(known).nearest(word)
+            if near is not None:
+                return near[0], "similar"
+        return None
 
     def meanings(self, words) -> dict[str, frozenset[str]]:
         """For each property, the values the known `words` name (empty set: none named)."""
@@ -52,15 +96,16 @@ class Vocabulary:
         lexicon = {w: dict(m) for w, m in self.lexicon.items()}
         for w in words:
             lexicon.setdefault(w, {})[prop] = value
-        return Vocabulary(self.known | frozenset(words), lexicon)
+        return Vocabulary(self.known | frozenset(words), lexicon, self.generalise)
 
     def to_dict(self) -> dict:
         return {"known": sorted(self.known),
                 "lexicon": {w: dict(sorted(m.items())) for w, m in sorted(self.lexicon.items())}}
 
     @classmethod
-    def from_dict(cls, d: dict) -> Vocabulary:
-        return cls(frozenset(d["known"]), {w: dict(m) for w, m in d["lexicon"].items()})
+    def from_dict(cls, d: dict, generalise: str = "off") -> Vocabulary:
+        return cls(frozenset(d["known"]), {w: dict(m) for w, m in d["lexicon"].items()},
+                   generalise)
 
 
 def estimate_lexicon(phrases, known: frozenset[str]) -> dict[str, dict[str, str]]:
