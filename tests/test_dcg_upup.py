@@ -105,10 +105,12 @@ def test_the_memory_file_survives_a_kill_mid_write(tmp_path):
         proc.send_signal(signal.SIGKILL)
         proc.wait()
     memory = load_memory(path)  # parses: the old file or a whole new one, never a torn one
-    assert len(memory.symbols) == 1
-    assert memory.symbols[0].type == "cone" or memory.symbols[0].type.startswith("type")
+    types = [s.type for s in memory.symbols]
+    assert "cone" in types  # writers merge: the first symbol is kept
+    assert all(t == "cone" or t.startswith("type") for t in types)
     assert json.loads(path.read_text())["schema"] == "vlgrasp.dcg_memory/1"
-    leftovers = [p for p in tmp_path.iterdir() if p.name != "memory.json"]
+    leftovers = [p for p in tmp_path.iterdir() if p.name not in ("memory.json",
+                                                                 "memory.json.lock")]
     assert all(p.name.endswith(".tmp") for p in leftovers)  # at most the killed temp file
 
 

@@ -19,6 +19,8 @@ leaves the previous file), so the next call — or the next line of a batch — 
 
 from __future__ import annotations
 
+import fcntl
+import json
 import os
 import time
 from dataclasses import dataclass, field
@@ -112,23 +114,133 @@ class Memory:
 
     @classmethod
     def from_dict(cls, d: dict, source: str = "memory") -> Memory:
+        """Validate and read a memory document; `ValueError` names the bad entry."""
         if not isinstance(d, dict) or d.get("schema") != MEMORY_SCHEMA:
             raise ValueError(f"{source}: not a DCG memory file (expected schema "
                              f"{MEMORY_SCHEMA!r})")
-        return cls([LearnedSymbol(**s) for s in d.get("symbols", [])], d.get("examples", []),
-                   d.get("model"), d.get("vocabulary"), d.get("base", ""))
+        symbols = [_symbol(s, f"{source}: symbols[{i}]")
+                   for i, s in enumerate(_list(d, "symbols", source))]
+        examples = _list(d, "examples", source)
+        for i, ex in enumerate(examples):
+            _check_example(ex, f"{source}: examples[{i}]")
+        for key in ("model", "vocabulary"):
+            if d.get(key) is not None and not isinstance(d[key], dict):
+                raise ValueError(f"{source}: {key!r} must be an object or null")
+        if not isinstance(d.get("base", ""), str):
+            raise ValueError(f"{source}: 'base' must be text")
+        return cls(symbols, examples, d.get("model"), d.get("vocabulary"), d.get("base", ""))
+
+    def merged_with(self, other: Memory) -> tuple[Memory, bool]:
+        """(this memory plus what only `other` has, whether `other` added anything).
+
+        Symbols merge by type (words and signatures united), examples by utterance and world.
+        When `other` added something the retrained weights no longer cover it: they are
+        dropped, and the next load retrains from the merged examples."""
+        out = Memory([LearnedSymbol(s.type, list(s.words), [list(x) for x in s.signatures])
+                      for s in self.symbols], list(self.examples), self.model, self.vocabulary,
+                     self.base)
+        added = False
+        for s in other.symbols:
+            mine = next((m for m in out.symbols if m.type == s.type), None)
+            if mine is None:
+                out.symbols.append(s)
+                added = True
+                continue
+            mine.words += [w for w in s.words if w not in mine.words]
+            mine.signatures += [x for x in s.signatures if x not in mine.signatures]
+        seen = {_example_key(e) for e in out.examples}
+        for e in other.examples:
+            if _example_key(e) not in seen:
+                out.examples.append({**e, "id": f"learned-{len(out.examples)}"})
+                seen.add(_example_key(e))
+                added = True
+        if added:
+            out.model = out.vocabulary = None
+        return out, added
+
+
+def _list(d: dict, key: str, source: str) -> list:
+    value = d.get(key, [])
+    if not isinstance(value, list):
+        raise ValueError(f"{source}: {key!r} must be a list, got {type(value).__name__}")
+    return value
+
+
+def _symbol(s, where: str) -> LearnedSymbol:
+    if not isinstance(s, dict):
+        raise ValueError(f"{where}: expected an object")
+    if not isinstance(s.get("type"), str) or not s["type"]:
+        raise ValueError(f"{where}.type: expected a non-empty text")
+    words = s.get("words")
+    if not isinstance(words, list) or not words or not all(isinstance(w, str) for w in words):
+        raise ValueError(f"{where}.words: expected a non-empty list of words")
+    sigs = s.get("signatures", [])
+    if not isinstance(sigs, list) or not all(
+            isinstance(x, list) and len(x) == 2 and x[0] in ("appearance", "extent")
+            and isinstance(x[1], list) and all(isinstance(v, int | float) for v in x[1])
+            for x in sigs):
+        raise ValueError(f"{where}.signatures: expected [kind, [numbers]] pairs")
+    return LearnedSymbol(s["type"], list(words), [list(x) for x in sigs])
+
+
+def _check_example(ex, where: str) -> None:
+    if not isinstance(ex, dict):
+        raise ValueError(f"{where}: expected an object")
+    for key, kind in (("id", str), ("utterance", str), ("phrases", list),
+                      ("world_model", dict)):
+        if not isinstance(ex.get(key), kind):
+            raise ValueError(f"{where}: missing or bad {key!r} (expected {kind.__name__})")
+    World.from_dict(ex["world_model"], source=f"{where}.world_model")
+
+
+def _example_key(ex: dict) -> str:
+    return json.dumps([ex.get("utterance"), ex.get("world_model")], sort_keys=True)
+
+
+def check_memory_path(path: str | os.PathLike | None) -> None:
+    """`ValueError` when `path` cannot be a memory file this process may rewrite."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{p}: is a folder, not a memory file")
+    # the mode bits too: a superuser may write anything, but a file made read-only says no
+    if p.exists() and (not os.access(p, os.W_OK) or not p.stat().st_mode & 0o222):
+        raise ValueError(f"{p}: the memory file is read-only; what is learned could not be "
+                         f"saved (make it writable or give another --memory)")
+    folder = p.parent if str(p.parent) else Path(".")
+    if not folder.is_dir():
+        raise ValueError(f"{p}: its folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"{p}: its folder is read-only; the memory could not be saved")
 
 
 def load_memory(path: str | os.PathLike | None) -> Memory:
     """The memory at `path`, or an empty one when there is no such file (or no path)."""
-    if path is None or not Path(path).exists():
+    if path is None:
+        return Memory()
+    check_memory_path(path)
+    if not Path(path).exists():
         return Memory()
     return Memory.from_dict(read_json(path), str(path))
 
 
-def save_memory(path: str | os.PathLike, memory: Memory) -> Path:
-    """Atomic (temporary file + rename): an interrupted write keeps the previous memory."""
-    return atomic_write_json(path, memory.to_dict())
+def save_memory(path: str | os.PathLike, memory: Memory) -> tuple[Memory, bool]:
+    """Merge `memory` into the file at `path` under an exclusive lock and write the result
+    atomically (temporary file + rename: an interrupted write keeps the previous memory).
+
+    Two processes learning into one file both keep their symbols: each re-reads the file while
+    holding ``<path>.lock`` (`fcntl.flock`) and writes the union.  Returns (the merged memory,
+    whether the file held something `memory` did not)."""
+    path = Path(path)
+    check_memory_path(path)
+    with open(f"{path}.lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        on_disk = (Memory.from_dict(read_json(path), str(path)) if path.exists()
+                   else Memory())
+        merged, added = memory.merged_with(on_disk)
+        atomic_write_json(path, merged.to_dict())
+    return merged, added
 
 
 class UpupGrounder:
@@ -234,7 +346,9 @@ class UpupGrounder:
         self.memory.vocabulary = self.dcg.vocab.to_dict()
         self.memory.base = self.fingerprint
         if self.memory_path is not None:
-            save_memory(self.memory_path, self.memory)
+            self.memory, added = save_memory(self.memory_path, self.memory)
+            if added:  # another process learned meanwhile: take its symbols too
+                self.dcg = self._dcg_from_memory()
         return {"type": type_name, "words": list(words), "object_id": object_id}
 
     def _retrained(self, dcg: DCGGrounder) -> DCGGrounder:
