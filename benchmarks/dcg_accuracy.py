@@ -1,6 +1,10 @@
 """Grounding accuracy of the DCG grounders: training, held-out and leave-one-out, per corpus.
 
-    python benchmarks/dcg_accuracy.py [--loo-referring 20] [--loo-upup 10]
+    python benchmarks/dcg_accuracy.py [--loo-referring 20] [--loo-upup 10] [--lexical]
+
+(--lexical: 001's lexical features alone, as before the generalising ones; by default the
+shipped settings: similarity, lemmas and spelling for referring and corrections, lemmas and
+spelling for the 001 design.)
 
 * referring: trained on the train split; accuracy on it (training) and on the test split
   (held-out); leave-one-out over a seeded sample of examples (each: train on all the others);
@@ -41,10 +45,13 @@ from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.symbols import Symbol
 from vlgrasp.grounding.dcg.upup import UPUP_SPACE
 
+GENERALISE = {"dcg": "similar", "upup": "forms"}
+
 
 def referring_grounder(corpora, space=None, types=None, l2=DCG_L2):
     space = space or SymbolSpace()
-    model, vocab, info = trained(corpora, space, types, l2, use_cache=False)
+    model, vocab, info = trained(corpora, space, types, l2, use_cache=False,
+                                 generalise=GENERALISE["dcg" if types is None else "upup"])
     hyp = None if types is None else tuple(sorted(set(types) | vocab.types()))
     return DCGGrounder(model, vocab, space, hypothetical_types=hyp), info
 
@@ -81,7 +88,8 @@ def corrections_report() -> dict:
 
     def grounder(examples):
         model, vocab, info = trained([corpus.subset(examples)], CORRECTION_SPACE, None,
-                                     CORRECTIONS_L2, use_cache=False)
+                                     CORRECTIONS_L2, use_cache=False,
+                                     generalise=GENERALISE["dcg"])
         return CorrectionsGrounder(DCGGrounder(model, vocab, CORRECTION_SPACE)), info
 
     full, info = grounder(corpus.examples)
@@ -122,7 +130,10 @@ def main() -> None:
     p.add_argument("--loo-referring", type=int, default=20)
     p.add_argument("--loo-upup", type=int, default=10)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--lexical", action="store_true", help="001's lexical features alone")
     args = p.parse_args()
+    if args.lexical:
+        GENERALISE.update(dcg="off", upup="off")
     ref_train, ref_test = (load_corpora([REFERRING], (s,))[0] for s in ("train", "test"))
     dcg, info = referring_grounder([ref_train])
     result = {"referring": {
@@ -147,7 +158,9 @@ def main() -> None:
                           "loo": loo_sample(upup_corpora, 1, args.loo_upup, args.seed,
                                             upup_grounder)}
     print("upup_001:", result["upup_001"])
-    print(f"wrote {write_result('dcg_accuracy', result)}")
+    result["features"] = dict(GENERALISE)
+    name = "dcg_accuracy_lexical" if args.lexical else "dcg_accuracy"
+    print(f"wrote {write_result(name, result)}")
 
 
 if __name__ == "__main__":

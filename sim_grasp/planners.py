@@ -130,9 +130,14 @@ class DCGPlanner:
     object's box (`ckpt`), or, without a checkpoint, the object's best labelled grasp.
 
     The world model and segmentation come through `set_truth(scene)` (the DCG assumes a
-    perceived world model, 001 §2); the referred object is never read.  Pickles as its
+    perceived world model, 001 §2); the referred object is never read.  When the resolver
+    answers a hypothetical object (a ``hyp:`` id, action ``explore``: dcg-upup, 001 Fig. 7) the
+    planner asks the scene for the view after an exploratory move — `scene.next_view()`, None
+    when there is none — and resolves again there, at most `MAX_VIEWS` times.  Pickles as its
     arguments only.
     """
+
+    MAX_VIEWS = 8
 
     def __init__(self, ckpt: str | None = None, resolver: str = "dcg"):
         self.ckpt = None if ckpt is None else str(ckpt)
@@ -155,6 +160,18 @@ class DCGPlanner:
         if self._resolver is None:
             self._resolver = build_resolver(self.resolver_name)
         answer = self._resolver(text, Observation(scene.world, rgb, depth))
+        for _ in range(self.MAX_VIEWS):
+            if not _explores(answer):
+                break
+            view = scene.next_view() if callable(getattr(scene, "next_view", None)) else None
+            if view is None:
+                raise RuntimeError(f"the resolver asks to explore for "
+                                   f"{answer['object_ids'] or answer.get('best_guess')} and "
+                                   f"the scene has no further view")
+            scene, rgb, depth, camera = view, view.rgb, view.depth, view.camera
+            answer = self._resolver(text, Observation(scene.world, rgb, depth))
+        if _explores(answer):
+            raise RuntimeError(f"no view of {self.MAX_VIEWS} shows {answer['object_ids']}")
         if len(answer["object_ids"]) != 1:
             raise RuntimeError(f"the resolver names {answer['object_ids']} "
                                f"(confidence {answer['confidence']}): no single object")
@@ -193,3 +210,9 @@ class DCGPlanner:
             raise RuntimeError("the grasp decoder found no grasp in the object's box")
         gx, gy, theta, width, _h, q = g[0].tolist()[:6]
         return {"x": gx, "y": gy, "theta": theta, "width": width, "quality": q}
+
+
+def _explores(answer: dict) -> bool:
+    """Whether a resolver's answer asks for another view (a hypothetical object)."""
+    return answer.get("action") == "explore" or any(
+        str(i).startswith("hyp:") for i in answer.get("object_ids", []))

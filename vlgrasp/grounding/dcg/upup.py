@@ -41,6 +41,7 @@ from vlgrasp.grounding.dcg.grounder import DCGGrounder, Grounding
 from vlgrasp.grounding.dcg.learn import prepare, tree_factors
 from vlgrasp.grounding.dcg.model import LogLinearModel
 from vlgrasp.grounding.dcg.scene import (
+    HYPOTHETICAL_PREFIX,
     KNOWN_HYPOTHETICAL,
     UNKNOWN_HYPOTHETICAL,
     UNKNOWN_PERCEIVED,
@@ -307,6 +308,11 @@ class UpupGrounder:
 
     @staticmethod
     def _action(g: Grounding) -> str:
+        """explore for a (best guess of a) hypothetical object — seeing more is how one finds
+        out, 001 Fig. 7 — learn for a confident unknown perceived one, else none."""
+        guess = g.object_ids if g.confident else g.best_guess
+        if len(guess) == 1 and str(guess[0]).startswith(HYPOTHETICAL_PREFIX):
+            return "explore"
         if not g.confident or len(g.object_ids) != 1:
             return "none"
         if g.kind in (KNOWN_HYPOTHETICAL, UNKNOWN_HYPOTHETICAL):
