@@ -15,6 +15,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from vlgrasp.grounding.dcg import operators as ops
 from vlgrasp.grounding.dcg.grounder import (
     CONFIDENCE_THRESHOLD,
     DCGGrounder,
@@ -89,6 +90,8 @@ class CorrectionsGrounder:
             best = self.dcg.infer(tree, scene, ctx)[0]
             root = best.phrases[len(tree.phrases()) - 1].symbols
             found = [s for s in root if s.is_planner]
+            if ops.has_negation(sentence):  # "avoid going over the box": a penalty
+                found = ops.negated_costs(found)
             # a sentence that says nothing ("Thanks.") does not count against the others
             (said if found else unsaid).append(confidence_of(best))
             planners += [s for s in found if s not in planners]

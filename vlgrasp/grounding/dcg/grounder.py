@@ -21,13 +21,14 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from vlgrasp.grounding.dcg import operators as ops
 from vlgrasp.grounding.dcg.inference import DEFAULT_BEAM, Hypothesis, infer
 from vlgrasp.grounding.dcg.model import LogLinearModel
 from vlgrasp.grounding.dcg.scene import GroundingScene, build_scene
 from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.symbols import Symbol
 from vlgrasp.grounding.dcg.vocabulary import Vocabulary
-from vlgrasp.grounding.parser import Tree, parse
+from vlgrasp.grounding.parser import Tree, parse, tokenize
 from vlgrasp.grounding.utterance import normalise, sentences
 from vlgrasp.world import World
 
@@ -102,10 +103,36 @@ class DCGGrounder:
         merged by `merge_sentences`."""
         t0 = time.perf_counter()
         parts = [normalise(s) for s in sentences(text)]
-        results = [self.ground_sentence(p, world, context) for p in parts]
+        results = [self.ground_described(p, world, context) for p in parts]
         result = results[0] if len(results) == 1 else merge_sentences(results, self.threshold)
         result.ms = (time.perf_counter() - t0) * 1000.0
         return result
+
+    def ground_described(self, text: str, world: World,
+                         context: tuple[Symbol, ...] = ()) -> Grounding:
+        """One sentence with the `operators` applied: negation, quantity, superlatives."""
+        split = ops.negation_split(text)
+        if split is None:
+            g = self.ground_sentence(text, world, context)
+        else:
+            g = self._negated(*split, world, context)
+        return _checked_count(g, tokenize(text))
+
+    def _negated(self, base: str, asserted: str, world: World, context) -> Grounding:
+        """The objects of `base` that `asserted` does not pick out."""
+        b = self.ground_sentence(base, world, context)
+        a = self.ground_sentence(asserted, world, context)
+        excluded = set(a.object_ids or a.best_guess)
+        ids = [i for i in (b.object_ids or b.best_guess) if i not in excluded]
+        b.extras["negation"] = {"base": base, "excluded": sorted(excluded)}
+        b.confidence = min(b.confidence, a.confidence) if excluded else b.confidence
+        b.confident = bool(ids) and b.confidence >= self.threshold
+        b.object_ids, b.best_guess = (ids, []) if b.confident else ([], ids)
+        b.kind = b.kind if ids else None
+        b.message = "" if b.confident else (
+            f"not confident: nothing is {base!r} without being {asserted!r}" if not ids
+            else f"not confident: p = {b.confidence:.2f} < {self.threshold:.2f}")
+        return b
 
     def ground_sentence(self, text: str, world: World,
                         context: tuple[Symbol, ...] = ()) -> Grounding:
@@ -139,6 +166,21 @@ class DCGGrounder:
     def __call__(self, utterance: str, observation) -> dict:
         """The resolver interface: (utterance, observation with `.world`) → grounding dict."""
         return self.ground(utterance, observation.world).to_dict()
+
+
+def _checked_count(g: Grounding, words: list[str]) -> Grounding:
+    """Not confident when the words ask for a number of objects ("the two cubes") or one
+    superlative referent ("the biggest cube") the answer does not have."""
+    n = ops.requested_count(words)
+    sup = ops.superlative_in(words)
+    want = n if n is not None else (1 if sup else None)
+    got = g.object_ids or g.best_guess
+    if want is None or not g.confident or len(got) == want:
+        return g
+    what = f"{want} object(s)" if n is not None else f"which one is the {sup}"
+    g.confident, g.best_guess, g.object_ids = False, list(got), []
+    g.message = f"not confident: the words ask for {what}, the scene gives {len(got)}"
+    return g
 
 
 def merge_sentences(results: list[Grounding], threshold: float) -> Grounding:

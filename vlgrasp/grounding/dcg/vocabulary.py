@@ -27,7 +27,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 from vlgrasp.grounding.dcg import similarity as sim
-from vlgrasp.grounding.dcg.wordmatch import lemma_candidates, spelling_match, squeezed
+from vlgrasp.grounding.dcg.wordmatch import BASE_FORMS, lemma_candidates, spelling_match, squeezed
 
 OBJECT_PROPERTIES = ("type", "color", "size", "place")
 SYMBOL_PROPERTIES = ("relation", "region", "goal", "constraint", "cost")
@@ -62,11 +62,14 @@ class Vocabulary:
     def _resolve_unknown(self, word: str) -> tuple[str, str] | None:
         if not word.isalpha():
             return None
+        base = BASE_FORMS.get(word)
+        if base is not None and base in self.known:
+            return base, "lemma"
         for form in squeezed(word):
             if form in self.known:
                 return form, "spelling"
         for form in lemma_candidates(word):
-            if form in self.lexicon:
+            if form in self.known:
                 return form, "lemma"
         match = spelling_match(word, [w for w in self.lexicon if len(w) > 2])
         if match is not None:

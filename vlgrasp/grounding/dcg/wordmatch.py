@@ -13,6 +13,14 @@ from __future__ import annotations
 
 import re
 
+# Words the corpora do not use whose base form they do: a generic noun stands for "object", a
+# graded size adjective for its size (which one is the *most* is the operators' question).
+BASE_FORMS = {"one": "object", "ones": "object", "thing": "object", "things": "object",
+              "item": "object", "items": "object", "piece": "object", "pieces": "object",
+              "block": "cube", "blocks": "cube",
+              "biggest": "large", "largest": "large", "bigger": "large", "larger": "large",
+              "smallest": "small", "smaller": "small", "tinier": "small", "tiniest": "small"}
+
 
 def lemma_candidates(word: str) -> list[str]:
     """Base forms `word` may be an inflection of, most likely first (may not be words)."""
