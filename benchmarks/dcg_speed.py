@@ -7,14 +7,21 @@ The same utterances (from the referring corpus) are grounded in random table-top
 median ms per utterance at each size and its ratio to the 10-object median are reported
 beside the linear reference (size / 10).  Also: the corrections DCG's ms per correction (003
 reports 23.6 ms), the DCG-UPUP ms (001 reports 3.32 s), and each model's training time
-(cache off).  Writes benchmarks/results/dcg_speed.json.
+(cache off).  `dcg` is the shipped grounder (lemmas, spelling, MiniLM similarity, operators),
+`dcg_lexical` the same with 001's lexical features alone, both on the same utterances and
+worlds in one run; `dcg_people` times the shipped grounder on the held-out paraphrases
+(`data/corpora/heldout/referring.jsonl`: unseen words, typos, several sentences) after one
+warm-up pass, so MiniLM encodings come from the similarity cache as they would in use.
+Writes benchmarks/results/dcg_speed.json.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 from machine import write_result
@@ -31,6 +38,7 @@ from vlgrasp.grounding.dcg.build import (
 from vlgrasp.world import Camera, World, WorldObject
 
 IMAGE = 224
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def random_world(n: int, rng: np.random.Generator) -> World:
@@ -92,18 +100,30 @@ def main() -> None:
     corpus = load_corpora([REFERRING], ("test",))[0]
     texts = [e.utterance for e in corpus.examples[: args.utterances]]
     dcg, upup = build_dcg_grounder(), build_upup_grounder()
-    for t in texts[:5]:  # warm caches of imports / lexicon
-        dcg.ground(t, random_world(10, np.random.default_rng(0)))
+    lexical = build_dcg_grounder(generalise="off")
+    people = [json.loads(line)["text"] for line in
+              (ROOT / "data" / "corpora" / "heldout" / "referring.jsonl").read_text(
+                  encoding="utf-8").splitlines()[: args.utterances]]
+    for t in texts[:5] + people:  # warm caches of imports / lexicon / word similarity
+        for g in (dcg, lexical):
+            g.ground(t, random_world(10, np.random.default_rng(0)))
     result = {"utterances": len(texts), "dcg": time_sizes(dcg, texts, args.sizes, args.seed),
+              "dcg_lexical": time_sizes(lexical, texts, args.sizes, args.seed),
+              "dcg_people": time_sizes(dcg, people, args.sizes[:1] + args.sizes[-1:],
+                                       args.seed),
+              "dcg_people_lexical": time_sizes(lexical, people,
+                                               args.sizes[:1] + args.sizes[-1:], args.seed),
               "dcg_upup": time_sizes(upup.dcg, texts, args.sizes[:1] + args.sizes[-1:],
                                      args.seed),
               "corrections_median_ms": time_corrections(build_corrections_grounder()),
               "training_seconds": training_seconds(),
               "paper": {"003_ms_per_correction": 23.6, "001_s_per_upup_inference": 3.32,
                         "001_training_s": 34.97}}
-    for r in result["dcg"]:
+    for r, q in zip(result["dcg"], result["dcg_lexical"], strict=True):
         print(f"{r['objects']:3d} objects: {r['median_ms']:7.3f} ms median "
-              f"(×{r['ratio_to_smallest']} vs linear ×{r['linear_ratio']})")
+              f"(×{r['ratio_to_smallest']} vs linear ×{r['linear_ratio']}); lexical only "
+              f"{q['median_ms']:7.3f} ms")
+    print("people:", result["dcg_people"], "lexical:", result["dcg_people_lexical"])
     print(f"corrections: {result['corrections_median_ms']} ms median; training s: "
           f"{result['training_seconds']}")
     print(f"wrote {write_result('dcg_speed', result)}")

@@ -60,3 +60,9 @@ def test_hedges_and_politeness_do_not_sink_a_correction(corrections, text):
 def test_politeness_around_a_referring_command(text):
     g = build_dcg_grounder().ground(text, TABLE)
     assert g.confident and g.object_ids == ["obj0"], g.to_dict()
+
+
+def test_a_filler_sentence_is_left_out():
+    assert sentences("Grab the red cup. Please.") == ["Grab the red cup."]
+    assert sentences("Okay. Pick up the cube.") == ["Pick up the cube"]
+    assert sentences("Thanks!") == ["Thanks"]

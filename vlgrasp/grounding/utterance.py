@@ -47,13 +47,26 @@ _HEDGE = re.compile(r"\b(?:a\s+(?:little\s+)?bit|a\s+little|slightly|somewhat|ju
                     r"(?=(?:\w+er|more|less|slowly|quickly|faster|slower)\b)")
 
 
+_FILLER_WORDS = frozenset({"please", "thanks", "thank", "you", "ok", "okay", "yes", "no", "so",
+                           "well", "hey", "hi", "hello", "robot", "um", "uh", "erm", "now",
+                           "great", "good", "right", "alright", "cheers", "sorry"})
+
+
 def sentences(text: str) -> list[str]:
-    """The sentences of `text`, each stripped; one sentence when there is no break."""
+    """The sentences of `text`, each stripped; one sentence when there is no break.  A
+    sentence of fillers alone ("Thanks!", "Okay.") is left out when another says something."""
     if not isinstance(text, str):
         return [text]
     parts = [p.strip() for p in _SENTENCE_END.split(text)]
     parts = [p for p in parts if p and re.search(r"[^\W_]", p)]
-    return parts or [text]
+    said = [p for p in parts if not is_filler(p)]
+    return said or parts or [text]
+
+
+def is_filler(sentence: str) -> bool:
+    """Whether every word of `sentence` is politeness or filler."""
+    words = re.findall(r"[^\W_]+", sentence.lower())
+    return bool(words) and all(w in _FILLER_WORDS for w in words)
 
 
 def normalise(sentence: str) -> str:

@@ -1,0 +1,116 @@
+"""The shipped DCG grounders on the held-out paraphrase split, beside their in-corpus figures.
+
+    python benchmarks/dcg_heldout.py [--lexical] [--folder data/corpora/heldout]
+
+Held-out: `data/corpora/heldout/` (written by `vlgrasp.grounding.corpora.paraphrase` from lists
+that share no template with training).  In-corpus: the referring test split, the 003
+corrections corpus (training accuracy), the 001 design's trial pool through the UPUP grounder.
+A referring answer is right when confident with exactly the expected objects; a correction when
+its planner symbols are exactly the expected ones; a UPUP sequence when every step has the
+expected kind, objects and action (one grounder and one memory file per sequence).
+`--lexical` measures 001's lexical features alone.  Writes benchmarks/results/dcg_heldout.json
+(or dcg_heldout_lexical.json).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+from collections import Counter
+from pathlib import Path
+
+from machine import write_result
+
+from vlgrasp.grounding.dcg.build import (
+    CORRECTIONS,
+    REFERRING,
+    build_corrections_grounder,
+    build_dcg_grounder,
+    build_upup_grounder,
+    load_corpora,
+)
+from vlgrasp.grounding.dcg.symbols import Symbol
+from vlgrasp.world import World
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def rows(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line]
+
+
+def referring(dcg, cases) -> dict:
+    right, by_form, total = 0, Counter(), Counter()
+    for c in cases:
+        g = dcg.ground(c["text"], World.from_dict(c["world"]))
+        ok = g.object_ids == c["answer"]["object_ids"]
+        right += ok
+        by_form[c["form"]] += ok
+        total[c["form"]] += 1
+    return {"n": len(cases), "accuracy": round(right / max(len(cases), 1), 4),
+            "by_form": {k: round(by_form[k] / v, 3) for k, v in sorted(total.items())}}
+
+
+def corrections(grounder, cases) -> dict:
+    right = 0
+    for c in cases:
+        out = grounder.correct(c["context"], c["text"], World.from_dict(c["world"]))
+        right += out.symbols == sorted(Symbol.from_dict(s) for s in c["answer"]["symbols"])
+    return {"n": len(cases), "accuracy": round(right / max(len(cases), 1), 4)}
+
+
+def upup(sequences, generalise: str) -> dict:
+    right, steps_right, steps = 0, 0, 0
+    for seq in sequences:
+        with tempfile.TemporaryDirectory() as tmp:
+            g = build_upup_grounder(memory_path=Path(tmp) / "memory.json",
+                                    generalise=generalise)
+            ok = True
+            for step in seq["steps"]:
+                out = g.ground(step["text"], World.from_dict(step["world"])).to_dict()
+                good = all(out.get(k) == v for k, v in step["expect"].items())
+                steps += 1
+                steps_right += good
+                ok &= good
+            right += ok
+    return {"n": len(sequences), "accuracy": round(right / max(len(sequences), 1), 4),
+            "steps": steps, "step_accuracy": round(steps_right / max(steps, 1), 4)}
+
+
+def in_corpus(dcg, cg) -> dict:
+    test = load_corpora([REFERRING], ("test",))[0]
+    ref = sum(dcg.ground(e.utterance, test.world(e)).object_ids == e.answer["object_ids"]
+              for e in test.examples)
+    cor = load_corpora([CORRECTIONS])[0]
+    cright = sum(cg.correct(e.context["utterance"], e.utterance, cor.world(e)).symbols ==
+                 sorted(Symbol.from_dict(s) for s in e.answer["symbols"])
+                 for e in cor.examples)
+    return {"referring_test_split": {"n": len(test.examples),
+                                     "accuracy": round(ref / len(test.examples), 4)},
+            "corrections_003_training": {"n": len(cor.examples),
+                                         "accuracy": round(cright / len(cor.examples), 4)},
+            "upup_001_trial_pool": "see dcg_accuracy.json (held_out_trial_pool)"}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--folder", type=Path, default=ROOT / "data" / "corpora" / "heldout")
+    p.add_argument("--lexical", action="store_true")
+    args = p.parse_args()
+    gen, ugen = ("off", "off") if args.lexical else ("similar", "forms")
+    dcg = build_dcg_grounder(generalise=gen)
+    cg = build_corrections_grounder(generalise=gen)
+    result = {"features": {"dcg": gen, "upup": ugen},
+              "held_out": {"referring": referring(dcg, rows(args.folder / "referring.jsonl")),
+                           "corrections": corrections(cg, rows(args.folder /
+                                                                "corrections.jsonl")),
+                           "upup": upup(rows(args.folder / "upup.jsonl"), ugen)},
+              "in_corpus": in_corpus(dcg, cg)}
+    print(json.dumps(result, indent=1))
+    name = "dcg_heldout_lexical" if args.lexical else "dcg_heldout"
+    print(f"wrote {write_result(name, result)}")
+
+
+if __name__ == "__main__":
+    main()
