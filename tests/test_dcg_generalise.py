@@ -53,3 +53,12 @@ def test_resolution_says_how(dcg):
     assert v.resolve("grean") == ("green", "spelling")
     assert v.resolve("huge") == ("large", "similar")
     assert v.resolve("xqzzy") is None
+
+
+@pytest.mark.parametrize("word", ["and", "at", "could", "you", "please"])
+def test_function_words_name_no_symbol(dcg, word):
+    assert word not in dcg.vocab.lexicon  # "and" is no between, "could" no grasp
+
+
+def test_relations_keep_their_words(dcg):
+    assert dcg.vocab.lexicon["behind"] and dcg.vocab.lexicon["between"]

@@ -26,6 +26,7 @@ import json
 from collections import Counter
 from dataclasses import dataclass, field
 
+from vlgrasp.grounding import grammar
 from vlgrasp.grounding.dcg import similarity as sim
 from vlgrasp.grounding.dcg.wordmatch import BASE_FORMS, lemma_candidates, spelling_match, squeezed
 
@@ -111,6 +112,18 @@ class Vocabulary:
                    generalise)
 
 
+_CLOSED_TAGS = frozenset({"DT", "PRP", "MD", "CC", "TO", "WDT", "VBZ"})
+_PLAIN_WORDS = frozenset({"at", "of", "in", "on", "with", "from", "please", "now", "just",
+                          "also", "so", "really", "kindly"})
+
+
+def is_function_word(word: str) -> bool:
+    """Closed-class words (by the grammar's POS lexicon) and plain prepositions / fillers: they
+    co-occur with symbols in the corpora without naming any, so they get no lexicon meaning."""
+    tags = set(grammar.LEXICON.get(word, {}))
+    return word in _PLAIN_WORDS or bool(tags) and tags <= _CLOSED_TAGS
+
+
 def estimate_lexicon(phrases, known: frozenset[str]) -> dict[str, dict[str, str]]:
     """`phrases`: (words, {property: [set of values of each annotated symbol]}) pairs; a
     property is absent when the phrase expresses nothing it applies to.  A word's phrase
@@ -131,6 +144,8 @@ def estimate_lexicon(phrases, known: frozenset[str]) -> dict[str, dict[str, str]
         tied = len(ranked) > 1 and ranked[1][1] == n
         if n >= MIN_COUNT and n >= AGREEMENT * seen[(w, p)] and not tied:
             lexicon.setdefault(w, {})[p] = value
+    for w in [w for w in lexicon if is_function_word(w)]:
+        del lexicon[w]  # "and" co-occurs with between, "could" with grasp: not their meaning
     for meaning in lexicon.values():  # a word naming a type / colour / size is no place word
         if "place" in meaning and len(meaning.keys() & {"type", "color", "size"}):
             del meaning["place"]
