@@ -71,10 +71,16 @@ class CorrectionsGrounder:
         self.threshold = threshold
 
     def context_symbols(self, command: str, world: World) -> tuple[Symbol, ...]:
-        """The planner symbols of the prior command's most probable grounding."""
+        """The planner symbols of the prior command's most probable grounding; when that has no
+        goal (a wording the corpus lacks: "grab the mug", "move the cup to the right"), the
+        goal its verb and noun say (`fallback_goal`)."""
         tree = parse(command)
         best = self.dcg.infer(tree, self.dcg.scene(world))[0]
-        return tuple(s for s in best.phrases[len(tree.phrases()) - 1].symbols if s.is_planner)
+        out = tuple(s for s in best.phrases[len(tree.phrases()) - 1].symbols if s.is_planner)
+        if any(s.kind == "goal" for s in out):
+            return out
+        goal = fallback_goal(tree, world, self.dcg.vocab)
+        return out + ((goal,) if goal is not None else ())
 
     def correct(self, context: str | None, text: str, world: World) -> Correction:
         """Ground `text` after the prior command `context` (None: no context).
@@ -115,6 +121,25 @@ class CorrectionsGrounder:
         """Resolver interface; `observation.context` holds the prior command."""
         return self.correct(getattr(observation, "context", None), utterance,
                             observation.world).to_dict()
+
+
+def fallback_goal(tree, world: World, vocab) -> Symbol | None:
+    """grasp (a plain verb) or place (a verb of motion, `grammar`'s VBM) of the one object of
+    the type the command's words name, with the place word it ends on ("to the right"); None
+    when the words name no type or several objects have it."""
+    leaves = [(leaf.word, leaf.label) for leaf in tree.leaves()]
+    types = set()
+    for word, _ in leaves:
+        resolved = vocab.resolve(word)
+        if resolved is not None:
+            types |= {m for p, m in vocab.lexicon.get(resolved[0], {}).items() if p == "type"}
+    objs = [o.id for o in world.objects if o.type in types]
+    if len(objs) != 1:
+        return None
+    if any(tag == "VBM" for _, tag in leaves):
+        place = next((w for w, _ in reversed(leaves) if w in PLACES), None)
+        return Symbol("goal", type="place", object=objs[0], landmark=place)
+    return Symbol("goal", type="grasp", object=objs[0])
 
 
 def merge(context, correction) -> list[Symbol]:

@@ -26,9 +26,12 @@ _FIELDS = {
 }
 
 
-@dataclass(frozen=True, order=True)
+@dataclass(frozen=True)
 class Symbol:
-    """A grounding. Fields a kind does not use stay None / empty."""
+    """A grounding. Fields a kind does not use stay None / empty.
+
+    Symbols sort by their fields in order, an unset field before any set one (the generated
+    order comparison would compare None with text and raise)."""
 
     kind: str
     type: str | None = None
@@ -40,6 +43,23 @@ class Symbol:
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ValueError(f"unknown symbol kind {self.kind!r}; expected one of {KINDS}")
+
+    def sort_key(self) -> tuple:
+        return tuple((v is not None, v if v is not None else "")
+                     for v in (self.kind, self.type, self.object, self.anchors, self.landmark,
+                               self.value))
+
+    def __lt__(self, other: Symbol) -> bool:
+        return self.sort_key() < other.sort_key()
+
+    def __le__(self, other: Symbol) -> bool:
+        return self.sort_key() <= other.sort_key()
+
+    def __gt__(self, other: Symbol) -> bool:
+        return self.sort_key() > other.sort_key()
+
+    def __ge__(self, other: Symbol) -> bool:
+        return self.sort_key() >= other.sort_key()
 
     @property
     def is_planner(self) -> bool:

@@ -1,0 +1,39 @@
+"""A correction's prior command in words the corpus lacks, and symbols that sort."""
+
+from __future__ import annotations
+
+import pytest
+
+from vlgrasp.grounding.corpora.corrections003 import build_worlds
+from vlgrasp.grounding.dcg.build import build_corrections_grounder
+from vlgrasp.grounding.dcg.symbols import Symbol
+
+pytestmark = pytest.mark.usefixtures("dcg_cache")
+
+
+@pytest.fixture(scope="module")
+def corrections():
+    return build_corrections_grounder()
+
+
+@pytest.mark.parametrize("command, want", [
+    ("grab the cup", ("grasp", None)),
+    ("could you pick up the mug", ("grasp", None)),
+    ("move the cup to the right", ("place", "right")),
+])
+def test_the_prior_command_grounds_in_other_words(corrections, command, want):
+    goals = [s for s in corrections.context_symbols(command, build_worlds()["cup_grasp"])
+             if s.kind == "goal"]
+    assert [(s.type, s.object, s.landmark) for s in goals] == [(*want[:1], "obj0", want[1])]
+
+
+def test_a_correction_after_an_unseen_command(corrections):
+    c = corrections.correct("grab the cup", "by the handle", build_worlds()["cup_grasp"])
+    assert c.confident and [(s.type, s.object, s.landmark) for s in c.symbols] == [
+        ("grasp", "obj0", "handle")]
+
+
+def test_symbols_with_and_without_a_field_sort():
+    a = Symbol("goal", type="grasp", object="obj0")
+    b = Symbol("goal", type="grasp", object="obj0", landmark="handle")
+    assert sorted([b, a]) == [a, b]
