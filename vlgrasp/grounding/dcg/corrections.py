@@ -15,11 +15,18 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from vlgrasp.grounding.dcg.grounder import CONFIDENCE_THRESHOLD, DCGGrounder, phrase_table
+from vlgrasp.grounding.dcg import operators as ops
+from vlgrasp.grounding.dcg.grounder import (
+    CONFIDENCE_THRESHOLD,
+    DCGGrounder,
+    confidence_of,
+    phrase_table,
+)
 from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.symbols import Symbol
 from vlgrasp.grounding.parser import parse
 from vlgrasp.grounding.semantics import PLACES
+from vlgrasp.grounding.utterance import normalise, sentences
 from vlgrasp.world import World
 
 PARTS = ("top", "side", "handle", "bottom", "opposite_handle")
@@ -64,25 +71,43 @@ class CorrectionsGrounder:
         self.threshold = threshold
 
     def context_symbols(self, command: str, world: World) -> tuple[Symbol, ...]:
-        """The planner symbols of the prior command's most probable grounding."""
+        """The planner symbols of the prior command's most probable grounding; when that has no
+        goal (a wording the corpus lacks: "grab the mug", "move the cup to the right"), the
+        goal its verb and noun say (`fallback_goal`)."""
         tree = parse(command)
         best = self.dcg.infer(tree, self.dcg.scene(world))[0]
-        return tuple(s for s in best.phrases[len(tree.phrases()) - 1].symbols if s.is_planner)
+        out = tuple(s for s in best.phrases[len(tree.phrases()) - 1].symbols if s.is_planner)
+        if any(s.kind == "goal" for s in out):
+            return out
+        goal = fallback_goal(tree, world, self.dcg.vocab)
+        return out + ((goal,) if goal is not None else ())
 
     def correct(self, context: str | None, text: str, world: World) -> Correction:
-        """Ground `text` after the prior command `context` (None: no context)."""
+        """Ground `text` after the prior command `context` (None: no context).
+
+        Each sentence of the correction ("By the handle. Slowly.") is normalised and grounded
+        in the same context; their symbols are merged, the least confident decides."""
         t0 = time.perf_counter()
-        ctx = self.context_symbols(context, world) if context else ()
-        tree = parse(text)
-        best = self.dcg.infer(tree, self.dcg.scene(world), ctx)[0]
-        root = best.phrases[len(tree.phrases()) - 1].symbols
-        planners = sorted(s for s in root if s.is_planner)
-        confidence = 1.0
-        for r in best.phrases.values():
-            confidence *= r.probability
+        ctx = self.context_symbols(normalise(context), world) if context else ()
+        scene = self.dcg.scene(world)
+        planners, said, unsaid, phrases, trees = [], [], [], [], []
+        for k, sentence in enumerate(sentences(text)):
+            tree = parse(normalise(sentence))
+            best = self.dcg.infer(tree, scene, ctx)[0]
+            root = best.phrases[len(tree.phrases()) - 1].symbols
+            found = [s for s in root if s.is_planner]
+            if ops.has_negation(sentence):  # "avoid going over the box": a penalty
+                found = ops.negated_costs(found)
+            # a sentence that says nothing ("Thanks.") does not count against the others
+            (said if found else unsaid).append(confidence_of(best))
+            planners += [s for s in found if s not in planners]
+            phrases += [{**p, "sentence": k} for p in phrase_table(tree, best)]
+            trees.append(str(tree))
+        confidence = min(said or unsaid)
+        planners = sorted(planners)
         out = Correction(symbols=planners, context=list(ctx), merged=merge(ctx, planners),
                          confidence=confidence, confident=confidence >= self.threshold,
-                         phrases=phrase_table(tree, best), tree=str(tree))
+                         phrases=phrases, tree=" ".join(trees))
         if not out.confident:
             out.message = (f"not confident: p = {confidence:.2f} < {self.threshold:.2f}; "
                            f"the prior command stands")
@@ -96,6 +121,25 @@ class CorrectionsGrounder:
         """Resolver interface; `observation.context` holds the prior command."""
         return self.correct(getattr(observation, "context", None), utterance,
                             observation.world).to_dict()
+
+
+def fallback_goal(tree, world: World, vocab) -> Symbol | None:
+    """grasp (a plain verb) or place (a verb of motion, `grammar`'s VBM) of the one object of
+    the type the command's words name, with the place word it ends on ("to the right"); None
+    when the words name no type or several objects have it."""
+    leaves = [(leaf.word, leaf.label) for leaf in tree.leaves()]
+    types = set()
+    for word, _ in leaves:
+        resolved = vocab.resolve(word)
+        if resolved is not None:
+            types |= {m for p, m in vocab.lexicon.get(resolved[0], {}).items() if p == "type"}
+    objs = [o.id for o in world.objects if o.type in types]
+    if len(objs) != 1:
+        return None
+    if any(tag == "VBM" for _, tag in leaves):
+        place = next((w for w, _ in reversed(leaves) if w in PLACES), None)
+        return Symbol("goal", type="place", object=objs[0], landmark=place)
+    return Symbol("goal", type="grasp", object=objs[0])
 
 
 def merge(context, correction) -> list[Symbol]:

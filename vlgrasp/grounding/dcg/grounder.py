@@ -3,10 +3,17 @@
 `DCGGrounder.ground` parses the text, builds the scene's groundings, runs the beam search and
 reads the answer off the root phrase: the objects of the goals it expresses ("pick up the red
 cube" → grasp(obj3)), else the objects it expresses ("the red cube"), else those of the
-highest phrase below it that expresses objects.  The answer's confidence is the probability of
-the whole inferred grounding (every phrase's correspondence assignment, 001 §4.2); below
-`threshold` (0.75, as 001) the grounder says so — `object_ids` is empty, `confident` false and
-`best_guess` holds what it would otherwise have answered.
+highest phrase below it that expresses objects — but never below a noun phrase that grounds to
+nothing: "the third cube from the left" with three cubes is no answer, not the child "cube"'s
+objects (the message names the phrase that did not ground).
+
+The answer's confidence is the *least* probable phrase assignment of the inferred grounding
+(each phrase's p(Φ_i | ...) of 001 §4.2, minimum over phrases).  001 thresholds the product over
+all phrases, which falls with every phrase a sentence has ("a bit slower" loses to "slower"
+with the same symbol); the minimum does not grow or shrink with sentence length, and one
+doubtful phrase still sinks the whole answer.  Below `threshold` (0.75, as 001) the grounder
+says so — `object_ids` is empty, `confident` false and `best_guess` holds what it would
+otherwise have answered.  A world without objects is never a confident answer.
 """
 
 from __future__ import annotations
@@ -14,13 +21,15 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from vlgrasp.grounding.dcg import operators as ops
 from vlgrasp.grounding.dcg.inference import DEFAULT_BEAM, Hypothesis, infer
 from vlgrasp.grounding.dcg.model import LogLinearModel
 from vlgrasp.grounding.dcg.scene import GroundingScene, build_scene
 from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.symbols import Symbol
 from vlgrasp.grounding.dcg.vocabulary import Vocabulary
-from vlgrasp.grounding.parser import Tree, parse
+from vlgrasp.grounding.parser import Tree, parse, tokenize
+from vlgrasp.grounding.utterance import normalise, sentences
 from vlgrasp.world import World
 
 CONFIDENCE_THRESHOLD = 0.75
@@ -88,7 +97,46 @@ class DCGGrounder:
         return infer(tree, scene, self.space, self.model, self.vocab, context, self.beam_width)
 
     def ground(self, text: str, world: World, context: tuple[Symbol, ...] = ()) -> Grounding:
-        """Ground `text` in `world`; `ParseError` (a ValueError) for text that cannot be read."""
+        """Ground `text` in `world`; `ParseError` (a ValueError) for text that cannot be read.
+
+        Each sentence of `text` is normalised (`utterance`) and grounded alone; several are
+        merged by `merge_sentences`."""
+        t0 = time.perf_counter()
+        parts = [normalise(s) for s in sentences(text)]
+        results = [self.ground_described(p, world, context) for p in parts]
+        result = results[0] if len(results) == 1 else merge_sentences(results, self.threshold)
+        result.ms = (time.perf_counter() - t0) * 1000.0
+        return result
+
+    def ground_described(self, text: str, world: World,
+                         context: tuple[Symbol, ...] = ()) -> Grounding:
+        """One sentence with the `operators` applied: negation, quantity, superlatives."""
+        split = ops.negation_split(text)
+        if split is None:
+            g = self.ground_sentence(text, world, context)
+        else:
+            g = self._negated(*split, world, context)
+        return _checked_count(g, tokenize(text))
+
+    def _negated(self, base: str, asserted: str, world: World, context) -> Grounding:
+        """The objects of `base` that `asserted` does not pick out."""
+        b = self.ground_sentence(base, world, context)
+        a = self.ground_sentence(asserted, world, context)
+        excluded = set(a.object_ids or a.best_guess)
+        ids = [i for i in (b.object_ids or b.best_guess) if i not in excluded]
+        b.extras["negation"] = {"base": base, "excluded": sorted(excluded)}
+        b.confidence = min(b.confidence, a.confidence) if excluded else b.confidence
+        b.confident = bool(ids) and b.confidence >= self.threshold
+        b.object_ids, b.best_guess = (ids, []) if b.confident else ([], ids)
+        b.kind = b.kind if ids else None
+        b.message = "" if b.confident else (
+            f"not confident: nothing is {base!r} without being {asserted!r}" if not ids
+            else f"not confident: p = {b.confidence:.2f} < {self.threshold:.2f}")
+        return b
+
+    def ground_sentence(self, text: str, world: World,
+                        context: tuple[Symbol, ...] = ()) -> Grounding:
+        """Ground one sentence as written (no splitting, no normalisation)."""
         t0 = time.perf_counter()
         tree = parse(text)
         scene = self.scene(world)
@@ -98,15 +146,21 @@ class DCGGrounder:
         return result
 
     def answer(self, tree: Tree, scene: GroundingScene, best: Hypothesis) -> Grounding:
-        ids, symbols = answer_of(tree, best)
-        confidence = _confidence(best)
+        ids, symbols, ungrounded = answer_with_failures(tree, best)
+        confidence = confidence_of(best)
         kinds = [scene.by_id[i].kind for i in ids if i in scene.by_id]
         g = Grounding(object_ids=ids, kind=kinds[0] if kinds else None, confidence=confidence,
                       phrases=phrase_table(tree, best), symbols=symbols, tree=str(tree))
-        if confidence < self.threshold:
+        problem = None
+        if not scene.objects:
+            problem = "the world has no objects"
+        elif ungrounded and not ids and not symbols:
+            problem = f"{ungrounded!r} grounds to no object"
+        elif confidence < self.threshold:
+            problem = f"p = {confidence:.2f} < {self.threshold:.2f}"
+        if problem:
             g.confident, g.best_guess, g.object_ids = False, ids, []
-            g.message = (f"not confident: p = {confidence:.2f} < {self.threshold:.2f}; "
-                         f"no object is given")
+            g.message = f"not confident: {problem}; no object is given"
         return g
 
     def __call__(self, utterance: str, observation) -> dict:
@@ -114,30 +168,77 @@ class DCGGrounder:
         return self.ground(utterance, observation.world).to_dict()
 
 
-def _confidence(h: Hypothesis) -> float:
-    p = 1.0
-    for r in h.phrases.values():
-        p *= r.probability
-    return p
+def _checked_count(g: Grounding, words: list[str]) -> Grounding:
+    """Not confident when the words ask for a number of objects ("the two cubes") or one
+    superlative referent ("the biggest cube") the answer does not have."""
+    n = ops.requested_count(words)
+    sup = ops.superlative_in(words)
+    want = n if n is not None else (1 if sup else None)
+    got = g.object_ids or g.best_guess
+    if want is None or not g.confident or len(got) == want:
+        return g
+    what = f"{want} object(s)" if n is not None else f"which one is the {sup}"
+    g.confident, g.best_guess, g.object_ids = False, list(got), []
+    g.message = f"not confident: the words ask for {what}, the scene gives {len(got)}"
+    return g
+
+
+def merge_sentences(results: list[Grounding], threshold: float) -> Grounding:
+    """One answer of several sentences: the objects of the first sentence that names any, the
+    planner symbols of all, the least confidence of the sentences that say something (a
+    sentence that grounds to nothing, "Thanks.", is listed in the message, not counted)."""
+    said = [g for g in results if g.object_ids or g.best_guess or g.symbols] or results
+    first = next((g for g in said if g.object_ids or g.best_guess), said[0])
+    symbols = list(dict.fromkeys(s for g in said for s in g.symbols))
+    confidence = min(g.confidence for g in said)
+    confident = all(g.confident for g in said)
+    phrases = [{**p, "sentence": k} for k, g in enumerate(results) for p in g.phrases]
+    out = Grounding(object_ids=list(first.object_ids), kind=first.kind, confidence=confidence,
+                    phrases=phrases, symbols=symbols, confident=confident,
+                    best_guess=list(first.best_guess or first.object_ids),
+                    tree=" ".join(g.tree for g in results))
+    notes = [g.message for g in said if g.message]
+    notes += [f"sentence {k + 1} grounds to nothing" for k, g in enumerate(results)
+              if g not in said]
+    if not confident:
+        out.object_ids = []
+    out.message = "; ".join(notes)
+    return out
+
+
+def confidence_of(h: Hypothesis) -> float:
+    """The least probable phrase assignment of `h` (length-independent; see the module)."""
+    return min((r.probability for r in h.phrases.values()), default=0.0)
 
 
 def answer_of(tree: Tree, h: Hypothesis) -> tuple[list[str], list[Symbol]]:
-    """(object ids, planner symbols) the root expresses, descending to the first phrase with
-    objects when the root has none."""
+    """(object ids, planner symbols) the root expresses (see `answer_with_failures`)."""
+    ids, planners, _ = answer_with_failures(tree, h)
+    return ids, planners
+
+
+def answer_with_failures(tree: Tree, h: Hypothesis) -> tuple[list[str], list[Symbol], str]:
+    """(object ids, planner symbols, text of the first noun phrase that grounded to nothing).
+
+    Breadth-first from the root to the first phrase with goal objects or objects; a noun
+    phrase without any is a failed reference and its children are not searched."""
     phrases = tree.phrases()
     index = {id(n): i for i, n in enumerate(phrases)}
     root_syms = h.phrases[index[id(tree)]].symbols
     planners = [s for s in root_syms if s.is_planner]
-    queue = [tree]
+    queue, failed = [tree], ""
     while queue:
         node = queue.pop(0)
         syms = h.phrases[index[id(node)]].symbols
         goals = [s.object for s in syms if s.kind == "goal" and s.object]
         objects = goals or [s.object for s in syms if s.kind == "object"]
         if objects:
-            return list(dict.fromkeys(objects)), planners
+            return list(dict.fromkeys(objects)), planners, failed
+        if node.label == "NP" and not any(s.is_planner for s in syms):
+            failed = failed or node.text()
+            continue
         queue += node.child_phrases()
-    return [], planners
+    return [], planners, failed
 
 
 def phrase_table(tree: Tree, h: Hypothesis) -> list[dict]:
