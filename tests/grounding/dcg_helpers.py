@@ -1,7 +1,8 @@
 """Shared helpers of the DCG tests: a per-session model cache, so each grounder trains once.
 
 `tests/grounding/conftest.py` turns `session_cache` into the `dcg_cache` fixture; a DCG test
-module asks for it with ``pytestmark = pytest.mark.usefixtures("dcg_cache")`` (or as a fixture argument).
+module asks for it with ``pytestmark = pytest.mark.usefixtures("dcg_cache")`` (or as a
+fixture argument).
 """
 
 from __future__ import annotations
