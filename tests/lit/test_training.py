@@ -38,12 +38,16 @@ def test_tiny_model_overfits_eight_boxes(tiny_synthetic):
     batch = eight_queries(tiny_synthetic)
     params = [p for p in module.parameters() if p.requires_grad]
     opt = torch.optim.AdamW(params, lr=2e-3, weight_decay=0.0)
+    # Annealed to 0, as the module's own schedule ends: at a constant 2e-3 the last step's
+    # boxes oscillate (min IoU 0.88-0.97 between steps 400 and 1000 on an AVX2 CPU).
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, 400)
     module.train()
     for _ in range(400):
         loss = module.criterion(module.ground(batch), {"boxes": batch["boxes"]})["loss"]
         opt.zero_grad()
         loss.backward()
         opt.step()
+        sched.step()
     module.eval()
     res = module.evaluate_batch(batch, grasps=False)
     pred = xywh_to_xyxy(res["box_xywh"].numpy())
