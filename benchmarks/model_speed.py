@@ -7,7 +7,12 @@ A query is one image + one sentence through `LanguageGrasp.forward` with depth: 
 text branch, visual branch, fusion, box head and the grasp decoder on the predicted box, and,
 where the model has a grasp verifier (the demo config), the peak search and the verifier's
 angles at the top peak, which answering a query needs (image decoding, depth inpainting and
-a verifier-less model's grasp post-processing are not included).  Each is timed
+a verifier-less model's grasp post-processing are not included).  For the demo config the
+package's one query path, `vlgrasp.inference.predictor.answer` on a `LanguageGraspModule`
+(cached text features, box refiner, grasp window, peaks, verifier), is timed beside it in the
+same run (`query_path`: its ms per query, its ratio to the bare forward, and the bound its
+GFLOPs would take at this machine's measured fp32 GEMM rate); `demo_query_ms_batch1` is that
+path's.  Each is timed
 in fp32 and in bf16 autocast, at batch 1 (ms per query) and at a batch of `--batch` distinct
 images and sentences (queries/s), after warm-up, as the median of repeats, under
 `torch.inference_mode`.  Training is one joint-stage step (all six loss terms, the decoder on
@@ -332,6 +337,51 @@ def measure(name: str, conf: dict, text, notes: dict, side: int, train: list[int
     return res
 
 
+def gemm_gflop_per_s(n: int = 1024, repeats: int = 5) -> float:
+    """This machine's fp32 GEMM rate: an (n, n) @ (n, n) matmul, best of `repeats`."""
+    a, b = torch.randn(n, n), torch.randn(n, n)
+    a @ b  # warm-up
+    best = min(_seconds(lambda: a @ b) for _ in range(repeats))
+    return 2 * n**3 / best / 1e9
+
+
+def _seconds(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+def query_path(conf: dict, side: int, batch: int, gflops_total: float, args) -> dict:
+    """ms per query of the package's one query path (`vlgrasp.inference.predictor.answer`:
+    text (cached per sentence, as the Predictor keeps it) → box → refined box → grasp maps →
+    peaks → verifier) on a `LanguageGraspModule` of `conf`, fp32, at batch 1 and `batch`; and
+    the bound its GFLOPs would take at this machine's fp32 GEMM rate."""
+    from vlgrasp.inference.predictor import answer
+    from vlgrasp.lit.module import LanguageGraspModule
+
+    module = LanguageGraspModule(model=copy.deepcopy(conf["model"]),
+                                 loss_weights=conf["loss_weights"]).eval()
+
+    def batch_of(n: int) -> dict:
+        b = make_batch(n, n, side)
+        b["image_index"] = torch.arange(n)
+        return b
+
+    def run(b):
+        return lambda: answer(module, b)
+
+    one = timed(run(batch_of(1)), args.warmup, args.repeats, args.budget_s,
+                at_least=min(args.repeats, 5))
+    many = timed(run(batch_of(batch)), min(args.warmup, 1), args.batch_repeats, args.budget_s,
+                 at_least=min(args.batch_repeats, 2))
+    rate = gemm_gflop_per_s()
+    bound_ms = gflops_total / rate * 1e3
+    return {"batch1_ms": one["median_ms"], "batch1_min_ms": one["min_ms"], "batch": batch,
+            "queries_per_s": round(batch / many["median_ms"] * 1e3, 2),
+            "gemm_gflop_per_s": round(rate, 1), "gflops_bound_ms": round(bound_ms, 3),
+            "over_bound": round(one["median_ms"] / bound_ms, 1)}
+
+
 def ratios(demo: dict, paper: dict) -> dict:
     def pick(r, prec):
         i, t = r[prec]["inference"], r[prec]["training"]
@@ -382,7 +432,8 @@ def print_table(result: dict) -> None:
             print(f"  {r['layers']:2d} | {r['layers_gflops']:8.2f} ({ref:>5s}) | "
                   f"{r['part_gflops']:8.2f} | {r['total_gflops']:8.2f} | {r['part_params_m']:.2f}")
     t = result["target"]
-    print(f"\ndemo_query_ms_batch1 = {result['demo_query_ms_batch1']} ms (fp32; bf16 "
+    print(f"\ndemo_query_ms_batch1 = {result['demo_query_ms_batch1']} ms (fp32, the query path; "
+          f"bare forward {result['query_path']['bare_forward_batch1_ms']} ms; bf16 forward "
           f"{t['bf16_ms']} ms): target < {TARGET_MS:g} ms "
           f"{'met' if t['meets_target'] else 'NOT met'}")
 
@@ -452,11 +503,21 @@ def main(argv=None) -> None:
                "paper_r50": measure("paper_r50", paper, text, paper_notes, args.paper_image,
                                     args.paper_train, args)}
     sweep = depth_sweep(paper, text, args.paper_image, args.depths) if args.depths else {}
-    demo_ms = configs["demo"]["fp32"]["inference"]["batch1_ms"]
+    path = query_path(demo, args.demo_image, args.batch,
+                      configs["demo"]["gflops_per_query"]["total"], args)
+    old = configs["demo"]["fp32"]["inference"]
+    path["bare_forward_batch1_ms"] = old["batch1_ms"]  # the network alone, as timed above
+    path["over_bare_forward"] = round(path["batch1_ms"] / old["batch1_ms"], 2)
+    print(f"[demo] query path (answer, fp32): {path['batch1_ms']:.1f} ms/query "
+          f"({path['over_bare_forward']}x the bare forward), {path['queries_per_s']:.1f} "
+          f"queries/s at batch {args.batch}; GFLOPs bound {path['gflops_bound_ms']:.2f} ms at "
+          f"{path['gemm_gflop_per_s']:.0f} GFLOP/s", flush=True)
+    demo_ms = path["batch1_ms"]
     bf16_ms = configs["demo"]["bf16"]["inference"]["batch1_ms"]
     result = {"settings": settings, "precision_auto": {**auto.to_dict(), "probe": probe},
-              "demo_query_ms_batch1": demo_ms,
+              "demo_query_ms_batch1": demo_ms, "query_path": path,
               "target": {"ms": TARGET_MS, "precision": "fp32 (the Predictor's default)",
+                         "path": "vlgrasp.inference.predictor.answer",
                          "meets_target": demo_ms < TARGET_MS, "bf16_ms": bf16_ms,
                          "bf16_meets_target": bf16_ms < TARGET_MS},
               "ratios": ratios(configs["demo"], configs["paper_r50"]), "configs": configs,
