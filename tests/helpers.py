@@ -53,3 +53,22 @@ def fit_args(config: Path, data: Path, out: Path, *extra: str) -> list[str]:
             "--data.num_workers", "0", "--data.batch_images", "2",
             "--trainer.default_root_dir", str(out), "--trainer.logger", "false",
             "--trainer.enable_checkpointing", "false", "--trainer.callbacks", "null", *extra]
+
+
+def eight_queries(root) -> dict:
+    """A collated batch of 8 train queries with grasp labels (at most 2 per image) of a
+    synthetic dataset root."""
+    from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
+
+    ds = SceneQueryDataset(root / "refcoco", "synthetic", "unc", "train")
+    items = []
+    for i in range(len(ds)):
+        it = ds[i]
+        it["queries"] = [q for q in it["queries"] if len(q["grasps"])][:2]
+        if it["queries"]:
+            items.append(it)
+        if sum(len(x["queries"]) for x in items) >= 8:
+            break
+    batch = QueryCollator(None)(items)
+    assert len(batch["sentences"]) == 8
+    return batch

@@ -10,8 +10,7 @@ from pathlib import Path
 import pytest
 import torch
 import yaml
-from helpers import make_fixtures, tiny_config
-from test_lightning import SMALL, fit_args
+from helpers import SMALL, fit_args, make_fixtures, tiny_config
 
 from vlgrasp.lit.cli import main as cli_main
 from vlgrasp.lit.module import LanguageGraspModule

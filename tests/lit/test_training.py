@@ -5,29 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from helpers import tiny_config
+from helpers import eight_queries, tiny_config
 
-from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
 from vlgrasp.evaluation.metrics import GraspMeter
 from vlgrasp.geometry import box_iou, xywh_to_xyxy
 from vlgrasp.lit.module import LanguageGraspModule
 
 GRASP_STEPS = 300
-
-
-def eight_queries(root) -> dict:
-    ds = SceneQueryDataset(root / "refcoco", "synthetic", "unc", "train")
-    items = []
-    for i in range(len(ds)):
-        it = ds[i]
-        it["queries"] = [q for q in it["queries"] if len(q["grasps"])][:2]
-        if it["queries"]:
-            items.append(it)
-        if sum(len(x["queries"]) for x in items) >= 8:
-            break
-    batch = QueryCollator(None)(items)
-    assert len(batch["sentences"]) == 8
-    return batch
 
 
 @pytest.mark.slow

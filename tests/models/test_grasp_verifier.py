@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from helpers import tiny_config
-from test_training import eight_queries
+from helpers import eight_queries, tiny_config
 
 from vlgrasp.data.grasp_candidates import candidate_targets, sample_candidates
 from vlgrasp.evaluation.metrics import GraspMeter, rectangle_match
