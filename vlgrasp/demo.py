@@ -35,6 +35,7 @@ from vlgrasp.data.synthetic.generate import GeneratorConfig
 from vlgrasp.data.synthetic.preview import write_preview
 from vlgrasp.demo_budget import (
     MARGIN,
+    MIN_TRIALS,
     BudgetProgress,
     DemoClock,
     Schedule,
@@ -182,9 +183,9 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
           f"(a few steps of {', '.join(stages)}, one evaluation batch, one trial) ...",
           flush=True)
     m = measure_epochs(args.train_config, data_root, stages)
-    ev, per_image = eval_seconds(m.pop("module"), data_root, EVAL_SPLITS)
-    # A neural trial: the simulated grasp plus one query (about one evaluated image).
-    trial = trial_seconds(args.workers) + per_image / max(1, args.workers)
+    ev, per_query = eval_seconds(m.pop("module"), data_root, EVAL_SPLITS)
+    # A neural trial: the simulated grasp plus one query.
+    trial = trial_seconds() + per_query
     available = clock.left() * (1.0 - MARGIN)
     # Each category's trial workers load the model as this process just did.
     schedule = plan_schedule(full, m["epoch_s"], ev, trial, args.trials, available,
@@ -279,14 +280,28 @@ def _grasp_state(g: dict) -> dict:
     return {"n": n, "j1": round(g["j1"] * n), "j5": round(g["j5"] * n)}
 
 
-def trials(ckpt: Path, out: Path, workers: int, n: int) -> dict:
+def trials(ckpt: Path, out: Path, workers: int, n: int, clock: DemoClock | None = None
+           ) -> dict:
+    """`n` neural trials per category of 002 Table I; with a budgeted `clock`, each category
+    after the first runs only as many as the time left allows at the pace measured so far
+    (at least `MIN_TRIALS`), and says so."""
     from sim_grasp.planners import make_planner
     from sim_grasp.trials import run_trials
 
     planner = make_planner("neural", ckpt=str(ckpt))
-    results = {}
-    for category in TRIAL_CATEGORIES:
-        s = run_trials(planner, category, n, 0, workers, out / category, name="neural")
+    results, spent, done = {}, 0.0, 0
+    for k, category in enumerate(TRIAL_CATEGORIES):
+        count = n
+        if clock is not None and clock.budget_s is not None and done:
+            pace = spent / done  # seconds a trial, the runs' start-up included
+            share = clock.left() / (len(TRIAL_CATEGORIES) - k)
+            count = max(MIN_TRIALS, min(n, int(share / pace)))
+            if count < n:
+                print(f"[demo] trials: {count} of {n} for {category} to stay in the budget "
+                      f"({pace:.1f} s a trial)", flush=True)
+        t = time.perf_counter()
+        s = run_trials(planner, category, count, 0, workers, out / category, name="neural")
+        spent, done = spent + time.perf_counter() - t, done + count
         results[category] = {"success_rate": s["success_rate"], "n": s["n"],
                              "ci95": s.get("ci95"), "failures": s.get("failures")}
         print(f"[demo] trials {category}: {s['successes']}/{s['n']}", flush=True)
@@ -382,7 +397,7 @@ def main(argv: list[str] | None = None) -> int:
         clock.report("evaluation done")
     if ckpt is not None and "trials" not in args.skip:
         t = time.perf_counter()
-        summary.put("trials", trials(ckpt, args.run / "trials", args.workers, trials_n),
+        summary.put("trials", trials(ckpt, args.run / "trials", args.workers, trials_n, clock),
                     "trials_s", time.perf_counter() - t)
         clock.report("trials done")
     summary.put("timing", {**summary.data["timing"], "wall_s": round(clock.elapsed(), 1)})

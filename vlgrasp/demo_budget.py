@@ -210,31 +210,36 @@ def step_seconds(module, datamodule, precision: str, gradient_clip_val, stage: s
 
 def eval_seconds(module, data_root, splits: tuple[str, ...],
                  batch_images: int = 8) -> tuple[float, float]:
-    """(seconds of the demo's evaluation of `splits`, seconds per image): one timed
-    `evaluate_batch` of `batch_images` val images (after a warm-up batch), scaled to the
-    splits' images."""
+    """(seconds of the demo's evaluation of `splits`, seconds per query): a val batch of
+    `batch_images` images loaded and evaluated (after a warm-up batch), timed whole and
+    scaled by queries — the test splits hold more sentences per image than val."""
     import torch
 
     from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
 
-    val = SceneQueryDataset(data_root, "synthetic", "unc", "val")
+    val = SceneQueryDataset(data_root, "synthetic", "unc", "val", cache_images=False)
     collate = QueryCollator(None)
-    batch = collate([val[i] for i in range(min(batch_images, len(val)))])
     module = module.eval()
+
+    def load(start: int) -> dict:
+        return collate([val[i] for i in range(start, min(start + batch_images, len(val)))])
+
     with torch.no_grad():
-        module.evaluate_batch(batch, grasps=True)  # warm-up
+        module.evaluate_batch(load(0), grasps=True, need_attention=True)  # warm-up
         t = time.perf_counter()
-        module.evaluate_batch(batch, grasps=True)
-        per_image = (time.perf_counter() - t) / max(len(batch["image_index"].unique()), 1)
+        batch = load(batch_images)
+        module.evaluate_batch(batch, grasps=True, need_attention=True)
+        per_query = (time.perf_counter() - t) / max(len(batch["sentences"]), 1)
     module.train()
-    images = sum(len(SceneQueryDataset(data_root, "synthetic", "unc", s)) for s in splits)
-    return per_image * images, per_image
+    queries = sum(len(SceneQueryDataset(data_root, "synthetic", "unc", s).refer)
+                  for s in splits)
+    return per_query * queries, per_query
 
 
-def trial_seconds(workers: int) -> float:
-    """Seconds per simulated trial at `workers` processes: one oracle trial, timed whole
-    (scene, render, grasp, lift), shared among the workers."""
-    import os
+def trial_seconds() -> float:
+    """Seconds of one simulated trial: one oracle trial (scene, render, grasp, lift) timed
+    whole.  Not divided among the trial workers: on a small machine torch's own threads
+    already share its cores (two workers ran ~1.3× one, not 2×, on 2 cores)."""
     import tempfile
 
     from sim_grasp.planners import make_planner
@@ -243,8 +248,7 @@ def trial_seconds(workers: int) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
         run_trials(make_planner("oracle"), "seen", 1, 0, 1, tmp, progress=False)
-        seconds = time.perf_counter() - t
-    return seconds / max(1, min(workers, os.cpu_count() or 1))
+        return time.perf_counter() - t
 
 
 class BudgetProgress(L.Callback):
