@@ -21,9 +21,11 @@ from dataclasses import asdict, dataclass, field
 
 import lightning as L
 
-# What the plan keeps aside for what it cannot measure ahead (checkpoint writes, validation
-# epochs, pictures, start-up of each part): a share of the remaining time.
-MARGIN = 0.12
+# What the plan keeps aside for what it cannot measure ahead (building each part, checkpoint
+# writes, validation epochs, pictures): a share of the remaining time.  On a quiet 2-core
+# EPYC the parts took 21 % (training), 24 % (evaluation) and 29 % (trials) longer than their
+# probes said.
+MARGIN = 0.25
 MIN_TRAIN_FRACTION = 0.15  # below this share of the scenes an epoch learns too little
 MIN_TRIALS = 5             # trials per category a reduced demo still runs
 MIN_EVAL_FRACTION = 0.25   # share of each test split's images a reduced demo still scores
