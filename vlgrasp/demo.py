@@ -27,6 +27,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from vlgrasp.data.synthetic.dataset import generate_dataset
@@ -44,6 +45,7 @@ from vlgrasp.demo_budget import (
     plan_schedule,
     step_seconds,
     trial_seconds,
+    worker_start_seconds,
 )
 from vlgrasp.io import atomic_write_json, atomic_write_text, read_json
 
@@ -188,8 +190,9 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
     trial = trial_seconds() + per_query
     available = clock.left() * (1.0 - MARGIN)
     # Each category's trial workers load the model as this process just did.
+    category_s = worker_start_seconds(m["build_s"], args.workers)
     schedule = plan_schedule(full, m["epoch_s"], ev, trial, args.trials, available,
-                             len(TRIAL_CATEGORIES), category_s=m["build_s"])
+                             len(TRIAL_CATEGORIES), category_s=category_s)
     precision = m["precision"]
     rates = ", ".join(f"{s} {m['queries_per_step'] / m['step_s'][s]:.1f}" for s in stages)
     print(f"[demo] this machine: {precision.cpu.model if precision.cpu else 'GPU'}, "
@@ -203,7 +206,7 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
     epoch_s = {s: round(v, 2) for s, v in m["epoch_s"].items()}
     atomic_write_json(plan_path, {"schedule": schedule.to_dict(), "epoch_s": epoch_s,
                                   "step_s": m["step_s"], "evaluate_s": ev, "trial_s": trial,
-                                  "trial_category_s": m["build_s"],
+                                  "trial_category_s": category_s,
                                   "precision": precision.to_dict()}, indent=2)
     summary.put("precision", precision.to_dict())
     return schedule, epoch_s
@@ -236,19 +239,28 @@ def _group_lines(groups: dict, kind: str) -> list[str]:
             for c, v in groups.items()]
 
 
-def _first_images(data_root: Path, split: str, fraction: float) -> int | None:
-    """How many of `split`'s images a run scoring `fraction` of them takes (None: all)."""
-    if fraction >= 1.0:
+def _first_images(data_root: Path, split: str, fraction: float,
+                  max_queries: float | None = None) -> int | None:
+    """How many of `split`'s first images a run scores (None: all): `fraction` of them, and,
+    with `max_queries`, no more than hold that many sentences (at least one image)."""
+    if fraction >= 1.0 and max_queries is None:
         return None
     from vlgrasp.data.datamodules import SceneQueryDataset
 
-    n = len(SceneQueryDataset(data_root, "synthetic", "unc", split))
-    return max(1, math.ceil(fraction * n))
+    groups = SceneQueryDataset(data_root, "synthetic", "unc", split).groups
+    n = len(groups) if fraction >= 1.0 else max(1, math.ceil(fraction * len(groups)))
+    if max_queries is not None:
+        sentences = np.cumsum([len(g) for g in groups[:n]])
+        n = max(1, min(n, int(np.searchsorted(sentences, max_queries, side="right"))))
+    return None if n >= len(groups) else n
 
 
-def evaluate(ckpt: Path, data_root: Path, out: Path, fraction: float = 1.0) -> dict:
+def evaluate(ckpt: Path, data_root: Path, out: Path, fraction: float = 1.0,
+             clock: DemoClock | None = None, reserve_s: float = 0.0) -> dict:
     """Grounding / grasp / refgrasp metrics per split, pictures under `out/<split>/`;
-    `fraction` < 1 scores only that share of each split's images (a budget cut)."""
+    `fraction` < 1 scores only that share of each split's images (a budget cut).  With a
+    budgeted `clock`, each split after the first scores no more sentences than the time left
+    (less `reserve_s` for the trials) allows at the pace measured on the splits before."""
     from vlgrasp.evaluation.metrics import GraspMeter
     from vlgrasp.evaluation.pictures import draw_queries
     from vlgrasp.evaluation.refer import evaluate_refer
@@ -256,13 +268,23 @@ def evaluate(ckpt: Path, data_root: Path, out: Path, fraction: float = 1.0) -> d
 
     module = load_module(ckpt)
     results, grasp_state = {}, None
-    for split in EVAL_SPLITS:
+    spent, scored = 0.0, 0
+    for k, split in enumerate(EVAL_SPLITS):
+        allowed = None
+        if clock is not None and clock.budget_s is not None and scored:
+            pace = spent / scored  # seconds a sentence, pictures included
+            allowed = max(0.0, clock.left() - reserve_s) / (len(EVAL_SPLITS) - k) / pace
+        images = _first_images(data_root, split, fraction, allowed)
+        if allowed is not None and images is not None:
+            print(f"[demo] {split}: the first {images} images to stay in the budget",
+                  flush=True)
+        t = time.perf_counter()
         metrics, samples = evaluate_refer(module, data_root, "synthetic", "unc", split,
-                                          pictures=6,
-                                          max_images=_first_images(data_root, split, fraction))
+                                          pictures=6, max_images=images)
         if samples:
             metrics["pictures"] = str(draw_queries(module, samples, out / split / "queries.png"))
         atomic_write_json(out / split / "metrics.json", metrics, indent=2)
+        spent, scored = spent + time.perf_counter() - t, scored + metrics["grounding"]["n"]
         results[split] = metrics
         print(f"[demo] {split}: {metrics['grounding']}  refgrasp {metrics.get('refgrasp')}",
               flush=True)
@@ -370,10 +392,11 @@ def main(argv: list[str] | None = None) -> int:
     clock.report("dataset ready")
     data_root = args.data / "refcoco"
 
-    trials_n, eval_fraction = args.trials, 1.0
+    trials_n, eval_fraction, trials_reserve = args.trials, 1.0, 0.0
     if "train" not in args.skip:
         schedule, epoch_s = plan(args, clock, data_root, summary)
         trials_n, eval_fraction = schedule.trials, schedule.eval_fraction
+        trials_reserve = schedule.estimate_s.get("trials_s", 0.0) / (1.0 - MARGIN)
         summary.put("schedule", {**schedule.to_dict(), "budget_min": args.budget_min or None})
         progress = BudgetProgress(clock, schedule, epoch_s) if epoch_s else None
         t = time.perf_counter()
@@ -385,7 +408,8 @@ def main(argv: list[str] | None = None) -> int:
     ckpt = _checkpoint(args.run / "train")
     if ckpt is not None and "evaluate" not in args.skip:
         t = time.perf_counter()
-        ev = evaluate(ckpt, data_root, args.run / "eval", eval_fraction)
+        ev = evaluate(ckpt, data_root, args.run / "eval", eval_fraction, clock,
+                      reserve_s=trials_reserve)
         per = ev["per_split"]
         summary.put("grounding", {s: {k: per[s]["grounding"][k] for k in ("acc", "miou")}
                                   for s in per})

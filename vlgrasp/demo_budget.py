@@ -253,6 +253,21 @@ def trial_seconds() -> float:
         return time.perf_counter() - t
 
 
+def worker_start_seconds(build_s: float, workers: int) -> float:
+    """Start-up of one trial run's worker pool: a fresh Python importing the simulator and
+    the model stack (timed here), plus building the model (`build_s`); workers beyond the
+    cores wait for them."""
+    import os
+    import subprocess
+    import sys
+
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import sim_grasp.trials, vlgrasp.lit.module"],
+                   check=True, capture_output=True)
+    one = time.perf_counter() - t + build_s
+    return one * max(1.0, workers / max(1, os.cpu_count() or 1))  # more workers than cores
+
+
 class BudgetProgress(L.Callback):
     """After every training epoch: elapsed time of the whole demo and the remaining estimate
     (the plan's epoch times, corrected by how fast this run's epochs really went, plus the
