@@ -12,18 +12,15 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def describe() -> dict:
-    """CPU (model, torch's vector capability, native bf16 flags), cores, memory, Python and
-    key package versions."""
-    info = {"python": sys.version.split()[0], "platform": platform.platform(),
-            "processor": _cpu_model(), "cores": os.cpu_count(), "memory_gb": _memory_gb()}
-    try:
-        from vlgrasp.precision import cpu_info
+    """CPU (model, torch's vector capability, native bf16 flags: `vlgrasp.precision.cpu_info`),
+    cores, memory, Python and key package versions."""
+    from vlgrasp.precision import cpu_info
 
-        cpu = cpu_info()
-        info.update(cpu_capability=cpu.capability, bf16_flags=list(cpu.bf16_flags),
-                    native_bf16=cpu.native_bf16)
-    except ImportError:  # torch missing: the description still stands
-        pass
+    cpu = cpu_info()
+    info = {"python": sys.version.split()[0], "platform": platform.platform(),
+            "processor": cpu.model, "cores": os.cpu_count(), "memory_gb": _memory_gb(),
+            "cpu_capability": cpu.capability, "bf16_flags": list(cpu.bf16_flags),
+            "native_bf16": cpu.native_bf16}
     for name in ("numpy", "torch", "pybullet"):
         try:
             module = __import__(name)
@@ -31,16 +28,6 @@ def describe() -> dict:
         except ImportError:
             pass
     return info
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def _memory_gb() -> float | None:
