@@ -3,22 +3,22 @@ training samples/s, parameters and GFLOPs per encoder / decoder depth (002 Table
 
     python benchmarks/model_speed.py [--quick] [--threads N] [--paper-image 640] [--out FILE]
 
-A query is one image + one sentence through `LanguageGrasp.forward` with depth: tokenisation,
-text branch, visual branch, fusion, box head and the grasp decoder on the predicted box, and,
-where the model has a grasp verifier (the demo config), the peak search and the verifier's
-angles at the top peak, which answering a query needs (image decoding, depth inpainting and
-a verifier-less model's grasp post-processing are not included).  For the demo config the
-package's one query path, `vlgrasp.inference.predictor.answer` on a `LanguageGraspModule`
-(cached text features, box refiner, grasp window, peaks, verifier), is timed beside it in the
-same run (`query_path`: its ms per query, its ratio to the bare forward, and the bound its
-GFLOPs would take at this machine's measured fp32 GEMM rate); `demo_query_ms_batch1` is that
-path's.  Each is timed
-in fp32 and in bf16 autocast, at batch 1 (ms per query) and at a batch of `--batch` distinct
-images and sentences (queries/s), after warm-up, as the median of repeats, under
-`torch.inference_mode`.  Training is one joint-stage step (all six loss terms, the decoder on
-the true boxes) + backward + gradient clipping + AdamW, on `--demo-train` / `--paper-train`
-images × queries per image.  GFLOPs come from `torch.utils.flop_counter.FlopCounterMode`
-(2 FLOPs per multiply-add; CPU attention counted by the formula registered here), at batch 1.
+A query is the package's one query path, `vlgrasp.inference.predictor.answer`, on a
+`LanguageGraspModule` built from the config: tokenisation and text branch, visual branch, fusion,
+box head, box refiner, the grasp decoder (in its window) on the predicted box, the peak search and
+the grasp verifier's angles (image decoding and depth inpainting are not included).  Each query
+brings a sentence the module has not seen (`batch1_ms`, `queries_per_s`: its text is encoded);
+`batch1_cached_text_ms` is the same query with the sentence's text features cached, as the
+Predictor keeps them for a repeated instruction.  Beside it, in the same run: the time spent in
+each part (`parts_ms`, forward hooks on the model's parts; `other` is the path's own work:
+post-processing, indexing, box conversion) and the bound its GFLOPs would take at this machine's
+measured fp32 GEMM rate (`query_path`).  Each is timed in fp32 and in bf16 autocast, at batch 1
+(ms per query) and at a batch of `--batch` distinct images and sentences (queries/s), after
+warm-up, as the median of repeats, under `torch.no_grad`.  Training is one joint-stage step
+(the module's grounding step, then the decoder on the true boxes; every loss term with its
+inputs) + backward + gradient clipping + AdamW, on `--demo-train` / `--paper-train` images ×
+queries per image.  GFLOPs come from `torch.utils.flop_counter.FlopCounterMode` (2 FLOPs per
+multiply-add; CPU attention counted by the formula registered here), at batch 1, text included.
 
 Configs: configs/demo.yaml's `model.model` at the synthetic camera's 224² and
 configs/paper_r50.yaml's at `--paper-image` (002 gives no input size: 640² is TransVG's and
@@ -46,10 +46,10 @@ import yaml
 from machine import describe, write_result
 from torch.utils.flop_counter import FlopCounterMode
 
+from vlgrasp.inference.predictor import answer
 from vlgrasp.io import atomic_write_json
-from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion
-from vlgrasp.models.config import build_language_grasp
-from vlgrasp.models.postprocess import GraspPostProcessor, VerifierPostProcessor
+from vlgrasp.lit.criterion import DEFAULT_WEIGHTS
+from vlgrasp.lit.module import LanguageGraspModule
 from vlgrasp.models.text_encoder import TextEncoder
 from vlgrasp.precision import cpu_info, probe_bf16, resolve_precision
 
@@ -60,6 +60,9 @@ TABLE_IV = {1: 1.13, 2: 2.26, 3: 3.39, 4: 4.52, 6: 6.78}  # 002: GFLOPs per enco
 TABLE_V = {1: 2.34, 2: 4.68, 4: 9.36, 6: 14.04, 8: 18.72}  # 002: GFLOPs per decoder depth
 SENTENCES = ["pick up the red mug on the left", "grasp the small blue bowl next to the banana",
              "give me the green block in front of the yellow cup", "the apple at the back"]
+# The parts the query path calls itself (the grasp window calls the decoder inside it).
+PART_CALLS = ("text_encoder", "visual_encoder", "fusion", "box_head", "box_refiner",
+              "grasp_window", "grasp_decoder", "grasp_verifier")
 PARTS = {"text": "text_encoder", "visual_backbone": "visual_encoder.backbone",
          "visual_encoder": "visual_encoder", "fusion": "fusion", "box_head": "box_head",
          "decoder": "grasp_decoder", "box_refiner": "box_refiner",
@@ -134,14 +137,16 @@ def paper_text(model_cfg: dict, kind: str, bert_path: str | None) -> tuple:
                  "random weights, MiniLM tokenizer")
 
 
-def build(model_cfg: dict, text: TextEncoder | None = None):
-    """`build_language_grasp`; a given text encoder replaces the one the config names."""
+def build(conf: dict, text: TextEncoder | None = None,
+          model_cfg: dict | None = None) -> LanguageGraspModule:
+    """A `LanguageGraspModule` of `conf` (`model_cfg` in place of its model section when
+    given), in eval mode; a given text encoder replaces the one the config names."""
     torch.manual_seed(0)
-    cfg = copy.deepcopy(model_cfg)
-    model = build_language_grasp(cfg)
+    module = LanguageGraspModule(model=copy.deepcopy(model_cfg or conf["model"]),
+                                 loss_weights=conf["loss_weights"])
     if text is not None:
-        model.text_encoder = text
-    return model.eval()
+        module.net.text_encoder = text
+    return module.eval()
 
 
 def _part(model, path: str):
@@ -165,31 +170,39 @@ def param_counts(model) -> dict:
 
 
 # -- inputs and timing ----------------------------------------------------------------------------
-def make_batch(n_images: int, n_queries: int, side: int) -> dict:
-    """Random images / normalised depth (values do not change the time) and real sentences."""
+def make_batch(n_images: int, n_queries: int, side: int, offset: int = 0) -> dict:
+    """Random images / normalised depth (values do not change the time), real sentences
+    (numbered from `offset`, so that each call can bring sentences not seen before) and
+    random true boxes (training)."""
     g = torch.Generator().manual_seed(0)
     boxes = torch.rand(n_queries, 4, generator=g) * torch.tensor([0.6, 0.6, 0.3, 0.3]) + \
         torch.tensor([0.2, 0.2, 0.1, 0.1])  # (Q, 4) cxcywh
     return {"images": torch.rand(n_images, 3, side, side, generator=g),  # (B, 3, H, W)
             "depth": torch.randn(n_images, 1, side, side, generator=g),  # (B, 1, H, W)
-            "sentences": [SENTENCES[i % len(SENTENCES)] for i in range(n_queries)],
-            "image_index": None if n_queries == n_images else
-            torch.arange(n_queries) * n_images // n_queries, "boxes": boxes}
+            "sentences": [sentence(offset + i) for i in range(n_queries)],
+            "image_index": torch.arange(n_queries) * n_images // n_queries, "boxes": boxes}
 
 
-def forward(model, batch: dict, grasp_boxes=None, verify: bool = False) -> dict:
-    """The model on `batch`; with `verify`, also the grasp verifier's choice at the decoder's
-    top peak (post-processing, but part of answering a query where the model has one)."""
-    tok = model.text_encoder.tokenize(batch["sentences"])
-    out = model(batch["images"], tok["input_ids"], tok["attention_mask"], depth=batch["depth"],
-                image_index=batch["image_index"], grasp_boxes=grasp_boxes)
-    if verify and model.grasp_verifier is not None:
-        index = batch["image_index"]
-        depth = batch["depth"] if index is None else batch["depth"][index]
-        boxes = out["pred_boxes"] if grasp_boxes is None else grasp_boxes
-        peaks = GraspPostProcessor()(out["quality"], out["cos2"], out["sin2"], out["width"])
-        VerifierPostProcessor(model.grasp_verifier)(depth, boxes, peaks)
-    return out
+def sentence(i: int) -> str:
+    """The `i`-th benchmark sentence: the four instructions in turn, numbered past the first
+    round so that every `i` is a different string."""
+    base = SENTENCES[i % len(SENTENCES)]
+    return base if i < len(SENTENCES) else f"{base} number {i}"
+
+
+class Queries:
+    """Calls of the one query path on a batch shape; `cached=False` gives each call new
+    sentences (their text is encoded), `cached=True` repeats the first call's."""
+
+    def __init__(self, module, n: int, side: int, cached: bool):
+        self.module, self.n, self.side, self.cached, self.calls = module, n, side, cached, 0
+        self.batch = make_batch(n, n, side)
+
+    def __call__(self) -> dict:
+        if not self.cached:
+            self.calls += 1
+            self.batch["sentences"] = [sentence(self.calls * self.n + i) for i in range(self.n)]
+        return answer(self.module, self.batch)
 
 
 def timed(fn, warmup: int, repeats: int, budget_s: float, at_least: int = 2) -> dict:
@@ -211,29 +224,32 @@ def autocast(bf16: bool):
     return torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16)
 
 
-def time_inference(model, side: int, batch: int, bf16: bool, args) -> dict:
-    def query(b):
-        def run():
-            with torch.inference_mode(), autocast(bf16):
-                forward(model, b, verify=True)
-        return run
+def time_inference(module, side: int, batch: int, bf16: bool, args) -> dict:
+    def run(n: int, cached: bool = False):
+        queries = Queries(module, n, side, cached)
 
-    one = timed(query(make_batch(1, 1, side)), args.warmup, args.repeats, args.budget_s,
+        def call():
+            with torch.no_grad(), autocast(bf16):
+                queries()
+        return call
+
+    one = timed(run(1), args.warmup, args.repeats, args.budget_s,
                 at_least=min(args.repeats, 5))
-    many = timed(query(make_batch(batch, batch, side)), min(args.warmup, 1), args.batch_repeats,
+    cached = timed(run(1, cached=True), args.warmup, args.repeats, args.budget_s,
+                   at_least=min(args.repeats, 5))
+    many = timed(run(batch), min(args.warmup, 1), args.batch_repeats,
                  args.budget_s, at_least=min(args.batch_repeats, 2))
     return {"batch1_ms": one["median_ms"], "batch1_min_ms": one["min_ms"],
-            "batch1_repeats": one["repeats"], "batch": batch, "batch_ms": many["median_ms"],
-            "batch_repeats": many["repeats"],
+            "batch1_repeats": one["repeats"], "batch1_cached_text_ms": cached["median_ms"],
+            "batch": batch, "batch_ms": many["median_ms"], "batch_repeats": many["repeats"],
             "queries_per_s": round(batch / many["median_ms"] * 1e3, 2)}
 
 
-def time_training(model, conf: dict, side: int, images: int, per_image: int, bf16: bool,
+def time_training(module, conf: dict, side: int, images: int, per_image: int, bf16: bool,
                   args) -> dict:
-    """Joint-stage step: forward (decoder on the true boxes), six losses, backward, clip, AdamW."""
-    model = copy.deepcopy(model).train()
-    if model.text_encoder.frozen:
-        model.text_encoder.bert.eval()  # as LanguageGraspModule.train: frozen BERT, no dropout
+    """Joint-stage step: the module's grounding step and the decoder on the true boxes, its
+    criterion (every weighted term with its inputs), backward, clip, AdamW."""
+    module = copy.deepcopy(module).train()  # frozen BERT stays in eval (no dropout)
     batch = make_batch(images, images * per_image, side)
     q = len(batch["sentences"])
     g = torch.Generator().manual_seed(1)
@@ -242,13 +258,15 @@ def time_training(model, conf: dict, side: int, images: int, per_image: int, bf1
                "cos2": torch.rand(q, 1, side, side, generator=g) * 2 - 1,
                "sin2": torch.rand(q, 1, side, side, generator=g) * 2 - 1,
                "width": torch.rand(q, 1, side, side, generator=g)}
-    criterion = LanguageGraspCriterion(conf["loss_weights"])
-    params = [p for p in model.parameters() if p.requires_grad]
+    params = [p for p in module.parameters() if p.requires_grad]
     opt = torch.optim.AdamW(params, lr=1e-4, weight_decay=1e-4)
+    depth = batch["depth"][batch["image_index"]]  # (Q, 1, H, W)
 
     def step():
         with autocast(bf16):
-            loss = criterion(forward(model, batch, batch["boxes"]), targets)["loss"]
+            outputs = module.ground(batch)
+            outputs.update(module.net.grasp(depth, batch["boxes"]))
+            loss = module.criterion(outputs, targets)["loss"]
         opt.zero_grad(set_to_none=True)
         loss.backward()
         if conf["clip"]:
@@ -260,6 +278,44 @@ def time_training(model, conf: dict, side: int, images: int, per_image: int, bf1
     return {"images": images, "queries": q, "step_ms": t["median_ms"], "repeats": t["repeats"],
             "samples_per_s": round(q / t["median_ms"] * 1e3, 2),
             "images_per_s": round(images / t["median_ms"] * 1e3, 2)}
+
+
+def parts_ms(module, side: int, repeats: int) -> dict:
+    """Median ms per batch-1 query spent in each top-level part of the model (forward
+    hooks), and `other`: the rest of the path (post-processing, indexing, conversions)."""
+    net = module.net
+    top = [name for name in PART_CALLS if _part(net, name) is not None]
+    if "grasp_window" in top:
+        top.remove("grasp_decoder")  # inside the window's time
+    spent: dict[str, list[float]] = {name: [] for name in top + ["total", "other"]}
+    clock: dict[str, float] = {}
+    hooks = []
+    for name in top:
+        part = net.get_submodule(name)
+        hooks.append(part.register_forward_pre_hook(
+            lambda _m, _a, n=name: clock.__setitem__(n, time.perf_counter())))
+        hooks.append(part.register_forward_hook(
+            lambda _m, _a, _o, n=name: spent[n].append(time.perf_counter() - clock[n])))
+    queries = Queries(module, 1, side, cached=False)
+    try:
+        with torch.no_grad():
+            queries()  # warm-up
+            for v in spent.values():
+                v.clear()
+            for _ in range(repeats):
+                start, before = time.perf_counter(), {n: len(spent[n]) for n in top}
+                queries()
+                total = time.perf_counter() - start
+                for n in top:  # a part called twice in one query: its calls summed
+                    calls = spent[n][before[n]:]
+                    del spent[n][before[n]:]
+                    spent[n].append(sum(calls))
+                spent["total"].append(total)
+                spent["other"].append(total - sum(spent[n][-1] for n in top))
+    finally:
+        for h in hooks:
+            h.remove()
+    return {n: round(statistics.median(v) * 1e3, 3) for n, v in spent.items() if v}
 
 
 # -- FLOPs ----------------------------------------------------------------------------------------
@@ -274,19 +330,30 @@ ATTENTION_FLOPS = {op: _sdpa_flops for op in (
     torch.ops.aten.scaled_dot_product_attention)}  # counted only where it does not decompose
 
 
-def gflops(model, side: int) -> dict:
-    """GFLOPs of one query per part, and of the encoder / decoder attention layers alone."""
-    with torch.inference_mode(), FlopCounterMode(display=False,
-                                                 custom_mapping=ATTENTION_FLOPS) as counter:
-        forward(model, make_batch(1, 1, side), verify=True)
+def gflops(module, side: int) -> dict:
+    """GFLOPs of one query per part (its text encoded), and of the encoder / decoder
+    attention layers alone."""
+    cache, module.text_cache = module.text_cache, None
+    try:
+        with torch.no_grad(), FlopCounterMode(display=False,
+                                              custom_mapping=ATTENTION_FLOPS) as counter:
+            answer(module, make_batch(1, 1, side))
+    finally:
+        module.text_cache = cache
     per = {k: sum(v.values()) for k, v in counter.get_flop_counts().items()}
-    root = type(model).__name__
+    net = module.net
 
-    def of(name: str) -> int:
-        return per.get(f"{root}.{name}", 0)
+    def key(path: str) -> str | None:
+        # The path calls the parts themselves, so the counter names each by its class.
+        first, _, rest = path.partition(".")
+        part = _part(net, first)
+        return None if part is None else type(part).__name__ + (f".{rest}" if rest else "")
 
-    def layers(name: str) -> int:
-        pattern = re.compile(rf"{root}\.{re.escape(name)}\.layers\.\d+")
+    def of(path: str) -> int:
+        return per.get(key(path), 0)
+
+    def layers(path: str) -> int:
+        pattern = re.compile(rf"{re.escape(key(path))}\.layers\.\d+")
         return sum(v for k, v in per.items() if pattern.fullmatch(k))
 
     out = {name: of(path) for name, path in PARTS.items()}
@@ -306,8 +373,8 @@ def depth_sweep(conf: dict, text, side: int, depths: list[int]) -> dict:
         for n in depths:
             cfg = copy.deepcopy(conf["model"])
             cfg.setdefault(section, {})["num_layers"] = n
-            model = build(cfg, text)
-            f, p = gflops(model, side), param_counts(model)
+            module = build(conf, text, cfg)
+            f, p = gflops(module, side), param_counts(module.net)
             rows.append({"layers": n, "layers_gflops": f[f"{table}_layers"],
                          "part_gflops": f[part], "total_gflops": f["total"],
                          "part_params_m": p[part], "total_params_m": p["total"],
@@ -319,14 +386,15 @@ def depth_sweep(conf: dict, text, side: int, depths: list[int]) -> dict:
 # -- report ---------------------------------------------------------------------------------------
 def measure(name: str, conf: dict, text, notes: dict, side: int, train: list[int],
             args) -> dict:
-    model = build(conf["model"], text)
+    module = build(conf, text)
     print(f"[{name}] {side}² image; text: {notes['text_branch']}; visual: "
           f"{notes['visual_branch']}", flush=True)
     res = {"config": conf["model"], "image_size": [side, side], **notes,
-           "params_m": param_counts(model), "gflops_per_query": gflops(model, side)}
+           "params_m": param_counts(module.net), "gflops_per_query": gflops(module, side),
+           "parts_ms": parts_ms(module, side, args.repeats)}
     for prec, bf16 in (("fp32", False), ("bf16", True)):
-        res[prec] = {"inference": time_inference(model, side, args.batch, bf16, args),
-                     "training": time_training(model, conf, side, *train, bf16, args)}
+        res[prec] = {"inference": time_inference(module, side, args.batch, bf16, args),
+                     "training": time_training(module, conf, side, *train, bf16, args)}
         r = res[prec]
         print(f"[{name}] {prec}: {r['inference']['batch1_ms']:.1f} ms/query, "
               f"{r['inference']['queries_per_s']:.1f} queries/s, "
@@ -351,35 +419,18 @@ def _seconds(fn) -> float:
     return time.perf_counter() - t
 
 
-def query_path(conf: dict, side: int, batch: int, gflops_total: float, args) -> dict:
-    """ms per query of the package's one query path (`vlgrasp.inference.predictor.answer`:
-    text (cached per sentence, as the Predictor keeps it) → box → refined box → grasp maps →
-    peaks → verifier) on a `LanguageGraspModule` of `conf`, fp32, at batch 1 and `batch`; and
-    the bound its GFLOPs would take at this machine's fp32 GEMM rate."""
-    from vlgrasp.inference.predictor import answer
-    from vlgrasp.lit.module import LanguageGraspModule
-
-    module = LanguageGraspModule(model=copy.deepcopy(conf["model"]),
-                                 loss_weights=conf["loss_weights"]).eval()
-
-    def batch_of(n: int) -> dict:
-        b = make_batch(n, n, side)
-        b["image_index"] = torch.arange(n)
-        return b
-
-    def run(b):
-        return lambda: answer(module, b)
-
-    one = timed(run(batch_of(1)), args.warmup, args.repeats, args.budget_s,
-                at_least=min(args.repeats, 5))
-    many = timed(run(batch_of(batch)), min(args.warmup, 1), args.batch_repeats, args.budget_s,
-                 at_least=min(args.batch_repeats, 2))
+def query_path(demo: dict) -> dict:
+    """The demo config's query path at fp32 beside the bound its GFLOPs would take at this
+    machine's fp32 GEMM rate, and where its time goes."""
+    inference = demo["fp32"]["inference"]
     rate = gemm_gflop_per_s()
-    bound_ms = gflops_total / rate * 1e3
-    return {"batch1_ms": one["median_ms"], "batch1_min_ms": one["min_ms"], "batch": batch,
-            "queries_per_s": round(batch / many["median_ms"] * 1e3, 2),
-            "gemm_gflop_per_s": round(rate, 1), "gflops_bound_ms": round(bound_ms, 3),
-            "over_bound": round(one["median_ms"] / bound_ms, 1)}
+    bound_ms = demo["gflops_per_query"]["total"] / rate * 1e3
+    return {"path": "vlgrasp.inference.predictor.answer", "batch1_ms": inference["batch1_ms"],
+            "batch1_cached_text_ms": inference["batch1_cached_text_ms"],
+            "batch": inference["batch"], "queries_per_s": inference["queries_per_s"],
+            "parts_ms": demo["parts_ms"], "gemm_gflop_per_s": round(rate, 1),
+            "gflops_bound_ms": round(bound_ms, 3),
+            "over_bound": round(inference["batch1_ms"] / bound_ms, 1)}
 
 
 def ratios(demo: dict, paper: dict) -> dict:
@@ -433,7 +484,7 @@ def print_table(result: dict) -> None:
                   f"{r['part_gflops']:8.2f} | {r['total_gflops']:8.2f} | {r['part_params_m']:.2f}")
     t = result["target"]
     print(f"\ndemo_query_ms_batch1 = {result['demo_query_ms_batch1']} ms (fp32, the query path; "
-          f"bare forward {result['query_path']['bare_forward_batch1_ms']} ms; bf16 forward "
+          f"{result['query_path']['batch1_cached_text_ms']} ms with cached text; bf16 "
           f"{t['bf16_ms']} ms): target < {TARGET_MS:g} ms "
           f"{'met' if t['meets_target'] else 'NOT met'}")
 
@@ -503,15 +554,12 @@ def main(argv=None) -> None:
                "paper_r50": measure("paper_r50", paper, text, paper_notes, args.paper_image,
                                     args.paper_train, args)}
     sweep = depth_sweep(paper, text, args.paper_image, args.depths) if args.depths else {}
-    path = query_path(demo, args.demo_image, args.batch,
-                      configs["demo"]["gflops_per_query"]["total"], args)
-    old = configs["demo"]["fp32"]["inference"]
-    path["bare_forward_batch1_ms"] = old["batch1_ms"]  # the network alone, as timed above
-    path["over_bare_forward"] = round(path["batch1_ms"] / old["batch1_ms"], 2)
+    path = query_path(configs["demo"])
     print(f"[demo] query path (answer, fp32): {path['batch1_ms']:.1f} ms/query "
-          f"({path['over_bare_forward']}x the bare forward), {path['queries_per_s']:.1f} "
-          f"queries/s at batch {args.batch}; GFLOPs bound {path['gflops_bound_ms']:.2f} ms at "
-          f"{path['gemm_gflop_per_s']:.0f} GFLOP/s", flush=True)
+          f"({path['batch1_cached_text_ms']:.1f} with cached text), "
+          f"{path['queries_per_s']:.1f} queries/s at batch {args.batch}; GFLOPs bound "
+          f"{path['gflops_bound_ms']:.2f} ms at {path['gemm_gflop_per_s']:.0f} GFLOP/s; parts "
+          f"{path['parts_ms']}", flush=True)
     demo_ms = path["batch1_ms"]
     bf16_ms = configs["demo"]["bf16"]["inference"]["batch1_ms"]
     result = {"settings": settings, "precision_auto": {**auto.to_dict(), "probe": probe},
@@ -522,11 +570,12 @@ def main(argv=None) -> None:
                          "bf16_meets_target": bf16_ms < TARGET_MS},
               "ratios": ratios(configs["demo"], configs["paper_r50"]), "configs": configs,
               "depth_sweep": sweep,
-              "notes": ["a query: tokenise + LanguageGrasp.forward with depth (grasp decoder on "
-                        "the predicted box); batch N = N distinct images and sentences",
-                        "training step: joint stage (box + grasp losses, decoder on the true "
-                        "boxes), backward, clipping, AdamW; the demo's frozen MiniLM runs "
-                        "forward every step (real training caches its features)",
+              "notes": ["a query: vlgrasp.inference.predictor.answer with depth (new sentences: "
+                        "text encoded; box refiner, grasp window on the predicted box, peaks, "
+                        "verifier); batch N = N distinct images and sentences",
+                        "training step: joint stage (the module's grounding step, the decoder "
+                        "on the true boxes), backward, clipping, AdamW; the demo's frozen "
+                        "MiniLM is cached as in real training",
                         "GFLOPs: FlopCounterMode, 2 FLOPs per multiply-add, batch 1; "
                         "002 Tables IV-V do not say how they count",
                         "paper image size: 002 gives none; 640² is TransVG's convention"]}

@@ -45,6 +45,13 @@ def test_tiny_run_writes_every_measurement(tmp_path):
             assert c[prec]["inference"]["queries_per_s"] > 0
             assert c[prec]["training"]["samples_per_s"] > 0
             assert c[prec]["training"]["queries"] == 2
+    path = res["query_path"]
+    assert path["path"] == "vlgrasp.inference.predictor.answer"
+    assert path["batch1_ms"] == res["demo_query_ms_batch1"] and path["gflops_bound_ms"] > 0
+    spent = path["parts_ms"]
+    assert {"visual_encoder", "fusion", "box_head", "grasp_verifier", "other"} <= set(spent)
+    assert sum(v for k, v in spent.items() if k != "total") == pytest.approx(spent["total"],
+                                                                              abs=0.01)
     for table in ("encoder", "decoder"):
         one, two = res["depth_sweep"][table]
         assert (one["layers"], two["layers"]) == (1, 2)

@@ -7,8 +7,10 @@ import torch
 from helpers import tiny_config
 from transformers import BertModel, BertTokenizerFast
 
+from vlgrasp.inference.predictor import answer
+from vlgrasp.lit.module import LanguageGraspModule
 from vlgrasp.models.box_head import PooledBoxHead
-from vlgrasp.models.config import RefinerConfig, build_language_grasp
+from vlgrasp.models.config import RefinerConfig
 from vlgrasp.models.fusion import Fusion
 from vlgrasp.models.grasp_decoder import GraspDecoder
 from vlgrasp.models.language_grasp import box_region
@@ -134,36 +136,48 @@ def test_box_region_covers_the_grown_box():
     assert ys.min() >= 100 * (0.25 - 0.06) - 1 and ys.max() <= 100 * (0.25 + 0.06)
 
 
-def test_whole_model_decouples_images_and_queries():
+def _queries(sentences: list[str], index: list[int]) -> dict:
+    """A collated batch of two random images (and normalised depth) and `sentences`."""
+    return {"images": torch.randn(2, 3, 224, 224), "depth": torch.randn(2, 1, 224, 224),
+            "sentences": sentences, "image_index": torch.tensor(index)}
+
+
+def _image(batch: dict, i: int, sentence: int) -> dict:
+    """The batch's image `i` alone with its sentence number `sentence`."""
+    return {"images": batch["images"][i:i + 1], "depth": batch["depth"][i:i + 1],
+            "sentences": [batch["sentences"][sentence]], "image_index": torch.tensor([0])}
+
+
+def test_query_path_decouples_images_and_queries():
     torch.manual_seed(0)
-    net = build_language_grasp(tiny_config()).eval()
-    tok = net.text_encoder.tokenize(["the red cube", "the mug", "the duck on the left"])
-    images, depth = torch.randn(2, 3, 224, 224), torch.randn(2, 1, 224, 224)
-    index = torch.tensor([0, 1, 1])
-    with torch.no_grad():
-        out = net(images, tok["input_ids"], tok["attention_mask"], depth, index)
-        alone = net(images[1:], tok["input_ids"][1:2], tok["attention_mask"][1:2], depth[1:])
-    assert out["pred_boxes"].shape == (3, 4) and out["quality"].shape == (3, 1, 224, 224)
-    assert torch.allclose(out["pred_boxes"][1], alone["pred_boxes"][0], atol=1e-5)
+    module = LanguageGraspModule(model=tiny_config()).eval()
+    batch = _queries(["the red cube", "the mug", "the duck on the left"], [0, 1, 1])
+    res = answer(module, batch, keep_maps=True)
+    alone = answer(module, _image(batch, 1, 1))
+    assert res["out"]["pred_boxes"].shape == (3, 4)
+    assert res["maps"]["quality"].shape == (3, 1, 224, 224) and len(res["grasps"]) == 3
+    assert torch.allclose(res["out"]["pred_boxes"][1], alone["out"]["pred_boxes"][0],
+                          atol=1e-5)
+    torch.testing.assert_close(res["grasps"][1], alone["grasps"][0], atol=1e-4, rtol=1e-4)
 
 
 def test_refiner_answers_with_its_box_and_keeps_the_coarse_one():
     torch.manual_seed(0)
     cfg = tiny_config()
-    plain = build_language_grasp(cfg).eval()
+    plain = LanguageGraspModule(model=cfg).eval()
     cfg.refiner = RefinerConfig(crop=32, width=16, hidden=64)
-    net = build_language_grasp(cfg).eval()
-    net.load_state_dict(plain.state_dict(), strict=False)  # same parts, plus the refiner
-    tok = net.text_encoder.tokenize(["the red cube", "the mug"])
-    images, depth = torch.randn(2, 3, 224, 224), torch.randn(2, 1, 224, 224)
-    index = torch.tensor([1, 1])
+    module = LanguageGraspModule(model=cfg).eval()
+    module.load_state_dict(plain.state_dict(), strict=False)  # same parts, plus the refiner
+    batch = _queries(["the red cube", "the mug"], [1, 1])
+    res = answer(module, batch, keep_maps=True)
+    ref = answer(plain, batch)
+    out = res["out"]
     with torch.no_grad():
-        out = net(images, tok["input_ids"], tok["attention_mask"], depth, index)
-        ref = plain(images, tok["input_ids"], tok["attention_mask"], depth, index)
-        again = net.refine(images, depth, ref["pred_boxes"], index)
-    torch.testing.assert_close(out["pred_boxes_coarse"], ref["pred_boxes"])
+        again = module.net.refine(batch["images"], batch["depth"], ref["out"]["pred_boxes"],
+                                  batch["image_index"])
+        grasp = module.net.grasp(batch["depth"][batch["image_index"]], out["pred_boxes"])
+    torch.testing.assert_close(out["pred_boxes_coarse"], ref["out"]["pred_boxes"])
     torch.testing.assert_close(out["pred_boxes"], again)
-    assert not torch.allclose(out["pred_boxes"], ref["pred_boxes"])
+    assert not torch.allclose(out["pred_boxes"], ref["out"]["pred_boxes"])
     # The grasp maps are computed in the refined box's region.
-    grasp = net.grasp(depth[index], out["pred_boxes"])
-    torch.testing.assert_close(out["quality"], grasp["quality"])
+    torch.testing.assert_close(res["maps"]["quality"], grasp["quality"])

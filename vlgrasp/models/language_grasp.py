@@ -4,6 +4,10 @@
 Queries and images are decoupled: a batch holds B images and Q ≥ B queries (sentences), with
 `image_index` (Q,) naming each query's image, so the visual branch runs once per image however
 many sentences refer into it.
+
+The model holds the parts and their small compositions (`ground`, `refine`, `grasp`); it has no
+`forward`: a query is composed once, by `vlgrasp.inference.predictor.answer` (ground → refine →
+grasp → decode → verify), and training by `vlgrasp.lit.module.LanguageGraspModule`'s stage steps.
 """
 
 from __future__ import annotations
@@ -104,26 +108,3 @@ class LanguageGrasp(nn.Module):
         if self.grasp_window is not None:
             return self.grasp_window(self.grasp_decoder, depth, region, boxes)
         return self.grasp_decoder(depth, region)
-
-    def forward(self, images: torch.Tensor, input_ids: torch.Tensor,
-                attention_mask: torch.Tensor, depth: torch.Tensor | None = None,
-                image_index: torch.Tensor | None = None,
-                grasp_boxes: torch.Tensor | None = None, need_attention: bool = False) -> dict:
-        """images (B, 3, H, W), input_ids / attention_mask (Q, L), depth (B, 1, H, W).
-
-        Returns `pred_boxes` (Q, 4) normalised cxcywh (refined, with the box head's own in
-        `pred_boxes_coarse`, when there is a refiner), `box_attention` (Q, Hz·Wz) and, with
-        depth, `quality`, `cos2`, `sin2`, `width` (Q, 1, H, W) computed in the region of
-        `grasp_boxes` (Q, 4) when given (stage-2 training on ground truth), else of the
-        predicted box (detached: the decoder does not train the grounding).
-        """
-        visual = self.visual_encoder(images)
-        text = self.text_encoder(input_ids, attention_mask)
-        out = self.ground(visual, text, image_index, need_attention)
-        out["grid"] = visual["grid"]
-        self.answer_refined(out, images, depth, image_index)
-        if depth is not None:
-            q_depth = depth if image_index is None else depth[image_index]
-            boxes = out["pred_boxes"] if grasp_boxes is None else grasp_boxes
-            out.update(self.grasp(q_depth, boxes))
-        return out
