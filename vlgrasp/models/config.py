@@ -11,16 +11,21 @@ import logging
 import math
 from dataclasses import dataclass, field
 
+from torch import nn
+
 from vlgrasp.models.attribute_head import build_attribute_head
 from vlgrasp.models.box_head import build_box_head
 from vlgrasp.models.box_refiner import build_box_refiner
 from vlgrasp.models.detr_import import load_detr_weights
 from vlgrasp.models.fusion import build_fusion
+from vlgrasp.models.ggcnn import build_ggcnn
 from vlgrasp.models.grasp_decoder import build_grasp_decoder
 from vlgrasp.models.grasp_verifier import build_grasp_verifier
 from vlgrasp.models.grasp_window import build_grasp_window
+from vlgrasp.models.grconvnet import build_grconvnet
 from vlgrasp.models.language_grasp import REGION_MARGIN, LanguageGrasp
 from vlgrasp.models.text_encoder import TextEncoder, build_text_encoder
+from vlgrasp.models.transvg import build_reg_box_head, build_transvg_fusion
 from vlgrasp.models.visual_encoder import build_visual_encoder
 
 _log = logging.getLogger(__name__)
@@ -63,8 +68,19 @@ class VisualConfig:
                 setattr(self, name, None)
 
 
+FUSION_KINDS = ("dual", "transvg")
+DECODER_KINDS = ("language_grasp", "grconvnet", "ggcnn")
+
+
 @dataclass
 class FusionConfig:
+    """The grounding's fusion: `kind` dual = 002's stacked dual cross-attention
+    (`vlgrasp.models.fusion`) with the pooled box head; transvg = one joint encoder over
+    visual, text and [REG] tokens with the box regressed from [REG]
+    (`vlgrasp.models.transvg`: `num_blocks` layers, `nhead` heads, feed-forward width
+    `ffn_visual`; `ffn_text` and `visual_self_attention` unused)."""
+
+    kind: str = "dual"
     num_blocks: int = 6
     nhead: int = 8
     ffn_text: int = 512
@@ -74,11 +90,20 @@ class FusionConfig:
 
 @dataclass
 class DecoderConfig:
+    """The grasp network: `kind` language_grasp = 002's decoder (`vlgrasp.models.grasp_decoder`:
+    `widths`, `d_model`, `num_layers`, `nhead`, `dim_feedforward`); grconvnet = GR-ConvNet
+    (`vlgrasp.models.grconvnet`: `channels` C, `residual_blocks`); ggcnn = GG-CNN
+    (`vlgrasp.models.ggcnn`: `filters`).  Each kind reads only its own fields."""
+
+    kind: str = "language_grasp"
     widths: list[int] = field(default_factory=lambda: [16, 32])
     d_model: int = 64
     num_layers: int = 6
     nhead: int = 4
     dim_feedforward: int = 256
+    channels: int = 32
+    residual_blocks: int = 5
+    filters: list[int] = field(default_factory=lambda: [32, 16, 8])
 
 
 @dataclass
@@ -169,6 +194,31 @@ def normalize_config(cfg: ModelConfig | dict) -> ModelConfig:
     return cfg
 
 
+def build_grounding(cfg: ModelConfig) -> tuple[nn.Module, nn.Module]:
+    """(fusion, box head) of `cfg.fusion.kind` (see `FusionConfig`)."""
+    d, f = cfg.d_model, cfg.fusion
+    if f.kind == "dual":
+        return (build_fusion(d, f.num_blocks, f.nhead, f.ffn_text, f.ffn_visual, cfg.dropout,
+                             f.visual_self_attention),
+                build_box_head(d, cfg.box_hidden, cfg.box_window))
+    if f.kind == "transvg":
+        return (build_transvg_fusion(d, f.num_blocks, f.nhead, f.ffn_visual, cfg.dropout),
+                build_reg_box_head(d, cfg.box_hidden))
+    raise ValueError(f"model.fusion.kind must be one of {FUSION_KINDS}, got {f.kind!r}")
+
+
+def build_grasp_network(g: DecoderConfig, dropout: float = 0.1) -> nn.Module:
+    """The grasp network of `g.kind` (see `DecoderConfig`) on depth + region (2 channels)."""
+    if g.kind == "language_grasp":
+        return build_grasp_decoder(2, tuple(g.widths), g.d_model, g.num_layers, g.nhead,
+                                   g.dim_feedforward, dropout)
+    if g.kind == "grconvnet":
+        return build_grconvnet(2, g.channels, g.residual_blocks, dropout)
+    if g.kind == "ggcnn":
+        return build_ggcnn(2, tuple(g.filters))
+    raise ValueError(f"model.decoder.kind must be one of {DECODER_KINDS}, got {g.kind!r}")
+
+
 def build_language_grasp(cfg: ModelConfig | dict,
                          text_encoder: TextEncoder | None = None) -> LanguageGrasp:
     """Build every part from `cfg` (loads BERT from its local directory and, when
@@ -177,7 +227,7 @@ def build_language_grasp(cfg: ModelConfig | dict,
     `BertConfig` without weights, to count parameters)."""
     cfg = normalize_config(cfg)
     d = cfg.d_model
-    t, v, f, g = cfg.text, cfg.visual, cfg.fusion, cfg.decoder
+    t, v, g = cfg.text, cfg.visual, cfg.decoder
     text = text_encoder if text_encoder is not None else build_text_encoder(
         t.bert_path, d, t.max_len, t.max_segments, t.freeze)
     visual = build_visual_encoder(v.backbone, d, v.num_layers, v.nhead, v.dim_feedforward,
@@ -185,11 +235,8 @@ def build_language_grasp(cfg: ModelConfig | dict,
                                   tuple(v.widths) if v.widths else None, v.weights_path)
     if v.detr_path:
         _log.info(load_detr_weights(visual, v.detr_path).summary())
-    fusion = build_fusion(d, f.num_blocks, f.nhead, f.ffn_text, f.ffn_visual, cfg.dropout,
-                          f.visual_self_attention)
-    box_head = build_box_head(d, cfg.box_hidden, cfg.box_window)
-    decoder = build_grasp_decoder(2, tuple(g.widths), g.d_model, g.num_layers, g.nhead,
-                                  g.dim_feedforward, cfg.dropout)
+    fusion, box_head = build_grounding(cfg)
+    decoder = build_grasp_network(g, cfg.dropout)
     attributes = build_attribute_head(d, cfg.attributes)
     r = cfg.refiner
     refiner = None if r is None else build_box_refiner(r.crop, r.scale, r.min_px, r.width,

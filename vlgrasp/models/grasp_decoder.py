@@ -26,6 +26,15 @@ def _conv(c_in: int, c_out: int, stride: int = 1, k: int = 3) -> nn.Sequential:
                          nn.BatchNorm2d(c_out), nn.ReLU(inplace=True))
 
 
+def grasp_maps(logits: torch.Tensor) -> dict:
+    """The four maps of the grasp networks' output contract from their raw head outputs
+    `logits` (B, 4, H, W): `quality` = sigmoid ∈ [0, 1], `cos2`, `sin2` = tanh ∈ [-1, 1],
+    `width` = sigmoid ∈ [0, 1] (a fraction of 150 px); each (B, 1, H, W), fp32."""
+    maps = logits.float()
+    return {"quality": maps[:, 0:1].sigmoid(), "cos2": maps[:, 1:2].tanh(),
+            "sin2": maps[:, 2:3].tanh(), "width": maps[:, 3:4].sigmoid()}
+
+
 class GraspDecoder(nn.Module):
     """`forward(depth (B, 1, H, W) normalised, region (B, 1, H, W) in {0, 1})` → dict
     `quality`, `cos2`, `sin2`, `width` each (B, 1, H, W); `width` is a fraction of 150 px.
@@ -75,9 +84,7 @@ class GraspDecoder(nn.Module):
             y = F.interpolate(y, size=skip.shape[-2:], mode="bilinear", align_corners=False)
             y = up(y + lateral(skip))  # one level finer
         y = F.interpolate(y, size=(H, W), mode="bilinear", align_corners=False)
-        maps = self.heads(y).float()  # (B, 4, H, W)
-        return {"quality": maps[:, 0:1].sigmoid(), "cos2": maps[:, 1:2].tanh(),
-                "sin2": maps[:, 2:3].tanh(), "width": maps[:, 3:4].sigmoid()}
+        return grasp_maps(self.heads(y))  # (B, 4, H, W) → the four maps
 
 
 def build_grasp_decoder(in_channels: int = 2, widths: tuple[int, ...] = (16, 32),

@@ -19,10 +19,13 @@ from vlgrasp.models.attribute_head import TokenAttributeHead
 from vlgrasp.models.box_head import PooledBoxHead
 from vlgrasp.models.box_refiner import BoxRefiner
 from vlgrasp.models.fusion import Fusion
+from vlgrasp.models.ggcnn import GGCNN
 from vlgrasp.models.grasp_decoder import GraspDecoder
 from vlgrasp.models.grasp_verifier import GraspVerifier
 from vlgrasp.models.grasp_window import GraspWindow
+from vlgrasp.models.grconvnet import GRConvNet
 from vlgrasp.models.text_encoder import TextEncoder
+from vlgrasp.models.transvg import RegBoxHead, TransVGFusion
 from vlgrasp.models.visual_encoder import VisualEncoder
 
 REGION_MARGIN = 0.1  # the coarse region: the box grown by 10 % of its size on each side
@@ -50,8 +53,9 @@ class LanguageGrasp(nn.Module):
     post-processing re-angles the decoder's peaks with it
     (`vlgrasp.models.postprocess.VerifierPostProcessor`)."""
 
-    def __init__(self, text_encoder: TextEncoder, visual_encoder: VisualEncoder, fusion: Fusion,
-                 box_head: PooledBoxHead, grasp_decoder: GraspDecoder,
+    def __init__(self, text_encoder: TextEncoder, visual_encoder: VisualEncoder,
+                 fusion: Fusion | TransVGFusion, box_head: PooledBoxHead | RegBoxHead,
+                 grasp_decoder: GraspDecoder | GRConvNet | GGCNN,
                  attribute_head: TokenAttributeHead | None = None,
                  box_refiner: BoxRefiner | None = None,
                  grasp_window: GraspWindow | None = None,
@@ -76,7 +80,11 @@ class LanguageGrasp(nn.Module):
         if image_index is not None:
             tokens, pos = tokens[image_index], pos[image_index]  # (Q, N, D)
         fused = self.fusion(tokens, pos, text["features"], text["mask"], need_attention)
-        out = self.box_head(fused["visual"], visual["grid"])
+        if "reg" in fused:  # a joint encoder's [REG] token (TransVG): the box from it alone
+            out = self.box_head(fused["reg"])
+            out["box_attention"] = fused["box_attention"]
+        else:
+            out = self.box_head(fused["visual"], visual["grid"])
         if "text_attention" in fused:
             out["text_attention"] = fused["text_attention"]
         return out
