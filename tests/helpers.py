@@ -72,3 +72,56 @@ def eight_queries(root) -> dict:
     batch = QueryCollator(None)(items)
     assert len(batch["sentences"]) == 8
     return batch
+
+
+def overfit_boxes(module, batch: dict, steps: int = 400, lr: float = 2e-3):
+    """Train `module`'s grounding on `batch` alone (L1 + GIoU and the criterion's other box
+    terms) for `steps` AdamW steps, the rate annealed to 0 as the module's own schedule ends
+    (at a constant 2e-3 the last step's boxes oscillate: min IoU 0.88-0.97 between steps 400
+    and 1000 on an AVX2 CPU); return the IoU (Q,) of each evaluation-mode box with its true
+    box."""
+    import numpy as np
+    import torch
+
+    from vlgrasp.geometry import box_iou, xywh_to_xyxy
+
+    params = [p for p in module.parameters() if p.requires_grad]
+    opt = torch.optim.AdamW(params, lr=lr, weight_decay=0.0)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, steps)
+    module.train()
+    for _ in range(steps):
+        loss = module.criterion(module.ground(batch), {"boxes": batch["boxes"]})["loss"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+    module.eval()
+    res = module.evaluate_batch(batch, grasps=False)
+    pred = xywh_to_xyxy(res["box_xywh"].numpy())
+    true = xywh_to_xyxy(batch["box_xywh"].numpy())
+    return np.diag(box_iou(pred, true))
+
+
+def overfit_grasps(module, batch: dict, steps: int = 300, lr: float = 6e-3) -> dict:
+    """Train `module`'s grasp network alone on the true boxes of `batch` for `steps` AdamW
+    steps; return the `GraspMeter` result ({j1, j5, n}) of its grasps in those boxes through
+    the query path."""
+    import torch
+
+    from vlgrasp.evaluation.metrics import GraspMeter
+
+    depth = batch["depth"][batch["image_index"]]
+    targets = module.grasp_targets(batch, list(range(len(batch["sentences"]))))
+    opt = torch.optim.AdamW(module.net.grasp_decoder.parameters(), lr=lr, weight_decay=0.0)
+    module.train()
+    for _ in range(steps):
+        loss = module.criterion(module.net.grasp(depth, batch["boxes"]), targets)["loss"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    module.eval()
+    res = module.evaluate_batch(batch, grasps=True)
+    meter = GraspMeter()
+    for i, gts in enumerate(batch["grasps"]):
+        meter.update(res["grasps_gt_box"][i].numpy(), gts)
+    return meter.compute()

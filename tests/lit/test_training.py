@@ -5,10 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from helpers import eight_queries, tiny_config
+from helpers import eight_queries, overfit_boxes, overfit_grasps, tiny_config
 
-from vlgrasp.evaluation.metrics import GraspMeter
-from vlgrasp.geometry import box_iou, xywh_to_xyxy
 from vlgrasp.lit.module import LanguageGraspModule
 
 GRASP_STEPS = 300
@@ -19,24 +17,7 @@ def test_tiny_model_overfits_eight_boxes(tiny_synthetic):
     """Stage 1 learns: 8 referring queries fit to IoU > 0.9 in a few hundred steps."""
     torch.manual_seed(0)
     module = LanguageGraspModule(model=tiny_config(), lr=2e-3)
-    batch = eight_queries(tiny_synthetic)
-    params = [p for p in module.parameters() if p.requires_grad]
-    opt = torch.optim.AdamW(params, lr=2e-3, weight_decay=0.0)
-    # Annealed to 0, as the module's own schedule ends: at a constant 2e-3 the last step's
-    # boxes oscillate (min IoU 0.88-0.97 between steps 400 and 1000 on an AVX2 CPU).
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, 400)
-    module.train()
-    for _ in range(400):
-        loss = module.criterion(module.ground(batch), {"boxes": batch["boxes"]})["loss"]
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        sched.step()
-    module.eval()
-    res = module.evaluate_batch(batch, grasps=False)
-    pred = xywh_to_xyxy(res["box_xywh"].numpy())
-    true = xywh_to_xyxy(batch["box_xywh"].numpy())
-    ious = np.diag(box_iou(pred, true))
+    ious = overfit_boxes(module, eight_queries(tiny_synthetic))
     assert ious.min() > 0.9, ious
 
 
@@ -99,23 +80,8 @@ def test_tiny_decoder_overfits_eight_grasps(tiny_synthetic, window):
     cfg.grasp_window = window
     module = LanguageGraspModule(model=cfg, balanced_grasp_maps=True)
     assert (module.net.grasp_window is None) == (window is None)
-    batch = eight_queries(tiny_synthetic)
-    rows = list(range(8))
-    depth = batch["depth"][batch["image_index"]]
-    targets = module.grasp_targets(batch, rows)
-    opt = torch.optim.AdamW(module.net.grasp_decoder.parameters(), lr=6e-3, weight_decay=0.0)
-    module.train()
-    for _ in range(GRASP_STEPS):
-        loss = module.criterion(module.net.grasp(depth, batch["boxes"]), targets)["loss"]
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-    module.eval()
-    res = module.evaluate_batch(batch, grasps=True)
-    meter = GraspMeter()
-    for i, gts in enumerate(batch["grasps"]):
-        meter.update(res["grasps_gt_box"][i].numpy(), gts)
-    assert meter.compute()["j1"] == 1.0, meter.compute()
+    result = overfit_grasps(module, eight_queries(tiny_synthetic), GRASP_STEPS)
+    assert result["j1"] == 1.0, result
 
 
 def test_grasp_targets_mark_the_rectangles(tiny_synthetic):

@@ -6,13 +6,10 @@ from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
 import pytest
 import torch
-from helpers import eight_queries, tiny_config
+from helpers import eight_queries, overfit_boxes, overfit_grasps, tiny_config
 
-from vlgrasp.evaluation.metrics import GraspMeter
-from vlgrasp.geometry import box_iou, xywh_to_xyxy
 from vlgrasp.lit.module import LanguageGraspModule
 from vlgrasp.models.box_head import PooledBoxHead
 from vlgrasp.models.config import DecoderConfig, ModelConfig, build_grasp_network
@@ -122,22 +119,8 @@ def test_grasp_network_overfits_eight_grasps(kind, tiny_synthetic):
     cfg = _config(decoder={"kind": kind, **GRASP_KINDS[kind]})
     cfg.grasp_window = WINDOW
     module = LanguageGraspModule(model=cfg, balanced_grasp_maps=True)
-    batch = eight_queries(tiny_synthetic)
-    depth = batch["depth"][batch["image_index"]]
-    targets = module.grasp_targets(batch, list(range(8)))
-    opt = torch.optim.AdamW(module.net.grasp_decoder.parameters(), lr=6e-3, weight_decay=0.0)
-    module.train()
-    for _ in range(300):
-        loss = module.criterion(module.net.grasp(depth, batch["boxes"]), targets)["loss"]
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-    module.eval()
-    res = module.evaluate_batch(batch, grasps=True)
-    meter = GraspMeter()
-    for i, gts in enumerate(batch["grasps"]):
-        meter.update(res["grasps_gt_box"][i].numpy(), gts)
-    assert meter.compute()["j1"] == 1.0, meter.compute()
+    result = overfit_grasps(module, eight_queries(tiny_synthetic))
+    assert result["j1"] == 1.0, result
 
 
 @pytest.mark.slow
@@ -146,19 +129,5 @@ def test_transvg_grounding_overfits_eight_boxes(tiny_synthetic):
     to IoU > 0.9."""
     torch.manual_seed(0)
     module = LanguageGraspModule(model=_config(fusion={"kind": "transvg"}), lr=2e-3)
-    batch = eight_queries(tiny_synthetic)
-    params = [p for p in module.parameters() if p.requires_grad]
-    opt = torch.optim.AdamW(params, lr=2e-3, weight_decay=0.0)
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, 400)
-    module.train()
-    for _ in range(400):
-        loss = module.criterion(module.ground(batch), {"boxes": batch["boxes"]})["loss"]
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        sched.step()
-    module.eval()
-    res = module.evaluate_batch(batch, grasps=False)
-    ious = np.diag(box_iou(xywh_to_xyxy(res["box_xywh"].numpy()),
-                           xywh_to_xyxy(batch["box_xywh"].numpy())))
+    ious = overfit_boxes(module, eight_queries(tiny_synthetic))
     assert ious.min() > 0.9, ious

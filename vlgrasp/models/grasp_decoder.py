@@ -35,6 +35,15 @@ def grasp_maps(logits: torch.Tensor) -> dict:
             "sin2": maps[:, 2:3].tanh(), "width": maps[:, 3:4].sigmoid()}
 
 
+def check_side(depth: torch.Tensor, stride: int, name: str) -> tuple[int, int]:
+    """(H, W) of `depth` (B, 1, H, W); ValueError naming the network `name` unless both are
+    multiples of its `stride`."""
+    H, W = depth.shape[-2:]
+    if H % stride or W % stride:
+        raise ValueError(f"{name} input must be a multiple of {stride} px, got {W}x{H}")
+    return H, W
+
+
 class GraspDecoder(nn.Module):
     """`forward(depth (B, 1, H, W) normalised, region (B, 1, H, W) in {0, 1})` → dict
     `quality`, `cos2`, `sin2`, `width` each (B, 1, H, W); `width` is a fraction of 150 px.
@@ -63,10 +72,7 @@ class GraspDecoder(nn.Module):
         self.in_channels = in_channels
 
     def forward(self, depth: torch.Tensor, region: torch.Tensor) -> dict:
-        H, W = depth.shape[-2:]
-        if H % self.stride or W % self.stride:
-            raise ValueError(f"grasp decoder input must be a multiple of {self.stride} px, "
-                             f"got {W}x{H}")
+        H, W = check_side(depth, self.stride, "grasp decoder")
         feats = [torch.cat([depth, region], dim=1)]  # (B, 2, H, W)
         for conv in self.stem:
             feats.append(conv(feats[-1]))  # strides 2, 4, …

@@ -25,7 +25,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from vlgrasp.models.grasp_decoder import grasp_maps
+from vlgrasp.models.grasp_decoder import check_side, grasp_maps
 
 
 def _bn_relu(conv: nn.Module, channels: int) -> nn.Sequential:
@@ -74,10 +74,7 @@ class GRConvNet(nn.Module):
         self.in_channels = in_channels
 
     def forward(self, depth: torch.Tensor, region: torch.Tensor) -> dict:
-        H, W = depth.shape[-2:]
-        if H % self.stride or W % self.stride:
-            raise ValueError(f"GR-ConvNet input must be a multiple of {self.stride} px, "
-                             f"got {W}x{H}")
+        check_side(depth, self.stride, "GR-ConvNet")
         x = torch.cat([depth, region], dim=1)  # (B, 2, H, W)
         y = self.up(self.residual(self.down(x)))  # (B, C, H, W)
         return grasp_maps(self.heads(self.drop(y)))
