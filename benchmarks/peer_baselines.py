@@ -121,13 +121,13 @@ def variant_config(name: str, run: Path) -> Path:
     return out
 
 
-def measure(configs: dict[str, Path], data: Path, full: dict[str, int]) -> dict:
+def measure(configs: dict[str, Path], data: Path, full: dict[str, int], steps: int = 3) -> dict:
     """Per variant: seconds of one epoch of each stage, training samples/s per stage, and the
-    evaluation's seconds, from a few real steps and one evaluation batch."""
+    evaluation's seconds, from `steps` real steps a stage and one evaluation batch."""
     costs = {}
     stages = [s for s, n in full.items() if n > 0]
     for name, config in configs.items():
-        m = measure_epochs(config, data, stages)
+        m = measure_epochs(config, data, stages, steps)
         ev, per_query = eval_seconds(m.pop("module"), data, EVAL_SPLITS)
         costs[name] = {"epoch_s": m["epoch_s"], "evaluate_s": ev, "query_s": per_query,
                        "train_samples_per_s": {s: round(m["queries_per_step"] / m["step_s"][s],
@@ -140,7 +140,8 @@ def measure(configs: dict[str, Path], data: Path, full: dict[str, int]) -> dict:
 
 def grasp_benchmarks(module, data: Path) -> dict:
     """Whole-image J@1 / J@5 on the synthetic Jacquard and Cornell exports' test fold 0,
-    image-wise and object-wise (label-free 224² input)."""
+    image-wise and object-wise (label-free 224² input); a split the export cannot make
+    (object-wise Cornell needs the real dataset's z.txt object ids) says why it was skipped."""
     out = {}
     for name in GRASP_SETS:
         root = data / name
@@ -149,7 +150,11 @@ def grasp_benchmarks(module, data: Path) -> dict:
         ds = _dataset(name, root)
         where = {sample_key(name, s): i for i, s in enumerate(ds.samples)}
         for mode in SPLIT_MODES:
-            split = make_split(name, root, mode)
+            try:
+                split = make_split(name, root, mode)
+            except FileNotFoundError as exc:  # no object ids: the synthetic Cornell export
+                out[f"{name}_{mode}"] = {"skipped": str(exc).split(";")[0]}
+                continue
             test = [where[k] for k in fold_keys(split, 0)[1]]
             r = evaluate_grasp_benchmark(module, ds, test, mode="label-free", size=SIDE)
             out[f"{name}_{mode}"] = {k: r[k] for k in ("j1", "j5", "n", "ms_per_image")}
@@ -202,7 +207,8 @@ def headline(r: dict) -> dict:
             out[f"grasp_j1_{split}"] = m["grasp"]["j1"]
             out[f"refgrasp_{split}"] = m["refgrasp"]["acc"]
     for k, v in r["grasp_benchmarks"].items():
-        out[f"{k}_j1"] = v["j1"]
+        if "j1" in v:
+            out[f"{k}_j1"] = v["j1"]
     out["params_m"] = r["speed"]["params_m"]["total"]
     out["gflops"] = r["speed"]["gflops_per_query"]["total"]
     out["batch1_ms"] = r["speed"]["batch1_ms"]
@@ -266,7 +272,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="minutes for the whole run (default 60)")
     p.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS))
     p.add_argument("--quick", action="store_true",
-                   help="fewer timing repeats; results named peer_baselines_quick")
+                   help="one probe step a stage, fewer timing repeats (a proof that the run "
+                        "works, not a measurement); results named peer_baselines_quick")
     p.add_argument("--name", default=None, help="results file stem (default peer_baselines, "
                                                 "or peer_baselines_quick with --quick)")
     args = p.parse_args(argv)
@@ -283,12 +290,17 @@ def main(argv: list[str] | None = None) -> int:
     full = config_epochs(ROOT / VARIANTS["demo"][0])
     print(f"[peers] measuring {len(configs)} variants for the {minutes(clock.budget_s)} "
           "budget ...", flush=True)
-    costs = measure(configs, refcoco, full)
+    costs = measure(configs, refcoco, full, steps=1 if args.quick else 3)
     stages = [s for s, n in full.items() if n > 0]
     epoch_s = {s: sum(c["epoch_s"][s] for c in costs.values()) for s in stages}
     eval_s = sum(c["evaluate_s"] for c in costs.values())
     available = clock.left() * (1.0 - MARGIN)
-    schedule = plan_schedule(full, epoch_s, eval_s, 0.0, 0, available, trial_categories=0)
+    measured_over = available <= 0  # measuring alone spent the budget: the smallest schedule
+    schedule = plan_schedule(full, epoch_s, eval_s, 0.0, 0, max(available, 1.0),
+                             trial_categories=0)
+    if measured_over:
+        schedule.cuts.insert(0, f"measuring the variants took {minutes(clock.elapsed())} of "
+                                f"the {minutes(clock.budget_s)} budget")
     print(f"[peers] one schedule for all: {schedule.describe()}; cuts: "
           f"{'; '.join(schedule.cuts) or 'none'}", flush=True)
     results = {}

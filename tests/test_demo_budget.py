@@ -81,3 +81,14 @@ def test_stage_module_starts_in_its_stage_and_times_real_steps(tiny_synthetic, s
 def test_category_start_up_counts_once_per_category():
     s = plan_schedule(FULL, EPOCH_S, 100, 1, 20, 1e4, trial_categories=4, category_s=10)
     assert s.estimate_s["trials_s"] == 4 * (10 + 20 * 1)
+
+
+def test_a_plan_without_trials_cuts_training_and_scoring_only():
+    """The peer-baseline benchmark plans with no trials: nothing to cut there, no division by
+    a trial's zero seconds; the share of test images goes instead."""
+    one_each = train_s({"attributes": 1, "grounding": 1, "grasp": 1})
+    s = plan_schedule(FULL, EPOCH_S, 100, 0.0, 0, 100 + 0.1 * one_each, trial_categories=0)
+    assert s.trials == 0 and not any("trials" in c for c in s.cuts)
+    assert s.train_fraction == MIN_TRAIN_FRACTION
+    assert MIN_EVAL_FRACTION <= s.eval_fraction < 1.0
+    assert s.estimate_s["trials_s"] == 0.0

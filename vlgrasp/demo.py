@@ -144,9 +144,10 @@ def _build_cli(config: Path, data_root: Path, extra: list[str] | None = None):
                      *(extra or [])], run=False)
 
 
-def measure_epochs(config: Path, data_root: Path, stages: list[str]) -> dict:
+def measure_epochs(config: Path, data_root: Path, stages: list[str], steps: int = 3) -> dict:
     """Seconds of one full epoch of each of `stages` on this machine, at the precision the
-    trainer chooses, from a few real steps each; with samples/s and the precision choice."""
+    trainer chooses, from `steps` real steps each (after a warm-up step); with samples/s and
+    the precision choice."""
     t = time.perf_counter()
     cli = _build_cli(config, data_root)
     build_s = time.perf_counter() - t
@@ -155,7 +156,8 @@ def measure_epochs(config: Path, data_root: Path, stages: list[str]) -> dict:
     steps = len(dm.train_dataloader())
     precision = cli.trainer.precision_choice
     clip = cli.trainer.gradient_clip_val
-    step_s = {s: step_seconds(cli.model, dm, precision.precision, clip, s) for s in stages}
+    step_s = {s: step_seconds(cli.model, dm, precision.precision, clip, s, steps)
+              for s in stages}
     per_step = dm.hparams.batch_images * dm.hparams.queries_per_image  # at most
     return {"epoch_s": {s: step_s[s] * steps for s in stages}, "step_s": step_s,
             "steps_per_epoch": steps, "queries_per_step": per_step, "build_s": build_s,

@@ -106,7 +106,7 @@ def plan_schedule(full_epochs: dict[str, int], epoch_s: dict[str, float], eval_s
                        min(1.0, room / max(_train_seconds(epochs, epoch_s, 1.0), 1e-9)))
         fraction = math.floor(fraction * 100) / 100
         cuts.append(f"train scenes per epoch -> {fraction:.0%}")
-    if total(fraction, trials) > available_s:
+    if full_trials and total(fraction, trials) > available_s:  # no trials: nothing to cut
         room = available_s - eval_s - _train_seconds(epochs, epoch_s, fraction)
         per_trial = trial_categories * trial_s
         trials = max(MIN_TRIALS, min(trials, int((room - trial_categories * category_s)

@@ -4,12 +4,14 @@ configuration still builds 002's parts, and that each overfits 8 samples."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import pytest
 import torch
 from helpers import eight_queries, overfit_boxes, overfit_grasps, tiny_config
 
+from vlgrasp.inference.predictor import load_module
 from vlgrasp.lit.module import LanguageGraspModule
 from vlgrasp.models.box_head import PooledBoxHead
 from vlgrasp.models.config import DecoderConfig, ModelConfig, build_grasp_network
@@ -37,6 +39,19 @@ def test_default_config_builds_002s_parts():
     assert type(net.fusion) is Fusion and type(net.box_head) is PooledBoxHead
     assert type(net.grasp_decoder) is GraspDecoder
     assert ModelConfig().decoder.kind == "language_grasp" and ModelConfig().fusion.kind == "dual"
+
+
+def test_checkpoints_without_kinds_load_as_before(tmp_path):
+    """A checkpoint written before the kinds existed (no `kind` or baseline fields in its
+    hyper-parameters) loads into 002's parts, every weight in place."""
+    module = LanguageGraspModule(model=tiny_config())
+    hp = copy.deepcopy(dict(module.hparams))
+    for key in ("kind", "channels", "residual_blocks", "filters"):
+        hp["model"]["decoder"].pop(key)
+    hp["model"]["fusion"].pop("kind")
+    torch.save({"state_dict": module.state_dict(), "hyper_parameters": hp}, tmp_path / "old.ckpt")
+    loaded = load_module(tmp_path / "old.ckpt")  # strict: missing or extra weights raise
+    assert type(loaded.net.grasp_decoder) is GraspDecoder and type(loaded.net.fusion) is Fusion
 
 
 def test_unknown_kinds_are_refused():
