@@ -40,10 +40,11 @@ def _memory_gb() -> float | None:
     return None
 
 
-def write_result(name: str, result: dict) -> Path:
-    """Write `results/<name>.json` (atomic) with the machine and a timestamp; return it."""
+def write_result(name: str, result: dict, path: Path | None = None) -> Path:
+    """Write `results/<name>.json` (or `path`; atomic) with the machine and a timestamp;
+    return it."""
     from vlgrasp.io import atomic_write_json
 
     payload = {"benchmark": name, "when": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                "machine": describe(), **result}
-    return atomic_write_json(RESULTS / f"{name}.json", payload, indent=2)
+    return atomic_write_json(path or RESULTS / f"{name}.json", payload, indent=2)

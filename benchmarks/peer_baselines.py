@@ -23,7 +23,8 @@ on the synthetic Jacquard and Cornell exports, image-wise and object-wise
 GFLOPs and ms per query at batch 1 through `answer` (`benchmarks/model_speed.py`'s counters),
 and training samples/s per stage.  The demo's lead or deficit against each baseline is the
 ratio demo / baseline of each metric.  JSON: benchmarks/results/<name>.json with the machine
-description; a markdown table beside it.
+description (`--out` elsewhere; `--quick`: peer_baselines_quick.json, never the full run's
+file); a markdown table beside it.
 """
 
 from __future__ import annotations
@@ -274,8 +275,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true",
                    help="one probe step a stage, fewer timing repeats (a proof that the run "
                         "works, not a measurement); results named peer_baselines_quick")
-    p.add_argument("--name", default=None, help="results file stem (default peer_baselines, "
-                                                "or peer_baselines_quick with --quick)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="result file (default benchmarks/results/peer_baselines.json, or "
+                        "peer_baselines_quick.json with --quick); the table beside it (.md)")
     args = p.parse_args(argv)
     if "demo" not in args.variants:
         p.error("the variants must include demo (the ratios are against it)")
@@ -326,11 +328,11 @@ def main(argv: list[str] | None = None) -> int:
               "cut": schedule.cuts, "costs": costs, "variants": results,
               "demo_over_baseline": ratios(results), "published": PUBLISHED,
               "notes": NOTES}
-    name = args.name or ("peer_baselines_quick" if args.quick else "peer_baselines")
-    path = write_result(name, result)
-    atomic_write_text(RESULTS / f"{name}.md", markdown(result))
-    print(f"[peers] wrote {path} and {RESULTS / f'{name}.md'} in "
-          f"{minutes(clock.elapsed())} of the {minutes(clock.budget_s)} budget", flush=True)
+    name = "peer_baselines_quick" if args.quick else "peer_baselines"
+    path = write_result("peer_baselines", result, args.out or RESULTS / f"{name}.json")
+    table = atomic_write_text(path.with_suffix(".md"), markdown(result))
+    print(f"[peers] wrote {path} and {table} in {minutes(clock.elapsed())} of the "
+          f"{minutes(clock.budget_s)} budget", flush=True)
     return 0
 
 
