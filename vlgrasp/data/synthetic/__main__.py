@@ -1,4 +1,5 @@
-"""`python -m vlgrasp.data.synthetic --out DIR --scenes N --seed S [--workers K] [--resume]`."""
+"""`python -m vlgrasp.data.synthetic --out DIR --scenes N --seed S [--workers K] [--resume]
+[--phrasing template|rich|heldout]`, or `--rephrase SRC --out DIR --phrasing heldout`."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ from vlgrasp.cli import OneLineParser
 from vlgrasp.data.synthetic.dataset import DatasetError, generate_dataset
 from vlgrasp.data.synthetic.export import format_summary
 from vlgrasp.data.synthetic.generate import GeneratorConfig
+from vlgrasp.data.synthetic.phrasing import PHRASINGS
+from vlgrasp.data.synthetic.rephrase import RephraseError, rephrase_dataset
 
 DESCRIPTION = """\
 Render a PyBullet table-top dataset (1-8 objects per scene: primitives, pybullet_data meshes and
@@ -24,7 +27,14 @@ random_urdfs shapes; a top-down RGB-D camera) and write it in the real benchmark
   DIR/cornell/  single-object renders: <nn>/pcdNNNNr.png, pcdNNNN.txt, d.tiff, cpos/cneg.txt
 
 The same --seed gives byte-identical annotation files whatever --workers. An interrupted run
-continues with --resume (finished scenes are kept, nothing is written twice)."""
+continues with --resume (finished scenes are kept, nothing is written twice).
+
+--phrasing picks the grammar that words the sentences: template (the default), rich (several
+nouns per type, size synonyms, verbs and fillers, relative clauses, a few typos: for training)
+or heldout (words and constructions no other grammar uses: for evaluation only).
+--rephrase SRC writes, under --out, SRC's test scenes (testA, testB, novel) with the same
+referents in the --phrasing grammar (default heldout), linking SRC's images instead of
+rendering them again."""
 
 
 def _positive(name: str, minimum: int):
@@ -63,8 +73,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The generator's arguments, on its own parser or on `vlgrasp dataset`."""
     d = GeneratorConfig()
     p.add_argument("--out", required=True, type=Path, help="output folder")
-    p.add_argument("--scenes", required=True, type=_positive("--scenes", 1),
-                   help="number of scenes (≥ 1)")
+    p.add_argument("--scenes", type=_positive("--scenes", 1),
+                   help="number of scenes (≥ 1; required unless --rephrase)")
+    p.add_argument("--phrasing", choices=PHRASINGS, default=None,
+                   help="the sentences' grammar (default template; with --rephrase heldout)")
+    p.add_argument("--rephrase", type=Path, metavar="SRC",
+                   help="rewrite the test sentences of the dataset in SRC in --phrasing")
     p.add_argument("--seed", type=_positive("--seed", 0), default=0, help="random seed (≥ 0)")
     p.add_argument("--workers", type=_positive("--workers", 1), default=1,
                    help="parallel processes (default 1)")
@@ -123,7 +137,12 @@ def run(args: argparse.Namespace) -> int:
     problem = _writable(args.out)
     if problem:
         return _fail(f"--out {args.out}: {problem}")
+    if args.rephrase is not None:
+        return _rephrase(args)
+    if args.scenes is None:
+        return _fail("--scenes is required (or --rephrase SRC)")
     cfg = GeneratorConfig(seed=args.seed, scenes=args.scenes, size=args.size,
+                          phrasing=args.phrasing or "template",
                           max_objects=args.max_objects, expressions=args.expressions,
                           generic_expressions=args.generic_expressions,
                           shape_prob=args.shape_prob,
@@ -137,6 +156,17 @@ def run(args: argparse.Namespace) -> int:
         return _fail(str(exc))
     print(format_summary(summary))
     print(f"{time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _rephrase(args: argparse.Namespace) -> int:
+    try:
+        counts = rephrase_dataset(args.rephrase, args.out, args.phrasing or "heldout",
+                                  seed=args.seed)
+    except (RephraseError, FileNotFoundError, ValueError) as exc:
+        return _fail(str(exc))
+    print(f"{counts['phrasing']} sentences of {counts['src']} in {counts['out']}: "
+          + ", ".join(f"{k} {v}" for k, v in counts["sentences"].items()))
     return 0
 
 

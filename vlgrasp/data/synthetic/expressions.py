@@ -138,13 +138,19 @@ def _relation_refs(base: Ref, world: World, target: WorldObject,
 
 
 def choose_expressions(world: World, target: WorldObject, rng: np.random.Generator,
-                       count: int = 3, generic: bool = False) -> list[tuple[Ref, str, str]]:
+                       count: int = 3, generic: bool = False,
+                       phrasing: str = "template") -> list[tuple[Ref, str, str]]:
     """Up to `count` (ref, sent, raw) triples of different strategies where possible
-    (`generic`: described with the generic noun, see `word_refs`).
+    (`generic`: described with the generic noun, see `word_refs`), put into words by the
+    grammar `phrasing` (`vlgrasp.data.synthetic.phrasing`; `template`: this module's).
 
     `sent` is the lower-case, punctuation-free form RefCOCO stores; `raw` the sentence as
     typed.
     """
+    # The grammars build on this module's words, so they are imported here, not above.
+    from vlgrasp.data.synthetic.phrasing import grammar, phrase
+
+    g = grammar(phrasing)
     found = {k: list(v) for k, v in candidate_refs(world, target, generic).items() if v}
     for refs in found.values():
         rng.shuffle(refs)
@@ -157,7 +163,7 @@ def choose_expressions(world: World, target: WorldObject, rng: np.random.Generat
                 picked.append(found[k].pop())
     out = []
     for ref in picked:
-        raw = command_text(realize(ref, rng), rng)
+        raw = phrase(g, ref, rng, world)
         out.append((ref, normalize(raw), raw))
     return out
 

@@ -22,6 +22,7 @@ from vlgrasp.data.synthetic.bullet import pb
 from vlgrasp.data.synthetic.catalog import PRIMITIVES, SHAPE_PROB, TYPES, sample_spec
 from vlgrasp.data.synthetic.expressions import choose_expressions
 from vlgrasp.data.synthetic.grasps import GraspLabels, sample_grasps
+from vlgrasp.data.synthetic.phrasing import PHRASINGS
 from vlgrasp.data.synthetic.scene import ROBOT_BASE, WORKSPACE_CENTER, CameraSpec, TableScene
 from vlgrasp.geometry import depth_to_points_cam, invert_transform, make_transform, transform_points
 from vlgrasp.world import Camera, World, WorldObject, save_world
@@ -52,10 +53,15 @@ class GeneratorConfig:
     jacquard_every: int = 10
     jacquard_size: int = 1024
     cornell_every: int = 50
+    # The grammar that words the sentences (`vlgrasp.data.synthetic.phrasing`): `template`,
+    # `rich` (more words and constructions, for training) or `heldout` (evaluation only).
+    phrasing: str = "template"
 
     def __post_init__(self):
         if not 0.0 <= self.shape_prob <= 1.0:
             raise ValueError(f"shape_prob must lie in [0, 1], got {self.shape_prob!r}")
+        if self.phrasing not in PHRASINGS:
+            raise ValueError(f"phrasing must be one of {PHRASINGS}, got {self.phrasing!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -178,10 +184,11 @@ def generate_scene(cfg: GeneratorConfig, index: int, out: Path) -> dict:
         "refs": [],
     }
     for target in _targets(split, world):
-        sentences = choose_expressions(world, target, rng, cfg.expressions)
+        sentences = choose_expressions(world, target, rng, cfg.expressions,
+                                       phrasing=cfg.phrasing)
         if split == "train" and cfg.generic_expressions and target.type in TYPES:
             sentences += choose_expressions(world, target, rng, cfg.generic_expressions,
-                                            generic=True)
+                                            generic=True, phrasing=cfg.phrasing)
         if sentences:
             record["refs"].append({"object_id": target.id,
                                    "sentences": [[s, r] for _, s, r in sentences]})
