@@ -48,6 +48,19 @@ def tiny_synthetic(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def eval_synthetic(tmp_path_factory) -> Path:
+    """A 14-scene synthetic dataset at 96 px whose test splits (testA, testB, novel) are all
+    present; RefCOCO layout only; made once per session."""
+    from vlgrasp.data.synthetic.dataset import generate_dataset
+    from vlgrasp.data.synthetic.generate import GeneratorConfig
+
+    out = tmp_path_factory.mktemp("eval_synthetic") / "ds"
+    cfg = GeneratorConfig(seed=5, scenes=14, jacquard_every=0, cornell_every=0, size=96)
+    generate_dataset(cfg, out, workers=1, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
 def trained(tiny_synthetic, tmp_path_factory) -> Path:
     """last.ckpt of one short fit of the demo config (depths reduced) on `tiny_synthetic`: two
     epochs of the visual pre-training stage, a checkpoint after each (`epoch=0-*.ckpt` beside

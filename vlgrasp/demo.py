@@ -267,7 +267,7 @@ def evaluate(ckpt: Path, data_root: Path, out: Path, fraction: float = 1.0,
     from vlgrasp.inference.predictor import load_module
 
     module = load_module(ckpt)
-    results, grasp_state = {}, None
+    results, grasp_state, scored_images = {}, None, {}
     spent, scored = 0.0, 0
     for k, split in enumerate(EVAL_SPLITS):
         allowed = None
@@ -294,7 +294,37 @@ def evaluate(ckpt: Path, data_root: Path, out: Path, fraction: float = 1.0,
         if split != "novel" and "grasp" in metrics:
             m = GraspMeter.from_state(_grasp_state(metrics["grasp"]))
             grasp_state = m if grasp_state is None else grasp_state.merge(m)
-    return {"per_split": results, "grasp": grasp_state.compute() if grasp_state else None}
+        scored_images[split] = images
+    heldout = evaluate_heldout(module, data_root, out / "heldout_phrasing", scored_images,
+                               clock, reserve_s, spent / max(scored, 1))
+    return {"per_split": results, "grasp": grasp_state.compute() if grasp_state else None,
+            "heldout": heldout}
+
+
+def evaluate_heldout(module, data_root: Path, out: Path, images: dict,
+                     clock: DemoClock | None = None, reserve_s: float = 0.0,
+                     pace_s: float = 0.0) -> dict:
+    """Grounding on the same test images and referents as the template evaluation, the
+    sentences written in the held-out grammar (`vlgrasp.data.synthetic.rephrase`, under
+    `out`; no depth, so no grasps); a budgeted `clock` cuts each split to the sentences the
+    time left (less `reserve_s`) allows at `pace_s` seconds a sentence."""
+    from vlgrasp.data.synthetic.rephrase import rephrase_dataset
+    from vlgrasp.evaluation.refer import evaluate_refer
+
+    rephrase_dataset(data_root.parent, out, "heldout", linked=("images", "masks", "worlds"))
+    results = {}
+    for k, split in enumerate(EVAL_SPLITS):
+        n = images.get(split)  # the template evaluation's images (None: all of them)
+        if clock is not None and clock.budget_s is not None and pace_s > 0:
+            allowed = max(0.0, clock.left() - reserve_s) / (len(EVAL_SPLITS) - k) / pace_s
+            cap = _first_images(out / "refcoco", split, 1.0, allowed)  # None: all fit
+            n = cap if n is None else n if cap is None else min(n, cap)
+        metrics, _ = evaluate_refer(module, out / "refcoco", "synthetic", "unc", split,
+                                    max_images=n)
+        atomic_write_json(out / split / "metrics.json", metrics, indent=2)
+        results[split] = metrics["grounding"]
+        print(f"[demo] {split} (held-out phrasing): {metrics['grounding']}", flush=True)
+    return results
 
 
 def _grasp_state(g: dict) -> dict:
@@ -413,6 +443,8 @@ def main(argv: list[str] | None = None) -> int:
         per = ev["per_split"]
         summary.put("grounding", {s: {k: per[s]["grounding"][k] for k in ("acc", "miou")}
                                   for s in per})
+        summary.put("grounding_heldout_phrasing",
+                    {s: {k: g[k] for k in ("acc", "miou", "n")} for s, g in ev["heldout"].items()})
         if ev["grasp"] is not None:
             summary.put("grasp", {"j1": ev["grasp"]["j1"], "j5": ev["grasp"]["j5"]})
             summary.put("refgrasp", {s: {"acc": per[s]["refgrasp"]["acc"]} for s in per

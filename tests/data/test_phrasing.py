@@ -4,8 +4,6 @@ no construction with training's, and rephrased test splits that keep their refer
 from __future__ import annotations
 
 import re
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -122,18 +120,10 @@ def test_a_typo_swaps_two_inner_neighbouring_letters():
     assert typo("the red cup", rng) == "the red cup"
 
 
-@pytest.fixture(scope="module")
-def small_dataset(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("phrasing") / "ds"
-    cfg = GeneratorConfig(seed=5, scenes=14, jacquard_every=0, cornell_every=0, size=96)
-    generate_dataset(cfg, out, workers=1, progress=False)
-    return out
-
-
-def test_rephrased_test_splits_keep_their_referents_in_new_words(small_dataset, tmp_path):
+def test_rephrased_test_splits_keep_their_referents_in_new_words(eval_synthetic, tmp_path):
     out = tmp_path / "heldout"
-    counts = rephrase_dataset(small_dataset, out, "heldout", seed=1)
-    src = load_refer(small_dataset / "refcoco", "synthetic", "unc")
+    counts = rephrase_dataset(eval_synthetic, out, "heldout", seed=1)
+    src = load_refer(eval_synthetic / "refcoco", "synthetic", "unc")
     new = load_refer(out / "refcoco", "synthetic", "unc")
     kept = [r for r in src.refs if r["split"] in ("testA", "testB", "novel")]
     assert sum(counts["sentences"].values()) == sum(len(r["sentences"]) for r in kept) > 0
@@ -144,31 +134,31 @@ def test_rephrased_test_splits_keep_their_referents_in_new_words(small_dataset, 
     assert not old_text & set(new_text)
     assert (out / "refcoco" / "images").is_symlink()
     again = tmp_path / "again"
-    rephrase_dataset(small_dataset, again, "heldout", seed=1)
+    rephrase_dataset(eval_synthetic, again, "heldout", seed=1)
     assert (again / "refcoco/synthetic/refs(unc).p").read_bytes() == \
         (out / "refcoco/synthetic/refs(unc).p").read_bytes()
 
 
-def test_rephrase_refuses_its_source_and_sentences_it_cannot_read(small_dataset, tmp_path):
+def test_rephrase_refuses_its_source_and_sentences_it_cannot_read(eval_synthetic, tmp_path):
     with pytest.raises(RephraseError, match="overwrite its source"):
-        rephrase_dataset(small_dataset, small_dataset)
+        rephrase_dataset(eval_synthetic, eval_synthetic)
     rich = tmp_path / "rich"
-    rephrase_dataset(small_dataset, rich, "rich", seed=0)
+    rephrase_dataset(eval_synthetic, rich, "rich", seed=0)
     with pytest.raises(RephraseError, match="sent_id .* not a sentence of the template"):
         rephrase_dataset(rich, tmp_path / "twice", "heldout")
 
 
-def test_rich_generation_writes_other_words_for_the_same_scenes(small_dataset, tmp_path):
+def test_rich_generation_writes_other_words_for_the_same_scenes(eval_synthetic, tmp_path):
     cfg = GeneratorConfig(seed=5, scenes=14, jacquard_every=0, cornell_every=0, size=96,
                           phrasing="rich")
     out = tmp_path / "rich"
     generate_dataset(cfg, out, workers=1, progress=False)
-    a = load_refer(small_dataset / "refcoco", "synthetic", "unc")
+    a = load_refer(eval_synthetic / "refcoco", "synthetic", "unc")
     b = load_refer(out / "refcoco", "synthetic", "unc")
     assert [r["ann_id"] for r in a.refs] == [r["ann_id"] for r in b.refs]
-    assert (small_dataset / "refcoco/worlds").exists()
-    for name in sorted(p.name for p in (small_dataset / "refcoco/worlds").iterdir()):
-        assert (small_dataset / "refcoco/worlds" / name).read_bytes() == \
+    assert (eval_synthetic / "refcoco/worlds").exists()
+    for name in sorted(p.name for p in (eval_synthetic / "refcoco/worlds").iterdir()):
+        assert (eval_synthetic / "refcoco/worlds" / name).read_bytes() == \
             (out / "refcoco/worlds" / name).read_bytes()
     assert [s["sent"] for r in a.refs for s in r["sentences"]] != \
         [s["sent"] for r in b.refs for s in r["sentences"]]

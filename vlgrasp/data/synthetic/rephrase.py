@@ -32,9 +32,11 @@ class RephraseError(ValueError):
 
 
 def rephrase_dataset(src: str | Path, out: str | Path, phrasing: str = "heldout",
-                     splits: tuple[str, ...] = EVAL_SPLITS, seed: int = 0) -> dict:
+                     splits: tuple[str, ...] = EVAL_SPLITS, seed: int = 0,
+                     linked: tuple[str, ...] = LINKED) -> dict:
     """Write `out` (a dataset root like `src`: `refcoco/...`) with `src`'s refs of `splits`
-    in grammar `phrasing`; returns counts per split.  `out` must not be `src`."""
+    in grammar `phrasing`, linking `src`'s `linked` folders (leave `depth` out to evaluate
+    the grounding alone); returns counts per split.  `out` must not be `src`."""
     src, out = Path(src), Path(out)
     if out.resolve() == src.resolve():
         raise RephraseError(f"--out {out}: the output would overwrite its source")
@@ -62,7 +64,11 @@ def rephrase_dataset(src: str | Path, out: str | Path, phrasing: str = "heldout"
                  "categories": list(refer.categories.values())}
     write_refer_dataset(out / "refcoco", DATASET, SPLIT_BY, refs, instances)
     for name in LINKED:
-        _link(src / "refcoco" / name, out / "refcoco" / name)
+        link = out / "refcoco" / name
+        if name in linked:
+            _link(src / "refcoco" / name, link)
+        elif link.is_symlink():
+            link.unlink()  # an older run's link that this one leaves out
     return {"src": str(src), "out": str(out), "phrasing": phrasing, "sentences": counts}
 
 
