@@ -4,6 +4,7 @@ no construction with training's, and rephrased test splits that keep their refer
 from __future__ import annotations
 
 import re
+
 import numpy as np
 import pytest
 

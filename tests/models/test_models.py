@@ -181,3 +181,21 @@ def test_refiner_answers_with_its_box_and_keeps_the_coarse_one():
     assert not torch.allclose(out["pred_boxes"], ref["out"]["pred_boxes"])
     # The grasp maps are computed in the refined box's region.
     torch.testing.assert_close(res["maps"]["quality"], grasp["quality"])
+
+
+def test_top_text_layers_train_and_the_rest_stays_frozen():
+    enc = build_text_encoder(out_dim=64, freeze=True, train_layers=2)
+    layers = enc.bert.encoder.layer
+    assert not enc.frozen
+    assert all(p.requires_grad for layer in layers[-2:] for p in layer.parameters())
+    assert not any(p.requires_grad for layer in layers[:-2] for p in layer.parameters())
+    assert not any(p.requires_grad for p in enc.bert.embeddings.parameters())
+    tok = enc.tokenize(["the red cube", "the mug on the left"])
+    enc(tok["input_ids"], tok["attention_mask"])["features"].sum().backward()
+    assert layers[-1].output.dense.weight.grad is not None
+    assert layers[0].output.dense.weight.grad is None
+    module = LanguageGraspModule(model={**tiny_config().__dict__,
+                                        "text": {"freeze": True, "train_layers": 1}})
+    assert module.text_cache is None  # features change as the top layer trains
+    with pytest.raises(ValueError, match="train_layers must lie in"):
+        build_text_encoder(freeze=True, train_layers=7)

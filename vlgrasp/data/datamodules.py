@@ -32,6 +32,7 @@ from vlgrasp.data.mirror import mirror_item
 from vlgrasp.data.pth_index import PthIndexDataset
 from vlgrasp.data.refcoco import ReferDataset
 from vlgrasp.data.scene_objects import ObjectTable
+from vlgrasp.data.text_augment import TextAugment
 from vlgrasp.data.transforms import depth_to_tensor, rgb_to_tensor
 from vlgrasp.distributed import evaluation_sampler
 from vlgrasp.geometry import normalize_cxcywh, xywh_to_xyxy, xyxy_to_cxcywh
@@ -164,15 +165,17 @@ class QueryCollator:
     padded (W, H), `box_xywh` (Q, 4) px, `grasps` list of (N, 5) arrays, `ref_ids`,
     `sent_ids`, `categories` (Q names or None), `image_ids`.  With `mirror_prob` > 0 each
     image is mirrored, its sentences' left/right swapped (`vlgrasp.data.mirror`), with that
-    probability.
+    probability; a `text_augment` (`vlgrasp.data.text_augment.TextAugment`) rewrites each
+    sentence after that.
     """
 
     def __init__(self, queries_per_image: int | None = None, seed: int = 0,
-                 mirror_prob: float = 0.0):
+                 mirror_prob: float = 0.0, text_augment: TextAugment | None = None):
         if not 0.0 <= mirror_prob <= 1.0:
             raise ValueError(f"mirror_prob must be in [0, 1], got {mirror_prob}")
         self.queries_per_image = queries_per_image
         self.mirror_prob = mirror_prob
+        self.text_augment = text_augment if text_augment and text_augment.active else None
         self.rng = np.random.default_rng(seed)
 
     def _pick(self, queries: list[dict]) -> list[dict]:
@@ -187,13 +190,16 @@ class QueryCollator:
                      for it in items]
         picked = [self._pick(it["queries"]) for it in items]
         flat = [q for qs in picked for q in qs]
+        sentences = [q["sentence"] for q in flat]
+        if self.text_augment is not None:
+            sentences = [self.text_augment(t, self.rng) for t in sentences]
         has_depth = all(it["depth"] is not None for it in items)
         images = pad_stack([it["image"] for it in items])
         height, width = images.shape[-2:]
         return {
             "images": images,
             "depth": pad_stack([it["depth"] for it in items]) if has_depth else None,
-            "sentences": [q["sentence"] for q in flat],
+            "sentences": sentences,
             "image_index": torch.tensor([b for b, qs in enumerate(picked) for _ in qs]),
             "boxes": torch.tensor(np.stack([box_to_model(q["box_xywh"], width, height)
                                             for q in flat]), dtype=torch.float32),
@@ -232,6 +238,8 @@ class ReferDataModule(L.LightningDataModule):
         cache_images: keep decoded images in memory (turn off for COCO / Flickr splits).
         mirror_prob: probability of mirroring a training image with its sentences' sides
             (`vlgrasp.data.mirror`).
+        text_word_dropout / text_synonym_prob: training sentences' word dropout and synonym
+            swap probabilities (`vlgrasp.data.text_augment`; 0: off).
     """
 
     def __init__(self, data_root: str = "data/generated/demo/refcoco",
@@ -240,8 +248,10 @@ class ReferDataModule(L.LightningDataModule):
                  queries_per_image: int = 4, eval_batch_images: int = 8, num_workers: int = 0,
                  seed: int = 0, source: str = "native", index_root: str | None = None,
                  image_root: str | None = None, cache_images: bool = True,
-                 mirror_prob: float = 0.0):
+                 mirror_prob: float = 0.0, text_word_dropout: float = 0.0,
+                 text_synonym_prob: float = 0.0):
         super().__init__()
+        TextAugment(text_word_dropout, text_synonym_prob)  # bad probabilities fail here
         self.save_hyperparameters()
         self._sets: dict[str, SceneQueryDataset] = {}
 
@@ -255,7 +265,8 @@ class ReferDataModule(L.LightningDataModule):
 
     def _loader(self, name: str, train: bool) -> DataLoader:
         h = self.hparams
-        collate = (QueryCollator(h.queries_per_image, h.seed, h.mirror_prob) if train
+        augment = TextAugment(h.text_word_dropout, h.text_synonym_prob)
+        collate = (QueryCollator(h.queries_per_image, h.seed, h.mirror_prob, augment) if train
                    else QueryCollator(None))
         data = self.split(name)
         # Training: Lightning swaps in its DistributedSampler under DDP.  Evaluation: disjoint

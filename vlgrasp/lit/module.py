@@ -63,7 +63,8 @@ class LanguageGraspModule(L.LightningModule):
         attribute_epochs / grounding_epochs / grasp_epochs / joint_epochs: length of each
             stage (`attribute_epochs` needs `model.attributes`).
         lr: learning rate of the parts trained from scratch.
-        lr_text: learning rate of BERT (ignored when `model.text.freeze`).
+        lr_text: learning rate of BERT (its top `model.text.train_layers` layers when
+            `model.text.freeze`; unused when nothing of it trains).
         lr_backbone: learning rate of the CNN backbone (lower for a pretrained one).
         lr_decoder: learning rate of the grasp decoder and verifier (None: `lr`).
         weight_decay: AdamW weight decay.
@@ -121,7 +122,8 @@ class LanguageGraspModule(L.LightningModule):
         self._speed_up(channels_last, compile)
         self.criterion = LanguageGraspCriterion(self.hparams.loss_weights,
                                                 balanced_grasp_maps)
-        self.text_cache = TextFeatureCache() if cache_text and cfg.text.freeze else None
+        self.text_cache = (TextFeatureCache() if cache_text and self.net.text_encoder.frozen
+                           else None)
         self.box_post = BoxPostProcessor()
         self.grasp_post = GraspPostProcessor()
         self.verify_post = VerifierPostProcessor(self.net.grasp_verifier)

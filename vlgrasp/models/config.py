@@ -29,12 +29,14 @@ _log = logging.getLogger(__name__)
 @dataclass
 class TextConfig:
     """Text branch. `bert_path` None = the shipped MiniLM-L6-H384 (a local BERT directory
-    such as bert-base-uncased for the paper configs)."""
+    such as bert-base-uncased for the paper configs).  `freeze` keeps BERT's weights fixed;
+    with `train_layers` k > 0 its top k transformer layers still train (at `lr_text`)."""
 
     bert_path: str | None = None
     max_len: int = 40
     max_segments: int = 16
     freeze: bool = False
+    train_layers: int = 0
 
 
 @dataclass
@@ -179,7 +181,7 @@ def build_language_grasp(cfg: ModelConfig | dict,
     d = cfg.d_model
     t, v, f, g = cfg.text, cfg.visual, cfg.fusion, cfg.decoder
     text = text_encoder if text_encoder is not None else build_text_encoder(
-        t.bert_path, d, t.max_len, t.max_segments, t.freeze)
+        t.bert_path, d, t.max_len, t.max_segments, t.freeze, t.train_layers)
     visual = build_visual_encoder(v.backbone, d, v.num_layers, v.nhead, v.dim_feedforward,
                                   cfg.dropout, v.norm, v.dilation,
                                   tuple(v.widths) if v.widths else None, v.weights_path)

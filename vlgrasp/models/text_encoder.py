@@ -31,20 +31,29 @@ class TextEncoder(nn.Module):
     """
 
     def __init__(self, bert: nn.Module, tokenizer, out_dim: int, max_len: int = 40,
-                 max_segments: int = 16, freeze: bool = False):
+                 max_segments: int = 16, freeze: bool = False, train_layers: int = 0):
         super().__init__()
         if max_len < 3:
             raise ValueError(f"max_len must leave room for [CLS] and [SEP], got {max_len}")
+        layers = bert.encoder.layer
+        if not 0 <= train_layers <= len(layers):
+            raise ValueError(f"train_layers must lie in [0, {len(layers)}] (BERT's layers), "
+                             f"got {train_layers}")
         self.bert = bert
         self.tokenizer = tokenizer
         self.max_len = max_len
         self.max_segments = max_segments
         self.hidden = int(bert.config.hidden_size)
         self.proj = nn.Sequential(nn.Linear(self.hidden, out_dim), nn.LayerNorm(out_dim))
-        self.frozen = freeze
+        # `frozen`: no BERT weight trains, so its features are a function of the sentence
+        # (the text cache and eval-mode BERT rely on it).
+        self.frozen = freeze and train_layers == 0
         if freeze:
             for p in self.bert.parameters():
                 p.requires_grad_(False)
+            for layer in list(layers)[len(layers) - train_layers:]:
+                for p in layer.parameters():
+                    p.requires_grad_(True)
 
     def segments(self, text: str) -> list[list[int]]:
         """Word-piece ids of `text` in segments of at most `max_len - 2`, with [CLS]/[SEP]."""
@@ -97,7 +106,7 @@ class TextEncoder(nn.Module):
 
 def build_text_encoder(bert_path: str | os.PathLike | None = None, out_dim: int = 256,
                        max_len: int = 40, max_segments: int = 16,
-                       freeze: bool = False) -> TextEncoder:
+                       freeze: bool = False, train_layers: int = 0) -> TextEncoder:
     """A `TextEncoder` over a local BERT directory (default: the shipped MiniLM).
 
     Loading is offline (`local_files_only`): a path that does not hold a BERT checkpoint is an
@@ -110,4 +119,4 @@ def build_text_encoder(bert_path: str | os.PathLike | None = None, out_dim: int 
         raise FileNotFoundError(f"{path}: no BERT checkpoint here (config.json missing)")
     bert = BertModel.from_pretrained(str(path), local_files_only=True, add_pooling_layer=False)
     tokenizer = BertTokenizerFast.from_pretrained(str(path), local_files_only=True)
-    return TextEncoder(bert, tokenizer, out_dim, max_len, max_segments, freeze)
+    return TextEncoder(bert, tokenizer, out_dim, max_len, max_segments, freeze, train_layers)
