@@ -31,16 +31,17 @@ class RephraseError(ValueError):
     """A source export that cannot be rephrased (named file and sentence)."""
 
 
-def rephrase_dataset(src: str | Path, out: str | Path, phrasing: str = "heldout",
+def rephrase_dataset(src: str | Path, out: str | Path, phrasing: str | None = "heldout",
                      splits: tuple[str, ...] = EVAL_SPLITS, seed: int = 0,
                      linked: tuple[str, ...] = LINKED) -> dict:
     """Write `out` (a dataset root like `src`: `refcoco/...`) with `src`'s refs of `splits`
-    in grammar `phrasing`, linking `src`'s `linked` folders (leave `depth` out to evaluate
-    the grounding alone); returns counts per split.  `out` must not be `src`."""
+    in grammar `phrasing` (None: their own sentences kept), linking `src`'s `linked` folders
+    (leave `depth` out to evaluate the grounding alone); returns counts per split.  `out`
+    must not be `src`."""
     src, out = Path(src), Path(out)
     if out.resolve() == src.resolve():
         raise RephraseError(f"--out {out}: the output would overwrite its source")
-    g = grammar(phrasing)
+    g = None if phrasing is None else grammar(phrasing)
     refer = load_refer(src / "refcoco", DATASET, SPLIT_BY)
     worlds, refs, counts = {}, [], {s: 0 for s in splits}
     for ref in refer.refs:
@@ -52,11 +53,8 @@ def rephrase_dataset(src: str | Path, out: str | Path, phrasing: str = "heldout"
             worlds[stem] = load_world(src / "refcoco" / "worlds" / f"{stem}.json")
         world = worlds[stem]
         target = refer.annotations[ref["ann_id"]].get("object_id")
-        sentences = []
-        for s in ref["sentences"]:
-            raw = _rephrase(s, world, target, g, seed, refer.refs_path)
-            sentences.append({**s, "raw": raw, "sent": normalize(raw),
-                              "tokens": normalize(raw).split()})
+        sentences = ref["sentences"] if phrasing is None else [
+            _reworded(s, world, target, g, seed, refer.refs_path) for s in ref["sentences"]]
         refs.append({**ref, "sentences": sentences})
         counts[ref["split"]] += len(sentences)
     instances = {"images": list(refer.images.values()),
@@ -70,6 +68,12 @@ def rephrase_dataset(src: str | Path, out: str | Path, phrasing: str = "heldout"
         elif link.is_symlink():
             link.unlink()  # an older run's link that this one leaves out
     return {"src": str(src), "out": str(out), "phrasing": phrasing, "sentences": counts}
+
+
+def _reworded(sentence: dict, world, target: str | None, g, seed: int, path: Path) -> dict:
+    """A refer sentence entry with its words rewritten in grammar `g`."""
+    raw = _rephrase(sentence, world, target, g, seed, path)
+    return {**sentence, "raw": raw, "sent": normalize(raw), "tokens": normalize(raw).split()}
 
 
 def _rephrase(sentence: dict, world, target: str | None, g, seed: int, path: Path) -> str:
