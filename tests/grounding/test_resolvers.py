@@ -44,7 +44,8 @@ def test_the_neural_resolver_answers_through_load_predictor(monkeypatch, example
     class FakePredictor:
         def predict(self, rgb, depth, text):
             seen["args"] = (rgb.shape, depth.shape, text)
-            return {"box": list(target.bbox), "score": 0.8}
+            return {"box": list(target.bbox), "confidence": 0.8, "confident": True,
+                    "unknown_words": []}
 
     fake = types.ModuleType("vlgrasp.inference.predictor")
     fake.load_predictor = lambda ckpt: seen.setdefault("ckpt", ckpt) and FakePredictor()
@@ -52,7 +53,7 @@ def test_the_neural_resolver_answers_through_load_predictor(monkeypatch, example
     resolve = build_resolver("neural", checkpoint="model.ckpt")
     obs = Observation(world, np.zeros((224, 224, 3), np.uint8), np.ones((224, 224), np.float32))
     out = resolve(e.utterance, obs)
-    assert out["object_ids"] == [target.id] and out["confidence"] == 0.8
+    assert out["object_ids"] == [target.id] and out["confidence"] == 0.8 and out["confident"]
     assert seen["args"] == ((224, 224, 3), (224, 224), e.utterance)
     assert seen["ckpt"] == "model.ckpt"
     with pytest.raises(ValueError, match="RGB and depth"):

@@ -7,7 +7,8 @@ pass callables across boundaries).  A grounding dict has at least `object_ids`, 
 * ``dcg``       the table-top referring DCG;
 * ``dcg-upup``  DCG-UPUP-Away, optionally with a memory file of learned symbols;
 * ``neural``    a Language-Grasp checkpoint through `vlgrasp.inference.load_predictor`: its
-  referring box is mapped to the world object whose box overlaps it most (IoU).
+  referring box is mapped to the world object whose box overlaps it most (IoU); its
+  `confidence` is the model's own trust in the box (`vlgrasp.inference.confidence`).
 
 Resolvers raise `ValueError` (with a message for people) on input they cannot read.
 """
@@ -72,8 +73,9 @@ def neural_resolver(checkpoint: str) -> Resolver:
         t0 = time.perf_counter()
         pred = predictor.predict(observation.rgb, observation.depth, utterance)
         out = box_to_object(observation.world, pred["box"])
-        if "score" in pred:
-            out["confidence"] = round(float(pred["score"]), 4)
+        # The model's own trust in its box (not the box's overlap with the chosen object).
+        out.update(confidence=pred["confidence"], confident=pred["confident"],
+                   unknown_words=pred["unknown_words"])
         out["ms"] = round((time.perf_counter() - t0) * 1000.0, 3)
         return out
 

@@ -17,6 +17,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from vlgrasp.inference.confidence import GroundingConfidence, peak_mass
+
+CONFIDENCE_KEY = "grounding_confidence"  # the checkpoint entry LanguageGraspModule writes
+
 
 class CheckpointError(ValueError):
     """A checkpoint file is missing, unreadable or not a Language-Grasp checkpoint."""
@@ -46,6 +50,7 @@ def load_module(ckpt: str | Path, map_location: str = "cpu"):
     if missing or unexpected:
         raise CheckpointError(f"{path}: weights do not fit the model it describes: "
                               f"missing {missing[:5]}, unexpected {unexpected[:5]}")
+    module.confidence = GroundingConfidence.from_dict(state.get(CONFIDENCE_KEY))
     return module.eval()
 
 
@@ -59,7 +64,8 @@ def answer(module, batch: dict, boxes: torch.Tensor | None = None, grasps: bool 
     `vlgrasp.data.query_batch.rgb_batch`).  Without `boxes` the sentences are grounded (and
     the boxes refined, when the model has a refiner): the result has `out` (the grounding
     outputs: `pred_boxes` (Q, 4) normalised cxcywh, attention, `grid`) and `box_xywh`
-    (Q, 4) px clamped to the image.  With `boxes` (Q, 4) normalised cxcywh the grounding is
+    (Q, 4) px clamped to the image, and `peak_mass` (Q,) (`vlgrasp.inference.confidence`).
+    With `boxes` (Q, 4) normalised cxcywh the grounding is
     skipped (only `depth` and `image_index` are read): grasps in given boxes.  With depth and
     `grasps`, `grasps` is a (N, 6) tensor (x, y, θ, w, h, quality) per query, best first —
     the decoder's maps in each box, decoded by `module.grasp_post` and re-angled by
@@ -71,6 +77,7 @@ def answer(module, batch: dict, boxes: torch.Tensor | None = None, grasps: bool 
         H, W = batch["images"].shape[-2:]
         sizes = torch.tensor([[W, H]] * len(out["pred_boxes"]), device=module.device)
         result["box_xywh"] = module.box_post(out["pred_boxes"].float(), sizes)
+        result["peak_mass"] = peak_mass(out["box_attention"], out["grid"])  # (Q,)
         result["out"] = out
         boxes = out["pred_boxes"].float()
     if grasps and batch["depth"] is not None:
@@ -89,13 +96,16 @@ class Predictor:
     def __init__(self, module, bf16: bool = False):
         self.module = module.eval()
         self.bf16 = bf16
+        self.confidence = getattr(module, "confidence", None) or GroundingConfidence()
 
     @torch.no_grad()
     def predict(self, rgb: np.ndarray, depth: np.ndarray | None, text: str,
                 top_n: int = 1) -> dict:
         """`rgb` (H, W, 3) uint8, `depth` (H, W) float32 m or None, `text` the instruction.
 
-        Returns `box` [x, y, w, h] px, `grasp` {x, y, theta, width, quality} (None without
+        Returns `box` [x, y, w, h] px, `confidence` in [0, 1] and `confident` (with
+        `peak_mass`, `known_words`, `unknown_words`, `calibrated`: see
+        `vlgrasp.inference.confidence`), `grasp` {x, y, theta, width, quality} (None without
         depth), `grasps` (top_n of them), `inpainted` depth pixels and `ms`.
         """
         from vlgrasp.data.query_batch import rgb_batch
@@ -105,7 +115,9 @@ class Predictor:
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.bf16):
             res = answer(self.module, batch)
             box = res["box_xywh"][0]
-            result = {"box": [round(float(v), 2) for v in box], "grasp": None, "grasps": []}
+            result = {"box": [round(float(v), 2) for v in box],
+                      **self.confidence(text, float(res["peak_mass"][0])),
+                      "grasp": None, "grasps": []}
             if depth is not None:
                 grasps = res["grasps"][0]
                 result["grasps"] = [_grasp_dict(g) for g in grasps[:max(top_n, 1)].tolist()]

@@ -28,7 +28,8 @@ import torch
 from vlgrasp.data.dihedral import random_dihedral
 from vlgrasp.distributed import all_reduce_sums, is_distributed
 from vlgrasp.evaluation.metrics import GraspMeter, GroundingMeter
-from vlgrasp.inference.predictor import answer
+from vlgrasp.inference.confidence import Calibrator, GroundingConfidence, vocabulary_of
+from vlgrasp.inference.predictor import CONFIDENCE_KEY, answer
 from vlgrasp.lit import targets
 from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion
 from vlgrasp.lit.stages import StageSchedule
@@ -127,6 +128,7 @@ class LanguageGraspModule(L.LightningModule):
         self.box_post = BoxPostProcessor()
         self.grasp_post = GraspPostProcessor()
         self.verify_post = VerifierPostProcessor(self.net.grasp_verifier)
+        self.confidence = GroundingConfidence()
         self._meters: dict[str, object] = {}
 
     def _speed_up(self, channels_last: bool, compile_parts: bool) -> None:
@@ -312,16 +314,18 @@ class LanguageGraspModule(L.LightningModule):
     def on_validation_epoch_start(self) -> None:
         self._meters = {"grounding": GroundingMeter(), "grasp": GraspMeter(),
                         "refgrasp": GraspMeter(), "category": {"hits": 0, "n": 0}}
+        self._calibrator = Calibrator()
 
     @torch.no_grad()
     def evaluate_batch(self, batch: dict, grasps: bool = True,
                        need_attention: bool = False) -> dict:
-        """Predicted boxes `box_xywh` (Q, 4) px, the grounding outputs `out` and, with depth
-        and `grasps`, grasps (lists of (N, 6)) in the ground-truth box (`grasps_gt_box`) and
-        in the predicted box (`grasps_pred_box`), for a collated batch: the query path
+        """Predicted boxes `box_xywh` (Q, 4) px, their `peak_mass` (Q,), the grounding
+        outputs `out` and, with depth and `grasps`, grasps (lists of (N, 6)) in the
+        ground-truth box (`grasps_gt_box`) and in the predicted box (`grasps_pred_box`), for
+        a collated batch: the query path
         (`vlgrasp.inference.predictor.answer`) on the sentences and on the true boxes."""
         res = answer(self, batch, grasps=grasps, need_attention=need_attention)
-        result = {"box_xywh": res["box_xywh"], "out": res["out"]}
+        result = {"box_xywh": res["box_xywh"], "out": res["out"], "peak_mass": res["peak_mass"]}
         if "grasps" in res:
             # The true box is the same for every sentence about one object: decode it once.
             rows, inverse = object_rows(batch)
@@ -355,6 +359,8 @@ class LanguageGraspModule(L.LightningModule):
         res = self.evaluate_batch(batch, grasps=trained)
         self._meters["grounding"].update(res["box_xywh"].cpu().numpy(),
                                          batch["box_xywh"].numpy())
+        self._calibrator.update(res["peak_mass"], res["box_xywh"].cpu().numpy(),
+                                batch["box_xywh"].numpy())
         if "grasps_gt_box" in res:
             for i, gts in enumerate(batch["grasps"]):
                 if len(gts):
@@ -381,6 +387,24 @@ class LanguageGraspModule(L.LightningModule):
         values = {k: float(np.nan_to_num(v)) for k, v in values.items()}
         values["val/score"] = values["val/acc"] + values.get("val/refgrasp", 0.0)
         self.log_dict(values, prog_bar=True, sync_dist=False)
+        platt = self._calibrator.fit()
+        if platt is not None and not self.trainer.sanity_checking:
+            self.confidence.platt = platt  # this rank's share of the split under DDP
+
+    # -- grounding confidence (vlgrasp.inference.confidence) ----------------------------------
+    def on_fit_start(self) -> None:
+        """The training sentences' vocabulary, for the confidence's known-word share."""
+        dm = self.trainer.datamodule
+        if dm is not None and hasattr(dm, "split"):
+            data = dm.split(dm.hparams.train_split)
+            sentences = (q["sentence"] for group in data.groups for q in group)
+            self.confidence.vocabulary = frozenset(vocabulary_of(sentences))
+
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        checkpoint[CONFIDENCE_KEY] = self.confidence.to_dict()
+
+    def on_load_checkpoint(self, checkpoint: dict) -> None:
+        self.confidence = GroundingConfidence.from_dict(checkpoint.get(CONFIDENCE_KEY))
 
     # -- optimisation ------------------------------------------------------------------------
     def param_groups(self) -> list[dict]:

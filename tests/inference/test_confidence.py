@@ -1,0 +1,78 @@
+"""Grounding confidence: peak mass, Platt calibration, the known-word rule, and a trained
+checkpoint that trusts its own vocabulary more than nonsense."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from vlgrasp.inference.confidence import (
+    Calibrator,
+    GroundingConfidence,
+    fit_platt,
+    peak_mass,
+    vocabulary_of,
+)
+
+
+def test_peak_mass_counts_the_weight_around_the_top_token():
+    grid = (5, 6)
+    one_hot = torch.zeros(1, 30)
+    one_hot[0, 14] = 1.0
+    uniform = torch.full((1, 30), 1 / 30)
+    spread = torch.zeros(1, 30)
+    spread[0, [0, 29]] = 0.5  # two far corners: only one is near the top
+    mass = peak_mass(torch.cat([one_hot, uniform, spread]), grid)
+    assert mass.tolist() == pytest.approx([1.0, 4 / 30, 0.5])  # token 0 is a corner: 2×2
+    assert peak_mass(uniform, grid, radius=0).item() == pytest.approx(1 / 30)
+
+
+def test_platt_recovers_the_law_it_was_sampled_from():
+    rng = np.random.default_rng(0)
+    mass = rng.uniform(0.02, 0.98, 20000)
+    logit = np.log(mass / (1 - mass))
+    correct = rng.random(20000) < 1 / (1 + np.exp(-(2.0 * logit - 1.0)))
+    a, b = fit_platt(mass, correct)
+    assert a == pytest.approx(2.0, abs=0.1) and b == pytest.approx(-1.0, abs=0.1)
+    a, b = fit_platt([0.9, 0.8, 0.95], [True, True, True])  # one class only: still finite
+    assert np.isfinite([a, b]).all()
+
+
+def test_unknown_words_lower_the_confidence_and_are_named():
+    conf = GroundingConfidence(vocabulary=frozenset(vocabulary_of(["pick up the red cube"])),
+                               platt=(1.0, 0.0))
+    known = conf("the red cube", 0.9)
+    nonsense = conf("the blorfy zibble", 0.9)
+    assert known["confident"] and known["known_words"] == 1.0 and known["calibrated"]
+    assert nonsense["confidence"] < known["confidence"] and not nonsense["confident"]
+    assert nonsense["unknown_words"] == ["blorfy", "zibble"]
+    again = GroundingConfidence.from_dict(conf.to_dict())
+    assert again == conf
+    raw = GroundingConfidence()("anything at all", 0.3)
+    assert raw["confidence"] == 0.3 and not raw["calibrated"]
+
+
+def test_calibrator_labels_answers_by_iou():
+    cal = Calibrator(min_answers=3)
+    cal.update(torch.tensor([0.9, 0.2, 0.8]), [[0, 0, 10, 10], [0, 0, 10, 10], [5, 5, 10, 10]],
+               [[0, 0, 10, 10], [50, 50, 10, 10], [0, 0, 10, 10]])
+    assert cal.correct == [True, False, False]  # the third overlaps 25/175 < 0.5
+    assert cal.fit() is not None and Calibrator(min_answers=4).fit() is None
+
+
+@pytest.mark.slow
+def test_a_trained_checkpoint_trusts_its_vocabulary_over_nonsense(trained, tiny_synthetic):
+    from vlgrasp.data.image_io import read_depth, read_rgb
+    from vlgrasp.data.refcoco import ReferDataset
+    from vlgrasp.inference.predictor import load_predictor
+
+    predictor = load_predictor(trained)
+    assert "cube" in predictor.confidence.vocabulary  # the training sentences' words
+    s = ReferDataset(tiny_synthetic / "refcoco", "synthetic", "unc", "train")[0]
+    rgb, depth = read_rgb(s["image_path"]), read_depth(s["depth_path"])
+    real = predictor.predict(rgb, depth, s["sentence"])
+    nonsense = predictor.predict(rgb, depth, "florp the wibbly snorkelwhump")
+    assert real["known_words"] == 1.0 and nonsense["known_words"] < 0.5
+    assert nonsense["confidence"] < real["confidence"]
+    assert set(nonsense["unknown_words"]) >= {"florp", "wibbly"}
