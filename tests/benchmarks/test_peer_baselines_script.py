@@ -27,6 +27,7 @@ def peers():
         sys.path.remove(str(SCRIPT.parent))
 
 
+@pytest.mark.slow  # a fresh interpreter importing torch and Lightning: ~80 s on a loaded CPU
 def test_help_names_the_budget_and_the_quick_mode():
     r = subprocess.run([sys.executable, str(SCRIPT), "--help"], capture_output=True, text=True,
                        timeout=300, cwd=ROOT)
