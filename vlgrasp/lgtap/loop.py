@@ -1,0 +1,203 @@
+"""LG-TAP (000 Fig. 3) and its baselines as resolvers: `(utterance, observation) → grounding`.
+
+**LG-TAP**: LGP names the detectors the utterance needs and GCI its grounding constraints;
+the perception (PRCP) tracks the last `WINDOW0` seconds before the utterance with only those
+detectors, *backwards* from the utterance time; NLU grounds the utterance in the tracks'
+world and GCC checks the answer.  While the check fails the window doubles backwards
+(10, 20, 40, 80, 160 s, ... until the history's start) and only the frames newly included are
+perceived — the same tracker continues into the past.  EGU keeps each factor's
+world-independent atoms between iterations (`spaces.Context.cache`).
+
+**Exhaustive**: every detector, the whole history tracked forwards as it streamed, NLU over the
+full world, no loop.  **Exhaustive + SSP**: the same, with the world's objects pruned after
+perception to the types the sentence names (and containers it names), before NLU.
+
+Every resolver answers with `object_ids` (track ids of the world it grounded in), `objects`
+(their type, colour and position), `confidence`, `constraints`, `satisfied`, `window`,
+`iterations`, `world_objects`, `frames_perceived`, `frames_skipped` and `ms` (perception,
+grounding, total).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from vlgrasp.lgtap import relations as rel
+from vlgrasp.lgtap.constraints import check, readable
+from vlgrasp.lgtap.episode import Episode
+from vlgrasp.lgtap.language import HEAD
+from vlgrasp.lgtap.models import Models
+from vlgrasp.lgtap.perception import DepthPerception
+from vlgrasp.lgtap.spaces import Context
+from vlgrasp.lgtap.tracking import Tracker
+
+WINDOW0 = 10.0  # s: the first window before the utterance
+GROWTH = 2.0  # each extension doubles the window
+RESOLVERS = ("lgtap", "exhaustive", "exhaustive-ssp")
+
+
+@dataclass(frozen=True)
+class EpisodeObservation:
+    """What a temporal resolver sees: the recorded episode and the utterance time (s)."""
+
+    episode: Episode
+    time: float | None = None
+
+
+class Perceiver:
+    """Runs the perception over chosen frames of an episode with a set of detectors."""
+
+    def __init__(self, episode: Episode, classes: tuple[str, ...] | None):
+        cam = episode.camera
+        self.episode = episode
+        self.classes = None if classes is None else frozenset(classes)
+        self.depth = DepthPerception(cam.K_array(), cam.T_array(), cam.width, cam.height)
+        self.tracker = Tracker()
+        self.frames = self.skipped = 0
+        self.seconds = 0.0
+
+    def perceive(self, indices) -> None:
+        t0 = time.perf_counter()
+        ep = self.episode
+        for i in indices:
+            depth = ep.frame_depth(i)
+            if depth is None:
+                self.skipped += 1
+                continue
+            obs = self.depth.observe(depth, ep.detections[i], self.classes)
+            self.tracker.step(float(ep.times[i]), obs)
+            self.frames += 1
+        self.seconds += time.perf_counter() - t0
+
+    def world(self, t: float):
+        return self.tracker.world(t, self.episode.camera)
+
+
+def histories_of(world) -> list[rel.History]:
+    out = []
+    for o in world.objects:
+        s = np.asarray(o.extras["history"], dtype=float)
+        out.append(rel.History(o.id, o.type, o.color, np.asarray(o.extent), s[:, 0], s[:, 1:4]))
+    return out
+
+
+def _answer(models: Models, text: str, histories, cache) -> tuple[list[str], float]:
+    ctx = Context(histories, cache)
+    result = models.nlu.infer(text, ctx)
+    ids = [s[4:] for s in result.symbols.get(HEAD, ()) if s.startswith("obj:")]
+    return ids, result.confidence
+
+
+def _constraints(models: Models, text: str) -> list[str]:
+    result = models.gci.infer(text)
+    return sorted({s for syms in result.symbols.values() for s in syms})
+
+
+def _detectors(models: Models, text: str) -> tuple[str, ...]:
+    result = models.lgp.infer(text)
+    return tuple(sorted({s[4:] for syms in result.symbols.values() for s in syms}))
+
+
+def _output(name, ids, confidence, constraints, ok, window, iterations, histories,
+            perceiver, t_start, grounding_s, extra=None) -> dict:
+    by_id = {h.id: h for h in histories}
+    total = (time.perf_counter() - t_start) * 1000.0
+    out = {"resolver": name, "object_ids": ids,
+           "objects": [{"id": i, "type": by_id[i].type, "color": by_id[i].color,
+                        "position": [round(float(v), 4) for v in by_id[i].now]}
+                       for i in ids if i in by_id],
+           "confidence": round(float(confidence), 4), "constraints": readable(constraints),
+           "satisfied": bool(ok), "window": [round(window[0], 3), round(window[1], 3)],
+           "iterations": iterations, "world_objects": len(histories),
+           "frames_perceived": perceiver.frames, "frames_skipped": perceiver.skipped,
+           "skipped_detection_lines": len(perceiver.episode.skipped_lines),
+           "ms": {"perception": round(perceiver.seconds * 1000.0, 3),
+                  "grounding": round(grounding_s * 1000.0, 3), "total": round(total, 3)}}
+    out.update(extra or {})
+    return out
+
+
+class LGTAP:
+    """The closed loop (see the module); `use_lgp` / `use_egu` switch the ablation's parts."""
+
+    name = "lgtap"
+
+    def __init__(self, models: Models, use_lgp: bool = True, use_egu: bool = True,
+                 window0: float = WINDOW0, growth: float = GROWTH):
+        self.models, self.use_lgp, self.use_egu = models, use_lgp, use_egu
+        self.window0, self.growth = window0, growth
+
+    def __call__(self, utterance: str, observation: EpisodeObservation) -> dict:
+        t_start = time.perf_counter()
+        ep = observation.episode
+        t = ep.check_time(observation.time)
+        g0 = time.perf_counter()
+        detectors = _detectors(self.models, utterance) if self.use_lgp else ep.classes
+        constraints = _constraints(self.models, utterance)
+        grounding_s = time.perf_counter() - g0
+        perceiver = Perceiver(ep, detectors)
+        cache = {} if self.use_egu else None
+        last = ep.frame_index(t)
+        done_from = last + 1  # frames [done_from, last] are perceived
+        width, iterations = self.window0, 0
+        while True:
+            iterations += 1
+            t0 = max(ep.t0, t - width)
+            first = int(np.searchsorted(ep.times, t0 - 1e-9))
+            perceiver.perceive(range(done_from - 1, first - 1, -1))
+            done_from = min(done_from, first)
+            g0 = time.perf_counter()
+            histories = histories_of(perceiver.world(t))
+            ids, confidence = _answer(self.models, utterance, histories, cache)
+            result = check(constraints, ids, {h.id: h for h in histories},
+                           (float(ep.times[first]), t), ep.t0)
+            grounding_s += time.perf_counter() - g0
+            if result.satisfied or first == 0:
+                break
+            width *= self.growth
+        return _output(self.name, ids, confidence, constraints, result.satisfied,
+                       (float(ep.times[first]), t), iterations, histories, perceiver, t_start,
+                       grounding_s, {"detectors": list(detectors),
+                                     "unsatisfied": list(result.failed)})
+
+
+class Exhaustive:
+    """Every detector over the whole history, NLU once; `ssp` prunes by the sentence's types."""
+
+    def __init__(self, models: Models, ssp: bool = False):
+        self.models, self.ssp = models, ssp
+        self.name = "exhaustive-ssp" if ssp else "exhaustive"
+
+    def __call__(self, utterance: str, observation: EpisodeObservation) -> dict:
+        t_start = time.perf_counter()
+        ep = observation.episode
+        t = ep.check_time(observation.time)
+        perceiver = Perceiver(ep, None)
+        perceiver.perceive(range(0, ep.frame_index(t) + 1))
+        g0 = time.perf_counter()
+        histories = histories_of(perceiver.world(t))
+        if self.ssp:
+            named = {ty for p in self.models.nlu.phrases(utterance).values() for ty in p.types()}
+            histories = [h for h in histories if h.type in named]
+        constraints = _constraints(self.models, utterance)
+        ids, confidence = _answer(self.models, utterance, histories, None)
+        result = check(constraints, ids, {h.id: h for h in histories}, (ep.t0, t), ep.t0)
+        grounding_s = time.perf_counter() - g0
+        return _output(self.name, ids, confidence, constraints, result.satisfied, (ep.t0, t),
+                       1, histories, perceiver, t_start, grounding_s,
+                       {"unsatisfied": list(result.failed)})
+
+
+def build_temporal_resolver(name: str, models: Models | None = None, **kw):
+    """The resolver called `name` (one of `RESOLVERS`)."""
+    if models is None:
+        from vlgrasp.lgtap.models import build_models
+        models = build_models()
+    if name == "lgtap":
+        return LGTAP(models, **kw)
+    if name in ("exhaustive", "exhaustive-ssp"):
+        return Exhaustive(models, ssp=name == "exhaustive-ssp")
+    raise ValueError(f"unknown temporal resolver {name!r}; expected one of {RESOLVERS}")

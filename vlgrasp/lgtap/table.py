@@ -1,0 +1,197 @@
+"""The dynamic episode's table-top: catalogue objects on a grid of slots, plus containers.
+
+Built on the synthetic scene builder (`TableScene`: the same table, object bodies, renderer
+and camera conventions).  Objects stand on an 11 x 11 grid of slots 7.6 cm apart, each turned
+by 0 or 90 degrees, so that up to 80 objects fit the table without touching; containers and
+supports — an open `box`, a `bowl` and a flat `plate` — are static bodies that take a 2 x 2
+block of slots and hold up to four small objects on `SUB_SLOTS` inside them.
+
+`build_table(n_objects, rng)` is a pure function of the count and the generator's state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vlgrasp.data.synthetic import catalog
+from vlgrasp.data.synthetic.bullet import pb
+from vlgrasp.data.synthetic.scene import SETTLE_STEPS, CameraSpec, PlacedObject, TableScene
+
+GRID = 11
+PITCH = 0.076  # m between slot centres
+GRID_CENTRE = (0.5, 0.0)
+MOVABLE_TYPES = ("cube", "cylinder", "mug", "duck", "teddy", "lego", "jenga", "domino")
+CONTAINER_TYPES = ("box", "bowl", "plate")
+CONTAINER_HALF = 0.068  # m: interior half-width of every container
+SUB_SLOTS = ((-0.031, -0.031), (-0.031, 0.031), (0.031, -0.031), (0.031, 0.031))
+FITS_CONTAINER = 0.058  # m: objects whose footprint is smaller go into containers
+EPISODE_CAMERA = CameraSpec(width=192, height=192, fov_y_deg=45.0, eye=(0.5, 0.0, 1.15),
+                            target=(0.5, 0.0, 0.0), up=(1.0, 0.0, 0.0))
+
+
+@dataclass
+class Item:
+    """An object of the episode: its id, words, body and where it rests (`slot` or container)."""
+
+    id: str
+    type: str
+    color: str
+    size: str
+    placed: PlacedObject
+    slot: tuple[int, int] | None = None
+    container: str | None = None
+    sub_slot: int | None = None
+
+    @property
+    def is_container(self) -> bool:
+        return self.placed.spec.kind == "container"
+
+
+def slot_xy(slot) -> np.ndarray:
+    """World xy of a slot (row along x, column along y)."""
+    r, c = slot
+    half = (GRID - 1) / 2.0
+    return np.array([GRID_CENTRE[0] + (r - half) * PITCH, GRID_CENTRE[1] + (c - half) * PITCH])
+
+
+def block_xy(slot) -> np.ndarray:
+    """Centre of the 2 x 2 block of slots whose lowest corner is `slot`."""
+    return slot_xy(slot) + PITCH / 2.0
+
+
+class EpisodeTable(TableScene):
+    """`TableScene` with static containers and slot placement."""
+
+    def add_container(self, type_: str, color: str, xy) -> PlacedObject:
+        c = self.client
+        rgba = (*catalog.COLORS[color], 1.0)
+        shapes = _container_parts(type_)
+        col = pb.createCollisionShapeArray(
+            [s[0] for s in shapes], halfExtents=[s[1] for s in shapes],
+            radii=[s[2] for s in shapes], lengths=[s[3] for s in shapes],
+            collisionFramePositions=[s[4] for s in shapes], physicsClientId=c)
+        vis = pb.createVisualShapeArray(
+            [s[0] for s in shapes], halfExtents=[s[1] for s in shapes],
+            radii=[s[2] for s in shapes], lengths=[s[3] for s in shapes],
+            rgbaColors=[rgba] * len(shapes), visualFramePositions=[s[4] for s in shapes],
+            physicsClientId=c)
+        body = pb.createMultiBody(0, col, vis, basePosition=[xy[0], xy[1], 0.0],
+                                  physicsClientId=c)
+        pb.changeDynamics(body, -1, lateralFriction=1.0, physicsClientId=c)
+        lo, hi = (np.asarray(v) for v in pb.getAABB(body, physicsClientId=c))
+        spec = catalog.ObjectSpec(type_, color, "large", "container")
+        placed = PlacedObject(spec, body, (lo + hi) / 2.0 - np.array([xy[0], xy[1], 0.0]),
+                              hi - lo)
+        self.objects.append(placed)
+        return placed
+
+    def add_movable(self, spec: catalog.ObjectSpec, xy, yaw: float, z_base: float = 0.0
+                    ) -> PlacedObject:
+        obj = self._load(spec)
+        self.put(obj, xy, yaw, z_base)
+        self.objects.append(obj)
+        return obj
+
+    def put(self, obj: PlacedObject, xy, yaw: float, z_base: float) -> None:
+        """Rest `obj` just above height `z_base` at `xy` (its AABB centred there)."""
+        c = self.client
+        q_yaw = pb.getQuaternionFromEuler([0.0, 0.0, yaw])
+        q_rpy = pb.getQuaternionFromEuler(obj.spec.rpy)
+        _, quat = pb.multiplyTransforms([0, 0, 0], q_yaw, [0, 0, 0], q_rpy)
+        pb.resetBasePositionAndOrientation(obj.body, [0, 0, -2], quat, physicsClientId=c)
+        lo, hi = (np.asarray(v) for v in pb.getAABB(obj.body, physicsClientId=c))
+        offset = np.array([0.0, 0.0, -2.0]) - (lo + hi) / 2.0
+        centre = np.array([xy[0], xy[1], z_base + 0.002 + (hi[2] - lo[2]) / 2.0])
+        pb.resetBasePositionAndOrientation(obj.body, (centre + offset).tolist(), quat,
+                                           physicsClientId=c)
+        pb.resetBaseVelocity(obj.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+
+    def carry(self, obj: PlacedObject, p_world) -> None:
+        """Hold `obj`'s box centre at `p_world` (the person's hand; no physics while carried)."""
+        c = self.client
+        pos, quat = pb.getBasePositionAndOrientation(obj.body, physicsClientId=c)
+        centre, _ = obj.pose(c)
+        new = np.asarray(pos) + (np.asarray(p_world) - centre)
+        pb.resetBasePositionAndOrientation(obj.body, new.tolist(), quat, physicsClientId=c)
+        pb.resetBaseVelocity(obj.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+
+    def settle(self, steps: int = SETTLE_STEPS // 2) -> None:
+        for _ in range(steps):
+            pb.stepSimulation(physicsClientId=self.client)
+
+    def footprint(self, obj: PlacedObject) -> float:
+        lo, hi = pb.getAABB(obj.body, physicsClientId=self.client)
+        return float(max(np.subtract(hi, lo)[:2]))
+
+    def penetration(self, obj: PlacedObject) -> float:
+        """Deepest penetration (m, >= 0) of `obj` into any other object."""
+        worst = 0.0
+        for other in self.objects:
+            if other.body == obj.body:
+                continue
+            for p in pb.getClosestPoints(obj.body, other.body, 0.0, physicsClientId=self.client):
+                worst = max(worst, -p[8])
+        return worst
+
+
+def _container_parts(type_: str) -> list[tuple]:
+    """(geometry, half extents, radius, length, frame position) of a container's parts."""
+    h = CONTAINER_HALF
+    if type_ == "plate":
+        return [(pb.GEOM_CYLINDER, [0, 0, 0], h + 0.004, 0.008, [0, 0, 0.004])]
+    if type_ == "box":
+        wall, height = 0.004, 0.034
+        parts = [(pb.GEOM_BOX, [h + wall, h + wall, 0.0025], 0, 0, [0, 0, 0.0025])]
+        for dx, dy, hx, hy in ((h + wall / 2, 0, wall / 2, h + wall), (-h - wall / 2, 0,
+                               wall / 2, h + wall), (0, h + wall / 2, h + wall, wall / 2),
+                               (0, -h - wall / 2, h + wall, wall / 2)):
+            parts.append((pb.GEOM_BOX, [hx, hy, height / 2], 0, 0, [dx, dy, height / 2]))
+        return parts
+    if type_ == "bowl":
+        parts = [(pb.GEOM_CYLINDER, [0, 0, 0], h, 0.005, [0, 0, 0.0025])]
+        for k in range(12):
+            a = 2 * np.pi * k / 12
+            r = h + 0.004
+            parts.append((pb.GEOM_BOX, [0.004, 0.019, 0.013], 0, 0,
+                          [r * np.cos(a), r * np.sin(a), 0.013]))
+        return parts
+    raise ValueError(f"not a container type: {type_!r}; expected one of {CONTAINER_TYPES}")
+
+
+def n_containers(n_objects: int) -> int:
+    """Containers among `n_objects` objects: three, and one more per 20 objects."""
+    return min(3 + n_objects // 20, n_objects - 1)
+
+
+def build_table(table: EpisodeTable, n_objects: int, rng: np.random.Generator) -> list[Item]:
+    """Reset `table` and fill it with `n_objects` objects (containers included); settle."""
+    if n_objects < 2 or n_objects > 80:
+        raise ValueError(f"--objects: {n_objects} is outside 2..80")
+    table.reset()
+    free = {(r, c) for r in range(GRID) for c in range(GRID)}
+    items: list[Item] = []
+    k = n_containers(n_objects)
+    blocks = [(r, c) for r in range(0, GRID - 1, 3) for c in range(0, GRID - 1, 3)]
+    for i, b in enumerate(rng.permutation(len(blocks))[:k]):
+        slot = blocks[int(b)]
+        type_ = CONTAINER_TYPES[i % len(CONTAINER_TYPES)]
+        color = str(rng.choice(list(catalog.COLORS)))
+        placed = table.add_container(type_, color, block_xy(slot))
+        items.append(Item(f"obj{len(items)}", type_, color, "large", placed, slot=slot))
+        free -= {(slot[0] + a, slot[1] + b2) for a in (0, 1) for b2 in (0, 1)}
+    order = sorted(free)
+    for j in rng.permutation(len(order))[: n_objects - k]:
+        slot = order[int(j)]
+        type_ = str(rng.choice(MOVABLE_TYPES))
+        color = str(rng.choice(list(catalog.COLORS)))
+        size = str(rng.choice(catalog.SIZES)) if type_ in ("cube", "cylinder", "lego") \
+            else "small"
+        spec = (catalog.primitive_spec(type_, color, size) if type_ in catalog.PRIMITIVES
+                else catalog.mesh_spec(type_, color, size))
+        yaw = float(rng.choice([0.0, np.pi / 2]))
+        placed = table.add_movable(spec, slot_xy(slot), yaw)
+        items.append(Item(f"obj{len(items)}", type_, color, size, placed, slot=slot))
+    table.settle(SETTLE_STEPS)
+    return items
