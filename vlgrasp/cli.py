@@ -28,7 +28,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
                  "grounding / refgrasp / grasp metrics of a checkpoint (as evaluate.py)"),
     "predict": ("vlgrasp.inference.cli", "box and grasp for an instruction, from a checkpoint"),
     "ground": ("vlgrasp.grounding.ground_command",
-               "which objects an utterance refers to (dcg, dcg-upup, neural)"),
+               "which objects an utterance refers to (dcg, dcg-upup, neural; lgtap, "
+               "exhaustive, exhaustive-ssp over an episode)"),
     "correct": ("vlgrasp.grounding.correct_command",
                 "the planner symbols of a correction, given the prior command (003)"),
 }

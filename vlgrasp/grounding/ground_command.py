@@ -4,6 +4,7 @@
                    [--memory M.json] [--checkpoint C.ckpt [--rgb R.png --depth D.tiff]]
     vlgrasp ground --resolver dcg-upup --world W.json --views V1.json,V2.json --text "..."
     vlgrasp ground --resolver ... --batch IN.jsonl --out OUT.jsonl [--memory M.json]
+    vlgrasp ground --resolver lgtap|exhaustive|exhaustive-ssp --episode DIR --text T [--time t]
 
 Prints one JSON object: `object_ids` (possibly several, possibly empty), `kind`
 (known_perceived, unknown_perceived, known_hypothetical, unknown_hypothetical), `confidence`,
@@ -29,13 +30,17 @@ from vlgrasp.grounding.batch import (
 from vlgrasp.grounding.resolvers import RESOLVERS, Observation, build_resolver, images_for_world
 from vlgrasp.world import World, load_world
 
+# The temporal resolvers (000) answer over an episode's history (`vlgrasp.lgtap.command`).
+TEMPORAL_RESOLVERS = ("lgtap", "exhaustive", "exhaustive-ssp")
+
 PROG = "vlgrasp ground"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = __doc__.split("\n\n")[0]
     p.epilog = BATCH_EXIT_HELP
-    p.add_argument("--resolver", choices=RESOLVERS, default="dcg", help="default dcg")
+    p.add_argument("--resolver", choices=RESOLVERS + TEMPORAL_RESOLVERS, default="dcg",
+                   help="default dcg; lgtap / exhaustive / exhaustive-ssp take --episode")
     p.add_argument("--world", type=Path, help="a vlgrasp.world/1 JSON file")
     p.add_argument("--text", help="the utterance")
     p.add_argument("--memory", type=Path, help="dcg-upup: learned-symbol memory (JSON)")
@@ -46,9 +51,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth", type=Path, help="neural: depth TIFF (default: next to the world)")
     p.add_argument("--batch", type=Path, help="JSON Lines of {id, text, world|world_path}")
     p.add_argument("--out", type=Path, help="with --batch: the result lines")
+    from vlgrasp.lgtap.command import add_arguments as add_episode_arguments
+    add_episode_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.resolver in TEMPORAL_RESOLVERS:
+        from vlgrasp.lgtap.command import run as run_temporal
+        return run_temporal(args)
+    if getattr(args, "episode", None) is not None or getattr(args, "time", None) is not None:
+        print(f"{PROG}: error: --episode / --time work with --resolver "
+              f"{' | '.join(TEMPORAL_RESOLVERS)}", file=sys.stderr)
+        return 2
     problem = _check(args)
     if problem:
         print(f"{PROG}: error: {problem}", file=sys.stderr)

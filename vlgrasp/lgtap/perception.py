@@ -37,6 +37,15 @@ class Observation3D:
     score: float
 
 
+def trimmed_range(p: np.ndarray, share: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+    """Per-axis `share` and 1 - `share` quantiles of points (N, 3) by partial sort (the
+    perception's inner loop: `np.percentile` costs several times more)."""
+    n = len(p)
+    i, j = int(share * (n - 1)), int(round((1.0 - share) * (n - 1)))
+    part = np.partition(p, (i, j), axis=0)
+    return part[i], part[j]
+
+
 class DepthPerception:
     """Back-projection for one camera; `rays` are precomputed once per episode."""
 
@@ -76,7 +85,7 @@ class DepthPerception:
         p = p[p[:, 2] > cut]
         if len(p) < MIN_POINTS:
             return None
-        lo, hi = np.percentile(p, [5, 95], axis=0)
+        lo, hi = trimmed_range(p)
         top = float(hi[2])
         # A resting object's bottom is its support (z ~ 0, unseen from above); a carried one
         # shows its sides down to its bottom, so its centre is the middle of its points.

@@ -18,6 +18,7 @@ whose objects carry their state history in `history` ([[t, x, y, z], ...], ascen
 
 from __future__ import annotations
 
+import functools
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -29,6 +30,7 @@ from vlgrasp.world import Camera, World, WorldObject
 
 GATE = 0.22  # m: a hand carries an object ~0.13 m between frames at 2 Hz
 TYPE_PENALTY = 0.08  # m added when the class differs
+LAST_SEEN_CAP = 0.1  # m
 CONFIRM_HITS = 2
 MAX_MISSES = 10
 MEAS_SIGMA = 0.012  # m, the depth centroid's noise (box jitter, occluding hands)
@@ -63,8 +65,9 @@ class Track:
         return self.colors.most_common(1)[0][0]
 
 
-def predict(x: np.ndarray, P: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Constant-velocity prediction over a signed `dt` (s)."""
+@functools.lru_cache(maxsize=64)
+def _model(dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(F, Q) of the constant-velocity model over `dt` (cached: frames share one period)."""
     F = np.eye(6)
     F[:3, 3:] = dt * np.eye(3)
     a = abs(dt)
@@ -73,6 +76,12 @@ def predict(x: np.ndarray, P: np.ndarray, dt: float) -> tuple[np.ndarray, np.nda
     Q[:3, :3] = (a ** 4 / 4) * q * np.eye(3)
     Q[:3, 3:] = Q[3:, :3] = (a ** 3 / 2) * q * np.eye(3)
     Q[3:, 3:] = (a ** 2) * q * np.eye(3)
+    return F, Q
+
+
+def predict(x: np.ndarray, P: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Constant-velocity prediction over a signed `dt` (s)."""
+    F, Q = _model(round(float(dt), 6))
     return F @ x, F @ P @ F.T + Q
 
 
@@ -105,16 +114,7 @@ class Tracker:
         preds = [predict(k.x, k.P, t - k.t) for k in live]
         assigned_tracks, assigned_obs = set(), set()
         if live and observations:
-            cost = np.full((len(live), len(observations)), 1e6)
-            for i, (k, (xp, _)) in enumerate(zip(live, preds, strict=True)):
-                for j, o in enumerate(observations):
-                    if o.color != k.color:
-                        continue
-                    # the prediction, or where it was last seen: a noisy velocity must not
-                    # carry a resting object's gate away from it
-                    d = min(float(np.linalg.norm(o.p_world - xp[:3])),
-                            float(np.linalg.norm(o.p_world - k.samples[-1][1])))
-                    cost[i, j] = d + (TYPE_PENALTY if o.type != k.type else 0.0)
+            cost = self._cost(live, preds, observations)
             rows, cols = scipy.optimize.linear_sum_assignment(cost)
             for i, j in zip(rows, cols, strict=True):
                 if cost[i, j] > self.gate:
@@ -139,6 +139,25 @@ class Tracker:
             if j not in assigned_obs:
                 self._birth(t, o)
         self.tracks = [k for k in self.tracks if k.confirmed or not k.closed]
+
+    @staticmethod
+    def _cost(live, preds, observations) -> np.ndarray:
+        """(tracks, observations) assignment cost: distance to the prediction or to where
+        the track was last seen, whichever is nearer (a noisy velocity must not carry a
+        resting object's gate away from it), + the class penalty; other colours 1e6."""
+        obs = np.stack([o.p_world for o in observations])  # (M, 3)
+        pred = np.stack([xp[:3] for xp, _ in preds])  # (N, 3)
+        last = np.stack([k.samples[-1][1] for k in live])  # (N, 3)
+        # Where it was last seen costs the predicted step on top (capped): a moving track
+        # keeps its prediction when another object passes its last place (crossings).
+        step = np.minimum(np.linalg.norm(pred - last, axis=1), LAST_SEEN_CAP)[:, None]
+        d = np.minimum(np.linalg.norm(pred[:, None] - obs[None], axis=2),
+                       np.linalg.norm(last[:, None] - obs[None], axis=2) + step)
+        types = np.asarray([k.type for k in live])[:, None]
+        colors = np.asarray([str(k.color) for k in live])[:, None]
+        d = d + TYPE_PENALTY * (types != np.asarray([o.type for o in observations])[None])
+        d[colors != np.asarray([str(o.color) for o in observations])[None]] = 1e6
+        return d
 
     def _record(self, k: Track, t: float, o: Observation3D) -> None:
         k.t = t
