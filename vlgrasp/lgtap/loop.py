@@ -112,6 +112,8 @@ def _output(name, ids, confidence, constraints, ok, window, iterations, historie
            "confidence": round(float(confidence), 4), "constraints": readable(constraints),
            "satisfied": bool(ok), "window": [round(window[0], 3), round(window[1], 3)],
            "iterations": iterations, "world_objects": len(histories),
+           "world_span_s": round(float(np.mean([h.times[-1] - h.times[0] for h in histories]))
+                                 if histories else 0.0, 3),
            "frames_perceived": perceiver.frames, "frames_skipped": perceiver.skipped,
            "skipped_detection_lines": len(perceiver.episode.skipped_lines),
            "ms": {"perception": round(perceiver.seconds * 1000.0, 3),
@@ -165,18 +167,40 @@ class LGTAP:
 
 
 class Exhaustive:
-    """Every detector over the whole history, NLU once; `ssp` prunes by the sentence's types."""
+    """Every detector over the whole history, NLU once; `ssp` prunes by the sentence's types.
 
-    def __init__(self, models: Models, ssp: bool = False):
+    `reuse_perception`: the exhaustive perception does not depend on the utterance (it tracked
+    the stream before anyone spoke), so a study may run it once per episode and utterance
+    time; each answer still reports that run's measured perception time and adds it to its
+    total, exactly as a fresh run would."""
+
+    def __init__(self, models: Models, ssp: bool = False, reuse_perception: bool = False):
         self.models, self.ssp = models, ssp
         self.name = "exhaustive-ssp" if ssp else "exhaustive"
+        self._perceived = {} if reuse_perception else None
 
-    def __call__(self, utterance: str, observation: EpisodeObservation) -> dict:
-        t_start = time.perf_counter()
-        ep = observation.episode
-        t = ep.check_time(observation.time)
+    def share_perception(self, other: Exhaustive) -> None:
+        """Reuse `other`'s perception runs (the same detectors over the same frames)."""
+        self._perceived = other._perceived = (other._perceived if other._perceived is not None
+                                              else {})
+
+    def _perceive(self, ep: Episode, t: float) -> Perceiver:
+        key = (str(ep.folder), ep.frame_index(t))
+        if self._perceived is not None and key in self._perceived:
+            return self._perceived[key]
         perceiver = Perceiver(ep, None)
         perceiver.perceive(range(0, ep.frame_index(t) + 1))
+        if self._perceived is not None:
+            self._perceived.clear()  # one episode at a time
+            self._perceived[key] = perceiver
+        return perceiver
+
+    def __call__(self, utterance: str, observation: EpisodeObservation) -> dict:
+        ep = observation.episode
+        t = ep.check_time(observation.time)
+        perceiver = self._perceive(ep, t)
+        # the total charges the perception's measured time, reused or not
+        t_start = time.perf_counter() - perceiver.seconds
         g0 = time.perf_counter()
         histories = histories_of(perceiver.world(t))
         if self.ssp:

@@ -74,3 +74,14 @@ def answer_correct(object_ids, world_objects, truth: dict, answer) -> bool:
     mapping = track_to_truth(world_objects, truth)
     got = [mapping.get(i) for i in object_ids]
     return None not in got and sorted(got) == sorted(answer) and len(set(got)) == len(got)
+
+
+def answer_from_output(out: dict, truth: dict, t: float) -> list:
+    """The true ids of a resolver's answer: each answered object (type, position at the
+    utterance time `t`) is the true object of its type within `MATCH_M` there (or None)."""
+    ids, times, pos, types = _truth_positions(truth)
+    got = []
+    for o in out.get("objects", []):
+        i, _ = _nearest(pos, times, types, o["type"], t, np.asarray(o["position"], float))
+        got.append(ids[i] if i is not None else None)
+    return got
