@@ -93,12 +93,8 @@ def world_to_dict(wid: str, histories) -> dict:
 
 
 def world_from_dict(d: dict) -> list[rel.History]:
-    out = []
-    for o in d["objects"]:
-        s = np.asarray(o["history"], dtype=float)
-        out.append(rel.History(o["id"], o["type"], o["color"], np.asarray(o["extent"]),
-                               s[:, 0], s[:, 1:4]))
-    return out
+    return [rel.History.from_samples(o["id"], o["type"], o["color"], o["extent"], o["history"])
+            for o in d["objects"]]
 
 
 def annotate(meaning: dict, answer: list[str], histories) -> dict[str, dict]:

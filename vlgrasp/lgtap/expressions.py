@@ -31,12 +31,8 @@ LAG_GROUPS = (0, 1, 2, 3)
 
 
 def histories_from_truth(truth: dict) -> list[rel.History]:
-    out = []
-    for o in truth["objects"]:
-        track = np.asarray(o["track"], dtype=float)
-        out.append(rel.History(o["id"], o["type"], o["color"], np.asarray(o["extent"]),
-                               track[:, 0], track[:, 1:4]))
-    return out
+    return [rel.History.from_samples(o["id"], o["type"], o["color"], o["extent"], o["track"])
+            for o in truth["objects"]]
 
 
 def matches(h: rel.History, desc: dict) -> bool:

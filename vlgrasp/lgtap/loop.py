@@ -77,11 +77,8 @@ class Perceiver:
 
 
 def histories_of(world) -> list[rel.History]:
-    out = []
-    for o in world.objects:
-        s = np.asarray(o.extras["history"], dtype=float)
-        out.append(rel.History(o.id, o.type, o.color, np.asarray(o.extent), s[:, 0], s[:, 1:4]))
-    return out
+    return [rel.History.from_samples(o.id, o.type, o.color, o.extent, o.extras["history"])
+            for o in world.objects]
 
 
 def _answer(models: Models, text: str, histories, cache) -> tuple[list[str], float]:

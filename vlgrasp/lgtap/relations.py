@@ -48,6 +48,12 @@ class History:
     def now(self) -> np.ndarray:
         return self.p_world[-1]
 
+    @classmethod
+    def from_samples(cls, id_: str, type_: str, color, extent, samples) -> History:
+        """From `[[t, x, y, z], ...]` rows (truth tracks, corpus worlds, perceived tracks)."""
+        s = np.asarray(samples, dtype=float)
+        return cls(id_, type_, color, np.asarray(extent, dtype=float), s[:, 0], s[:, 1:4])
+
 
 def footprint_radius(h: History) -> float:
     """Radius of a container's or support's interior in the horizontal plane."""
