@@ -80,3 +80,23 @@ def test_kalman_predict_update_round_trip():
     assert np.allclose(xf[:3], [0.6, 0.2, 0.0]) and np.allclose(xb, x)
     xu, Pu = update(xf, Pf, np.array([0.6, 0.2, 0.0]))
     assert np.trace(Pu) < np.trace(Pf)
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_tracks_of_a_rendered_episode_against_its_truth(tiny_episode, reverse):
+    """Perception on rendered depth + the simulated detector's errors, then tracking, in the
+    direction the Exhaustive baseline (forward) and LG-TAP (backward) use."""
+    import json
+
+    from vlgrasp.lgtap.episode import load_episode
+    from vlgrasp.lgtap.loop import Perceiver
+
+    ep = load_episode(tiny_episode)
+    truth = json.loads((tiny_episode / "truth.json").read_text())
+    perceiver = Perceiver(ep, None)
+    n = len(ep.times)
+    perceiver.perceive(range(n - 1, -1, -1) if reverse else range(n))
+    world = perceiver.world(ep.t_end)
+    score = id_switches(world.objects, truth)
+    assert len(world.objects) == len(truth["objects"])
+    assert score["switches"] == 0 and score["coverage"] > 0.9

@@ -2,12 +2,13 @@
 
 Each frame's 3-D observations are assigned to the tracks' predicted positions by
 `scipy.optimize.linear_sum_assignment` on the Euclidean distance to the prediction or to the
-last sample, whichever is nearer (plus `TYPE_PENALTY` when the
-class differs from the track's, which absorbs the detector's rare confusions; a different
-colour is never the same object), gated at `GATE` metres.  The filter is a few lines of numpy
-rather than filterpy: the model is one fixed 6-state constant-velocity system, and numpy keeps
-the time step signed, which lets LG-TAP track *backwards* from the utterance — each extension
-of its window continues the same tracks into the past without reprocessing a frame.
+last sample, whichever is nearer (plus `TYPE_PENALTY` when the class differs from the track's,
+which absorbs the detector's rare confusions; a different colour is never the same object),
+gated at `GATE` metres plus `MAX_SPEED` times the time since the track was last seen (0.22 m
+at 2 Hz).  The filter is a few lines of numpy rather than filterpy: the model is one fixed
+6-state constant-velocity system, and numpy keeps the time step signed, which lets LG-TAP
+track *backwards* from the utterance — each extension of its window continues the same tracks
+into the past without reprocessing a frame.
 
 Track birth: an unassigned observation starts a tentative track, confirmed after
 `CONFIRM_HITS` consecutive hits (one-frame false positives never become objects).  Death: a
@@ -28,7 +29,8 @@ import scipy.optimize
 from vlgrasp.lgtap.perception import Observation3D
 from vlgrasp.world import Camera, World, WorldObject
 
-GATE = 0.22  # m: a hand carries an object ~0.13 m between frames at 2 Hz
+GATE = 0.07  # m, plus MAX_SPEED per second since the track was last seen
+MAX_SPEED = 0.3  # m/s: a hand carries an object at ~0.25 m/s
 TYPE_PENALTY = 0.08  # m added when the class differs
 LAST_SEEN_CAP = 0.1  # m
 CONFIRM_HITS = 2
@@ -115,9 +117,10 @@ class Tracker:
         assigned_tracks, assigned_obs = set(), set()
         if live and observations:
             cost = self._cost(live, preds, observations)
+            gates = [self.gate + MAX_SPEED * abs(t - k.t) for k in live]
             rows, cols = scipy.optimize.linear_sum_assignment(cost)
             for i, j in zip(rows, cols, strict=True):
-                if cost[i, j] > self.gate:
+                if cost[i, j] > gates[i]:
                     continue
                 k, (xp, Pp) = live[i], preds[i]
                 k.x, k.P = update(xp, Pp, observations[j].p_world)
