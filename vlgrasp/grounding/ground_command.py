@@ -49,7 +49,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--checkpoint", help="neural: model checkpoint")
     p.add_argument("--rgb", type=Path, help="neural: RGB image (default: next to the world)")
     p.add_argument("--depth", type=Path, help="neural: depth TIFF (default: next to the world)")
-    p.add_argument("--batch", type=Path, help="JSON Lines of {id, text, world|world_path}")
+    p.add_argument("--batch", type=Path, help="JSON Lines of {id, text, world|world_path} "
+                                              "({id, episode, text, time} for lgtap, ...)")
     p.add_argument("--out", type=Path, help="with --batch: the result lines")
     from vlgrasp.lgtap.command import add_arguments as add_episode_arguments
     add_episode_arguments(p)
