@@ -81,6 +81,19 @@ class Engine:
         points = pb.getContactPoints(bodyA=body, physicsClientId=self.client, **kw)
         return [Contact(p[1], p[3], p[2], p[4], float(p[9]), float(p[8])) for p in points]
 
+    def bodies(self) -> set[int]:
+        """Unique ids of every body in the simulation."""
+        c = self.client
+        return {pb.getBodyUniqueId(i, physicsClientId=c)
+                for i in range(pb.getNumBodies(physicsClientId=c))}
+
+    def within(self, body: int, other: int, distance: float, link: int | None = None) -> bool:
+        """Whether `body` (its link `link` only, when given) is within `distance` m of
+        `other` (closest points, so a contact that flickers between steps still counts)."""
+        kw = {} if link is None else {"linkIndexA": link}
+        return bool(pb.getClosestPoints(body, other, distance, physicsClientId=self.client,
+                                        **kw))
+
     def close(self) -> None:
         """Disconnect the client when this wrapper opened it."""
         if self.owns and pb.isConnected(self.client):

@@ -8,8 +8,14 @@ is converted to metres at that depth, and the axis is turned into a top-down too
 
 Execution (002 §4.2): pre-grasp above the object, a Cartesian descent with a contact-force
 limit, close the force-limited gripper, lift `LIFT_HEIGHT`, hold `HOLD_TIME`.  The outcome is
-`success` when the *referred* object is at least `LIFT_MIN` above where it was throughout the
-hold and no other object left the table; otherwise one of `FAILURES`.
+`success` when the *referred* object is at least `LIFT_MIN` above where it was and between both
+fingers (each in contact with it) throughout the hold, and no other object left the table;
+otherwise one of `FAILURES`.  `execute_any` is the clutter-removal form: whichever object the
+fingers hold counts.
+
+Bad calls are refused before anything moves: a pose that is not a rigid transform (`ValueError`
+naming `pose`), a body id the simulation does not hold (`ValueError` naming the argument); a
+pose outside the arm's table-top reach (behind the robot, say) is the outcome `unreachable`.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from vlgrasp.world import Camera
 SUCCESS = "success"
 # Outcomes of an executed grasp ...
 FAILURES = ("ik_failed", "collision_on_approach", "missed", "wrong_object", "dropped",
-            "unreachable")
+            "unreachable", "slipped", "not_between_fingers")
 # ... and of a trial that never got to execute one (bad input; the run goes on).
 INPUT_FAILURES = ("invalid_grasp", "invalid_depth", "unknown_scene", "planner_error", "error")
 
@@ -58,6 +64,8 @@ IN_HAND = 0.02  # m: a referred object raised this much was lifted, then dropped
 # the shoulder, 0.333 m above the table).
 REACH_XY = (0.25, 0.78)
 MAX_TOP_Z = 0.35  # m: a "surface" higher than this above the table is not an object top
+FINGER_CONTACT = 0.002  # m: a finger this close to the object touches it (contacts flicker)
+ORTHONORMAL_TOL = 1e-6  # of |RᵀR − I| and |det R − 1| for a pose's rotation
 
 
 class TrialFailure(Exception):
@@ -170,6 +178,7 @@ def grasp_pose(grasp: ImageGrasp, depth: np.ndarray, camera: Camera,
 
 
 def _check_reachable(p_world: np.ndarray) -> None:
+    """`TrialFailure('unreachable')` for a point outside the table-top the arm reaches."""
     r = float(np.hypot(p_world[0], p_world[1]))
     on_table = (abs(p_world[0] - WORKSPACE_CENTER[0]) <= TABLE_HALF[0]
                 and abs(p_world[1] - WORKSPACE_CENTER[1]) <= TABLE_HALF[1])
@@ -178,16 +187,33 @@ def _check_reachable(p_world: np.ndarray) -> None:
                            "outside the reachable table-top")
 
 
+def check_pose(T_world_grasp: np.ndarray, what: str = "pose") -> np.ndarray:
+    """`T_world_grasp` as a (4, 4) float array; `ValueError` naming `what` unless it is a finite
+    rigid transform (orthonormal rotation with det +1, last row 0 0 0 1)."""
+    T = np.asarray(T_world_grasp, dtype=np.float64)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ValueError(f"{what}: T_world_grasp must be a finite 4x4 transform, "
+                         f"got shape {T.shape}")
+    R = T[:3, :3]
+    err = max(float(np.abs(R.T @ R - np.eye(3)).max()), abs(float(np.linalg.det(R)) - 1.0))
+    if err > ORTHONORMAL_TOL or not np.allclose(T[3], [0, 0, 0, 1]):
+        raise ValueError(f"{what}: T_world_grasp's rotation is not orthonormal with det +1 "
+                         f"(error {err:.2g}) or its last row is not 0 0 0 1")
+    return T
+
+
 @dataclass
 class Execution:
     """What happened: `outcome` (`success` or a reason), a `detail`, the referred object's
-    rise at the end (m), the fingers' opening after closing (m) and simulated seconds."""
+    rise at the end (m), the fingers' opening after closing (m) and simulated seconds;
+    `held` is the body the fingers held through the hold (None unless `success`)."""
 
     outcome: str
     detail: str
     lift_m: float
     grip_opening: float
     sim_s: float
+    held: int | None = None
 
 
 class GraspExecutor:
@@ -201,11 +227,29 @@ class GraspExecutor:
                 names: dict[int, str] | None = None) -> Execution:
         """Plan every motion first (IK), then move; never raises for a physical outcome.
 
-        `names` (body → object id) only words the outcome's detail.
+        `names` (body → object id) only words the outcome's detail.  Raises `ValueError` for a
+        pose that is not a rigid transform or a body id the simulation does not hold.
         """
+        return self._run(pose, [target], [target, *others], names, exclusive=True)
+
+    def execute_any(self, pose: GraspPose, bodies: list[int],
+                    names: dict[int, str] | None = None) -> Execution:
+        """As `execute`, but whichever one of `bodies` the fingers lift and hold is a success
+        (vgn's clutter removal); `Execution.held` names it, `lift_m` is its rise.  Others
+        raised with it (one resting on it) do not fail the grasp."""
+        return self._run(pose, list(bodies), list(bodies), names, exclusive=False)
+
+    def _run(self, pose: GraspPose, candidates: list[int], bodies: list[int],
+             names: dict[int, str] | None, exclusive: bool) -> Execution:
+        T_world_grasp = check_pose(pose.T_world_grasp, "pose")
+        self._check_bodies(bodies)
         self.names = names or {}
         start = self.engine.t
-        z0 = {b: self.engine.body_position(b)[2] for b in [target, *others]}
+        z0 = {b: self.engine.body_position(b)[2] for b in bodies}
+        try:
+            _check_reachable(T_world_grasp[:3, 3])
+        except TrialFailure as e:
+            return Execution(e.reason, e.detail, 0.0, self.robot.opening(), 0.0)
         try:
             q_pre, approach, lift = self._plan(pose)
         except PlanningError as e:
@@ -218,17 +262,44 @@ class GraspExecutor:
                             monitor=self._collision)
             if result.stopped or not result.arrived:
                 why = result.stopped or "the arm did not arrive"
-                return self._end("collision_on_approach", f"{what}: {why}", target, z0, start)
+                return self._end("collision_on_approach", f"{what}: {why}", candidates, z0,
+                                 start)
         self.robot.command_gripper(0.0)
         wait(self.engine, CLOSE_TIME)
         grip = self.robot.opening()
         if grip < EMPTY_OPENING:
-            return self._end("missed", f"fingers closed to {grip * 1000:.1f} mm", target, z0,
-                             start)
+            return self._end("missed", f"fingers closed to {grip * 1000:.1f} mm", candidates,
+                             z0, start)
+        gripped = [b for b in candidates if self._between_fingers(b)]
         follow(self.engine, self.robot, lift, path_duration(self.kin, lift))
-        held = wait(self.engine, HOLD_TIME, every=HOLD_CHECK_EVERY,
-                    monitor=lambda: None if self._rise(target, z0) >= LIFT_MIN else "low")
-        return self._classify(held is None, target, others, z0, start)
+        risen = [b for b in candidates if self._rise(b, z0) >= LIFT_MIN]
+        body = max(risen, key=lambda b: self._rise(b, z0)) if risen else candidates[0]
+        if risen:
+            held = wait(self.engine, HOLD_TIME, every=HOLD_CHECK_EVERY,
+                        monitor=lambda: self._hold_check(body, z0))
+        else:
+            held = "low"
+        return self._classify(held, body, gripped, bodies if exclusive else [body], z0, start)
+
+    def _check_bodies(self, bodies: list[int]) -> None:
+        """`ValueError` naming a body id that is not in this simulation (or is the robot)."""
+        known = self.engine.bodies()
+        for b in bodies:
+            if not isinstance(b, int | np.integer) or int(b) not in known \
+                    or int(b) == self.robot.body:
+                raise ValueError(f"body id {b!r} (target or others) is not an object of this "
+                                 f"simulation (its bodies: {sorted(known)}, robot "
+                                 f"{self.robot.body})")
+
+    def _between_fingers(self, body: int) -> bool:
+        """Both finger links within `FINGER_CONTACT` of `body`."""
+        return all(self.engine.within(self.robot.body, body, FINGER_CONTACT, f)
+                   for f in self.robot.fingers)
+
+    def _hold_check(self, body: int, z0: dict) -> str | None:
+        if self._rise(body, z0) < LIFT_MIN:
+            return "low"
+        return None if self._between_fingers(body) else "not_between_fingers"
 
     def _plan(self, pose: GraspPose):
         """(q_pre, approach path, lift path); the hand turned by π about its axis (the same
@@ -258,22 +329,34 @@ class GraspExecutor:
     def _rise(self, body: int, z0: dict) -> float:
         return float(self.engine.body_position(body)[2] - z0[body])
 
-    def _end(self, outcome, detail, target, z0, start) -> Execution:
-        return Execution(outcome, detail, self._rise(target, z0), self.robot.opening(),
-                         self.engine.t - start)
+    def _end(self, outcome, detail, candidates, z0, start) -> Execution:
+        rise = max(self._rise(b, z0) for b in candidates)
+        return Execution(outcome, detail, rise, self.robot.opening(), self.engine.t - start)
 
-    def _classify(self, held: bool, target: int, others: list[int], z0: dict,
-                  start: float) -> Execution:
-        rise = self._rise(target, z0)
-        lifted_others = [b for b in others
-                         if self.engine.aabb(b)[0][2] > TABLE_TOP_Z + OFF_TABLE]
+    def _classify(self, held: str | None, body: int, gripped: list[int], bodies: list[int],
+                  z0: dict, start: float) -> Execution:
+        """The outcome after the hold: `held` is None when `body` stayed up between both
+        fingers, else why not; `gripped` were between both fingers after closing."""
+        rise = self._rise(body, z0)
+        lifted_others = [b for b in bodies if b != body
+                         and self.engine.aabb(b)[0][2] > TABLE_TOP_Z + OFF_TABLE]
+        name = self.names.get(body, f"body {body}")
         if lifted_others:
             lifted = ", ".join(self.names.get(b, f"body {b}") for b in lifted_others)
             outcome, detail = "wrong_object", f"{lifted} left the table"
-        elif held:
-            outcome, detail = SUCCESS, f"lifted {rise * 100:.1f} cm and held {HOLD_TIME:g} s"
+        elif held is None:
+            return Execution(SUCCESS, f"lifted {rise * 100:.1f} cm and held {HOLD_TIME:g} s "
+                             "between both fingers", rise, self.robot.opening(),
+                             self.engine.t - start, held=body)
+        elif held == "not_between_fingers":
+            outcome, detail = held, (f"{name} rose {rise * 100:.1f} cm but was not held "
+                                     "between both fingers")
         elif rise >= IN_HAND:
             outcome, detail = "dropped", f"object fell back to {rise * 100:.1f} cm"
+        elif gripped:
+            names = ", ".join(self.names.get(b, f"body {b}") for b in gripped)
+            outcome, detail = "slipped", (f"{names} was between both fingers after closing "
+                                          "and slipped out during the lift")
         else:
             outcome, detail = "missed", "the referred object was not lifted"
         return Execution(outcome, detail, rise, self.robot.opening(), self.engine.t - start)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -11,17 +13,19 @@ from sim_grasp.executor import (
     LIFT_MIN,
     Z_MIN,
     GraspExecutor,
+    GraspPose,
     ImageGrasp,
     TrialFailure,
     grasp_pose,
 )
 from sim_grasp.panda import PandaBody, PandaKinematics
 from sim_grasp.planners import rect_to_grasp
+from vlgrasp.data.synthetic.bullet import pb
 from vlgrasp.data.synthetic.catalog import primitive_spec
 from vlgrasp.data.synthetic.generate import points_world
 from vlgrasp.data.synthetic.grasps import sample_grasps
 from vlgrasp.data.synthetic.scene import WORKSPACE_CENTER, CameraSpec, TableScene
-from vlgrasp.geometry import project_points
+from vlgrasp.geometry import make_transform, project_points
 
 CUBE = primitive_spec("cube", "red", "large")
 EDGE = CUBE.dims[0]
@@ -154,3 +158,85 @@ def test_a_grasp_beside_the_cube_misses(sim):
     result = execute(sim, {"x": 30.0, "y": 40.0, "theta": 0.0, "width": 20.0})
     assert result.outcome == "missed", result.detail
     assert result.lift_m < 0.01
+
+
+# ---------------------------------------------------------------------- bad calls and outcomes
+def down_pose(p_world, opening=0.06) -> GraspPose:
+    R_world_grasp = np.diag([1.0, -1.0, -1.0])  # tool z down, fingers closing along world -y
+    return GraspPose(make_transform(R_world_grasp, np.asarray(p_world, float)), opening,
+                     np.asarray(p_world, float), 0.7)
+
+
+def executor(sim):
+    engine, _, kin, _ = sim
+    engine.configure()
+    return GraspExecutor(engine, PandaBody(engine, kin), kin)
+
+
+def test_a_pose_behind_the_robot_is_unreachable_and_nothing_moves(sim):
+    lone_cube(sim)
+    ex = executor(sim)
+    q0 = ex.robot.q()
+    result = ex.execute(down_pose([-0.45, 0.0, 0.03]), sim[1].objects[0].body, [])
+    assert result.outcome == "unreachable", result.detail
+    assert result.sim_s == 0.0 and np.allclose(ex.robot.q(), q0)
+
+
+def test_a_non_orthonormal_rotation_is_refused(sim):
+    lone_cube(sim)
+    ex = executor(sim)
+    pose = down_pose([0.5, 0.0, 0.03])
+    sheared = pose.T_world_grasp.copy()
+    sheared[0, 1] = 0.3
+    with pytest.raises(ValueError, match="orthonormal"):
+        ex.execute(replace(pose, T_world_grasp=sheared), sim[1].objects[0].body, [])
+    mirrored = pose.T_world_grasp @ np.diag([1.0, 1.0, -1.0, 1.0])  # det −1
+    with pytest.raises(ValueError, match="orthonormal"):
+        ex.execute(replace(pose, T_world_grasp=mirrored), sim[1].objects[0].body, [])
+
+
+@pytest.mark.parametrize("bad", [9999, -1, "obj0"])
+def test_a_bad_body_id_is_a_clear_error(sim, bad):
+    lone_cube(sim)
+    ex = executor(sim)
+    with pytest.raises(ValueError, match="body id"):
+        ex.execute(down_pose([0.5, 0.0, 0.03]), bad, [])
+    with pytest.raises(ValueError, match="body id"):  # the robot is no object to grasp
+        ex.execute_any(down_pose([0.5, 0.0, 0.03]), [ex.robot.body])
+
+
+def oracle_grasp(sim, offset=(0.05, 0.08), seed=4):
+    _, _, _, camera = sim
+    _, depth, labels = lone_cube(sim, offset, seed=seed)
+    rects = sample_grasps(points_world(camera, depth), labels, 0, camera,
+                          np.random.default_rng(0)).positive
+    return rect_to_grasp(rects[0])
+
+
+def test_a_gripped_object_that_slides_out_is_slipped_not_missed(sim):
+    grasp = oracle_grasp(sim)
+    engine, table, _, _ = sim
+    # Ice on the cube: the fingers close on it, then it slides out as the hand rises.
+    pb.changeDynamics(table.objects[0].body, -1, lateralFriction=0.02,
+                      physicsClientId=engine.client)
+    result = execute(sim, grasp)
+    assert result.outcome == "slipped", result.detail
+    assert result.grip_opening < 0.01  # the fingers closed once it had gone
+
+
+def test_the_hold_needs_the_object_between_both_fingers(sim):
+    grasp = oracle_grasp(sim)
+    engine, table, kin, camera = sim
+    _, depth, _ = table.render(camera)
+    engine.configure()
+    ex = GraspExecutor(engine, PandaBody(engine, kin), kin)
+    cube = table.objects[0].body
+    z0 = {cube: engine.body_position(cube)[2]}
+    result = ex.execute(grasp_pose(ImageGrasp.parse(grasp), depth, camera), cube, [])
+    assert result.outcome == "success" and result.held == cube
+    assert "both fingers" in result.detail and ex._hold_check(cube, z0) is None
+    # The same height, a hand's width beside the fingers: up, but not held.
+    pos, quat = pb.getBasePositionAndOrientation(cube, physicsClientId=engine.client)
+    pb.resetBasePositionAndOrientation(cube, [pos[0] + 0.12, pos[1], pos[2]], quat,
+                                       physicsClientId=engine.client)
+    assert ex._hold_check(cube, z0) == "not_between_fingers"
