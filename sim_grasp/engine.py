@@ -8,6 +8,7 @@ silences its banner.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,14 +35,20 @@ class Engine:
     """One PyBullet client (DIRECT by default: no window, TinyRenderer images).
 
     `Engine()` connects a new client; `Engine(client)` wraps an existing one without owning it
-    (`close` then leaves it connected).  Simulated time `t` counts the steps taken through this
-    wrapper since the last `reset_clock`.
+    (`close` then leaves it connected); `Engine(gui=True)` opens PyBullet's window instead.
+    Simulated time `t` counts the steps taken through this wrapper since the last
+    `reset_clock`.  Each of `observers` is called after every step (a trajectory or video
+    recorder); it must not step the simulation itself.
     """
 
-    def __init__(self, client: int | None = None):
+    def __init__(self, client: int | None = None, gui: bool = False):
         self.owns = client is None
-        self.client = pb.connect(pb.DIRECT) if client is None else client
+        mode = pb.GUI if gui else pb.DIRECT
+        self.client = pb.connect(mode) if client is None else client
+        if self.client < 0:
+            raise RuntimeError("PyBullet could not open its window (no display?)")
         self.steps = 0
+        self.observers: list[Callable[[], None]] = []
 
     # -- time ---------------------------------------------------------------------------
     @property
@@ -62,7 +69,9 @@ class Engine:
         """Advance the simulation by `n` fixed steps."""
         for _ in range(n):
             pb.stepSimulation(physicsClientId=self.client)
-        self.steps += n
+            self.steps += 1
+            for observe in self.observers:
+                observe()
 
     # -- state --------------------------------------------------------------------------
     def body_position(self, body: int) -> np.ndarray:

@@ -10,8 +10,15 @@ A scene is named by a *scene id* and is a pure function of it:
 
 Both are built by the dataset's own `TableScene`, catalogue and camera.  The referred object is
 one that has ground-truth grasps and a clear-cut referring expression (`choose_expressions`);
-the command is that expression as a person types it.  Everything is chosen before any planner
-runs, so every planner faces the same trials.
+the command is that expression as a person types it — in the training grammar
+(`expressions.command_text`) or, for the categories with `heldout_phrasing`, in the held-out
+grammar (`heldout_phrasing`), from a stream of its own so that the scene and the referent stay
+those of the same id in the training grammar.  `new_commands` is `seen`'s scenes and referents
+in held-out words.  Everything is chosen before any planner runs, so every planner faces the
+same trials.
+
+`noisy_view` re-observes a built scene through a `SensorNoise` (the clean-sensor trial is the
+same scene and command).
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sim_grasp.sensors import SensorNoise
 from vlgrasp.data.synthetic.bullet import pb
 from vlgrasp.data.synthetic.catalog import ObjectSpec, sample_spec
 from vlgrasp.data.synthetic.expressions import choose_expressions
@@ -33,10 +41,13 @@ from vlgrasp.data.synthetic.generate import (
     world_from_scene,
 )
 from vlgrasp.data.synthetic.grasps import sample_grasps
+from vlgrasp.data.synthetic.heldout_phrasing import heldout_command
 from vlgrasp.data.synthetic.scene import CameraSpec, TableScene
+from vlgrasp.grounding.semantics import Ref
 from vlgrasp.world import Camera, World
 
 SIM_STREAM = 5  # keeps trial random streams apart from the dataset's ([seed, index], …)
+PHRASING_STREAM = 6  # the held-out grammar's words: apart from the scene's stream
 DATASET = "dataset"
 
 
@@ -50,16 +61,25 @@ class Category:
     objects: tuple[int, int]  # inclusive range of the number of objects
     unseen_pose: bool = False  # objects tipped onto a side or upside down
     paper: str = ""  # 002 Table I, real robot, 20 trials
+    heldout_phrasing: bool = False  # commands in the held-out grammar (never in training)
+    layout: int | None = None  # the scenes of the category with this code (default: own)
+
+    @property
+    def layout_code(self) -> int:
+        return self.code if self.layout is None else self.layout
 
 
 CATEGORIES: dict[str, Category] = {
-    "seen": Category(0, "new language commands for seen objects", False, (2, 5),
-                     paper="16/20"),
+    # `seen` keeps the training grammar: the control for `new_commands` (same scenes).
+    "seen": Category(0, "seen objects, commands in the training grammar", False, (2, 5),
+                     paper="16/20 (002's row is new_commands)"),
     "unseen": Category(1, "new language commands for unseen objects", True, (2, 5),
-                       paper="13/20"),
+                       paper="13/20", heldout_phrasing=True),
     "clutter": Category(2, "grasp unseen objects in the clutter", True, (6, 8), paper="18/20"),
     "unseen_pose": Category(3, "grasp known objects with unseen poses", False, (2, 5),
                             unseen_pose=True, paper="15/20"),
+    "new_commands": Category(4, "new language commands for seen objects", False, (2, 5),
+                             paper="16/20", heldout_phrasing=True, layout=0),
 }
 
 # Resting poses the generator never makes (it only turns objects about z): on a side, on an
@@ -90,6 +110,7 @@ class TrialScene:
     text: str
     grasps: np.ndarray
     bodies: list[int]
+    ref: Ref | None = None  # the description the command says
 
 
 def scene_id(category: str, seed: int, index: int) -> str:
@@ -153,8 +174,8 @@ def _choose_target(table: TableScene, camera: Camera, rgb, depth, labels, rng):
             continue
         sentences = choose_expressions(world, world.objects[int(i)], rng, count=1)
         if sentences:
-            _, _, raw = sentences[0]
-            return world, int(i), raw, grasps.positive
+            ref, _, raw = sentences[0]
+            return world, int(i), raw, grasps.positive, ref
     return None
 
 
@@ -180,7 +201,7 @@ def load_scene(table: TableScene, sid: str, camera_spec: CameraSpec = TRIAL_CAME
         category = "unseen" if novel else "seen"
     else:
         cat = CATEGORIES[kind]
-        rng = np.random.default_rng([seed, SIM_STREAM, cat.code, index])
+        rng = np.random.default_rng([seed, SIM_STREAM, cat.layout_code, index])
         chosen = None
         for _ in range(max_redraws):
             rgb, depth, labels = build_category_scene(table, camera, cat, rng)
@@ -190,6 +211,25 @@ def load_scene(table: TableScene, sid: str, camera_spec: CameraSpec = TRIAL_CAME
         category = kind
     if chosen is None:
         raise UnknownSceneError(f"scene {sid!r} has no graspable, describable object")
-    world, target, text, grasps = chosen
+    world, target, text, grasps, ref = chosen
+    if kind != DATASET and CATEGORIES[kind].heldout_phrasing:
+        text = heldout_command(ref, np.random.default_rng([seed, PHRASING_STREAM, index]))
     return TrialScene(sid, category, camera, rgb, depth, labels, world, target, text, grasps,
-                      [o.body for o in table.objects])
+                      [o.body for o in table.objects], ref)
+
+
+def noisy_view(table: TableScene, scene: TrialScene, noise: SensorNoise) -> TrialScene:
+    """`scene` (built on `table`) observed through `noise`: rendered from the true camera,
+    depth corrupted; `camera` stays the calibrated one the robot believes.  The referred
+    object's labelled grasps are re-found in the new image (the oracle's grasp lies on the
+    pixels it sees); a scene is returned unchanged when `noise` is off."""
+    if not noise.active:
+        return scene
+    rng = noise.rng(scene.scene_id)
+    true_camera = noise.true_camera(scene.camera, rng)
+    rgb, depth, labels = table.render(true_camera)
+    found = sample_grasps(points_world(true_camera, depth), labels, scene.target, true_camera,
+                          np.random.default_rng(0)).positive
+    grasps = found if len(found) else scene.grasps  # target out of the true view: keep them
+    return replace(scene, rgb=rgb, depth=noise.corrupt_depth(depth, rng), labels=labels,
+                   grasps=grasps)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -10,9 +12,11 @@ from sim_grasp.scene import (
     CATEGORIES,
     UnknownSceneError,
     load_scene,
+    noisy_view,
     parse_scene_id,
     scene_id,
 )
+from sim_grasp.sensors import SensorNoise, depth_edges
 from vlgrasp.data.synthetic.bullet import pb
 from vlgrasp.data.synthetic.catalog import MESH_ASSETS, NOVEL_SHAPES, SEEN_SHAPES
 from vlgrasp.data.synthetic.expressions import parse
@@ -55,7 +59,12 @@ def test_each_category_builds_its_kind_of_scene(table, category):
                        for s in specs)
     # The command denotes exactly the referred object, which has ground-truth grasps.
     target = scene.world.objects[scene.target]
-    assert denote(parse(scene.text.lower().rstrip(".?")), scene.world) == [target.id]
+    assert denote(scene.ref, scene.world) == [target.id]
+    if cat.heldout_phrasing:  # words the training grammar cannot read
+        with pytest.raises(ValueError):
+            parse(scene.text.lower().rstrip(".?"))
+    else:
+        assert parse(scene.text.lower().rstrip(".?")) == scene.ref
     assert len(scene.grasps) > 0
     assert scene.rgb.shape == (224, 224, 3) and scene.depth.shape == (224, 224)
 
@@ -94,3 +103,29 @@ def test_dataset_scene_ids_rebuild_the_generator_scene(table, tmp_path):
     scene = load_scene(table, "dataset/3/1")
     assert [o.bbox for o in scene.world.objects] == [o["bbox"] for o in record["objects"]]
     assert [o.type for o in scene.world.objects] == [o["type"] for o in record["objects"]]
+
+
+def test_new_commands_are_the_seen_scenes_in_held_out_words(table):
+    seen = load_scene(table, "seen/0/2")
+    new = load_scene(table, "new_commands/0/2")
+    np.testing.assert_array_equal(seen.rgb, new.rgb)
+    assert (seen.target, seen.ref) == (new.target, new.ref) and seen.text != new.text
+
+
+def test_a_noisy_view_is_the_same_scene_through_a_worse_sensor(table):
+    scene = load_scene(table, "seen/0/0")
+    assert noisy_view(table, scene, SensorNoise()) is scene
+    noise = SensorNoise(depth_sigma=0.002, edge_dropout=1.0, pose_jitter_m=0.01,
+                        pose_jitter_deg=1.0, intrinsics_error=0.01, seed=3)
+    view = noisy_view(table, scene, noise)
+    again = noisy_view(table, scene, noise)
+    np.testing.assert_array_equal(view.depth, again.depth)  # seeded by the scene id
+    assert view.camera == scene.camera and view.text == scene.text  # the robot's belief
+    # The same true camera (drawn first from the same stream) with an exact depth sensor.
+    exact = noisy_view(table, scene, replace(noise, depth_sigma=0.0, edge_dropout=0.0))
+    missing = ~np.isfinite(view.depth)
+    assert 0 < missing.mean() < 0.2 and np.all(depth_edges(exact.depth)[missing])
+    residual = (view.depth - exact.depth)[~missing]
+    assert residual.std() == pytest.approx(0.002, rel=0.15)
+    assert not np.allclose(exact.rgb, scene.rgb)  # the true camera moved
+    assert len(view.grasps) > 0
