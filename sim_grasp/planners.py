@@ -24,6 +24,7 @@ from vlgrasp.world import Camera
 
 Planner = Callable[[np.ndarray, np.ndarray, str, Camera], Any]
 PLANNERS: dict[str, Callable[..., Planner]] = {}
+CHECKPOINT_PLANNERS = ("neural", "dcg")  # the planners that take a `ckpt`
 
 
 def register(name: str):
@@ -152,6 +153,15 @@ class DCGPlanner:
 
     def set_truth(self, scene) -> None:
         self._scene = scene
+
+    def load(self):
+        """Load the grasp decoder's checkpoint now, when there is one (its errors surface
+        here, once, not in every trial)."""
+        if self.ckpt and self._predictor is None:
+            from vlgrasp.inference.predictor import load_predictor
+
+            self._predictor = load_predictor(self.ckpt)
+        return self._predictor
 
     def __call__(self, rgb, depth, text, camera):
         from vlgrasp.grounding.resolvers import Observation, build_resolver

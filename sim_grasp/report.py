@@ -22,7 +22,7 @@ from vlgrasp.io import atomic_write_bytes, atomic_write_text, dumps_json
 Z_95 = 1.959963984540054  # two-sided 95 % normal quantile
 FRAME_PX = 160  # side of each before/after frame on the contact sheet
 SHEET_COLUMNS = 4
-MAX_SHEET_TRIALS = 48  # a sheet of more trials is too large to look at
+MAX_SHEET_TRIALS = 48  # a page of more trials is too large to look at: more pages instead
 
 
 def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
@@ -81,6 +81,17 @@ def tile(record: dict, before: np.ndarray, after: np.ndarray) -> np.ndarray:
     lines = [f"#{record['trial']} {record['scene_id']}: {record['outcome']}",
              f'"{record.get("text") or ""}"']
     return caption(pair, lines)
+
+
+def write_sheets(path: Path, tiles: list[np.ndarray]) -> list[Path]:
+    """Every tile, `MAX_SHEET_TRIALS` a page: `path` holds the first page, `<stem>_2.png`, …
+    the rest (atomic each); [] without tiles."""
+    pages = []
+    for k in range(0, len(tiles), MAX_SHEET_TRIALS):
+        page = k // MAX_SHEET_TRIALS + 1
+        name = path if page == 1 else path.with_name(f"{path.stem}_{page}{path.suffix}")
+        pages.append(write_sheet(name, tiles[k:k + MAX_SHEET_TRIALS]))
+    return pages
 
 
 def write_sheet(path: Path, tiles: list[np.ndarray]) -> Path | None:

@@ -1,7 +1,13 @@
-"""Simulated Panda grasp trials of 002 Table I: a planner callable against seeded scenes.
+"""Simulated Panda grasp trials of 002 Table I and vgn's clutter removal: a planner callable
+against seeded scenes.
 
-    python -m sim_grasp.trials --planner oracle|random|neural [--ckpt C] --trials 20 \
-        --category seen|unseen|clutter|unseen_pose|all --seed 0 [--workers 2] [--out O]
+    python -m sim_grasp.trials --planner oracle|random|neural|dcg [--ckpt C] --trials 20 \
+        --category seen|unseen|clutter|unseen_pose|new_commands|all --seed 0 [--workers 2]
+    python -m sim_grasp.trials --task clutter-removal --scene pile|packed --objects 5 \
+        --rounds 100 --planner oracle|random|neural [--ckpt C]
+
+(`python -m sim_grasp.trials --help` lists the sensor-noise, video, trajectory, `--scene-id`
+and `--gui` flags: `sim_grasp.trials_cli`.)
 
 Each trial (vgn's `clutter_removal.run(grasp_plan_fn)`): build scene `<category>/<seed>/<i>`,
 render the top-down RGB-D observation, ask the planner for a grasp on the command, execute it on
@@ -10,24 +16,25 @@ so results do not depend on `workers` or on the order the trials finish.  Bad in
 scene id, a planner that raises, a grasp outside the image or on a NaN depth pixel — fails that
 trial with its reason; the run goes on and its log stays valid.
 
-Writes `<out>/trials.jsonl` (one record a trial, atomically rewritten), `<out>/summary.json`
-and `<out>/contact_sheet.png`; prints the summary as JSON on stdout, progress on stderr.
+Writes `<out>/trials.jsonl` (one record a trial, atomically rewritten; `rounds.jsonl` for
+clutter removal), `<out>/summary.json` and the contact sheets `<out>/contact_sheet.png`,
+`contact_sheet_2.png`, … (`report.MAX_SHEET_TRIALS` a page); prints the summary as JSON on
+stdout, progress on stderr.  Clutter-removal rounds: `sim_grasp.clutter`.
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import pickle
 import sys
 import time
 import traceback
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from sim_grasp import report
-from sim_grasp.engine import Engine
+from sim_grasp.clutter import DEFAULT_PROMPT, SCENES, round_id, run_round, summarize_rounds
 from sim_grasp.executor import (
     SUCCESS,
     GraspExecutor,
@@ -35,27 +42,14 @@ from sim_grasp.executor import (
     TrialFailure,
     grasp_pose,
 )
-from sim_grasp.panda import PandaBody, PandaKinematics
-from sim_grasp.planners import PLANNERS, Planner, make_planner
-from sim_grasp.scene import CATEGORIES, UnknownSceneError, load_scene, scene_id
-from vlgrasp.cli import OneLineParser
-from vlgrasp.data.synthetic.scene import CameraSpec, TableScene
-from vlgrasp.io import atomic_write_json, dumps_json
+from sim_grasp.panda import PandaBody
+from sim_grasp.planners import Planner
+from sim_grasp.runner import AFTER_CAMERA, RunOptions, TrialContext, picklable, results
+from sim_grasp.scene import CATEGORIES, UnknownSceneError, load_scene, noisy_view, scene_id
+from vlgrasp.io import atomic_write_json
 
-# A second, oblique camera for the "after" frame: a lifted object is invisible from above.
-AFTER_CAMERA = CameraSpec(width=224, height=224, fov_y_deg=55.0, eye=(0.62, -0.75, 0.42),
-                          target=(0.5, 0.0, 0.1), up=(0.0, 0.0, 1.0))
 DEFAULT_OUT = Path("runs/trials")
-
-
-class TrialContext:
-    """One process's simulator: a PyBullet client, the table scene and the Panda model."""
-
-    def __init__(self):
-        self.engine = Engine()
-        self.table = TableScene(self.engine.client)
-        self.kin = PandaKinematics()
-        self.after_camera = AFTER_CAMERA.camera()
+__all__ = ["AFTER_CAMERA", "TrialContext", "run_clutter_removal", "run_trial", "run_trials"]
 
 
 def _failed(record: dict, reason: str, detail: str) -> dict:
@@ -63,8 +57,10 @@ def _failed(record: dict, reason: str, detail: str) -> dict:
     return record
 
 
-def run_trial(ctx: TrialContext, planner: Planner, trial: int, sid: str):
+def run_trial(ctx: TrialContext, planner: Planner, trial: int, sid: str,
+              options: RunOptions | None = None):
     """One trial → (record, before frame, after frame); never raises for bad input."""
+    options = options or RunOptions()
     start = time.perf_counter()
     record: dict = {"trial": trial, "scene_id": sid, "category": None, "text": None,
                     "target": None, "n_objects": 0, "grasp": None, "outcome": None,
@@ -73,7 +69,7 @@ def run_trial(ctx: TrialContext, planner: Planner, trial: int, sid: str):
     before = after = blank
     scene = None
     try:
-        scene = load_scene(ctx.table, sid)
+        scene = noisy_view(ctx.table, load_scene(ctx.table, sid), options.noise)
     except UnknownSceneError as e:
         _failed(record, "unknown_scene", str(e))
     except Exception as e:  # e.g. no usable layout in MAX_TRIES draws
@@ -84,7 +80,7 @@ def run_trial(ctx: TrialContext, planner: Planner, trial: int, sid: str):
                       target={"id": target.id, "type": target.type, "color": target.color,
                               "size": target.size})
         try:
-            _attempt(ctx, planner, scene, record)
+            _attempt(ctx, planner, scene, record, options)
         except Exception as e:  # a bug must not end the run: log it with where it happened
             _failed(record, "error", f"{type(e).__name__}: {e}")
             record["traceback"] = "".join(traceback.format_tb(e.__traceback__)[-3:])
@@ -94,7 +90,8 @@ def run_trial(ctx: TrialContext, planner: Planner, trial: int, sid: str):
     return record, before, after
 
 
-def _attempt(ctx: TrialContext, planner: Planner, scene, record: dict) -> None:
+def _attempt(ctx: TrialContext, planner: Planner, scene, record: dict,
+             options: RunOptions) -> None:
     """Plan, convert and execute; fills `record` (outcome, grasp, lift, …)."""
     if hasattr(planner, "set_truth"):
         planner.set_truth(scene)
@@ -120,8 +117,10 @@ def _attempt(ctx: TrialContext, planner: Planner, scene, record: dict) -> None:
     bodies = scene.bodies
     others = [b for i, b in enumerate(bodies) if i != scene.target]
     names = {b: o.id for b, o in zip(bodies, scene.world.objects, strict=True)}
-    result = GraspExecutor(ctx.engine, robot, ctx.kin).execute(pose, bodies[scene.target],
-                                                               others, names)
+    with options.recorder(ctx, robot) as recorder:
+        result = GraspExecutor(ctx.engine, robot, ctx.kin).execute(pose, bodies[scene.target],
+                                                                   others, names)
+    record.update(options.save(recorder, f"{record['trial']:04d}"))
     record.update(outcome=result.outcome, success=result.outcome == SUCCESS,
                   detail=result.detail, lift_m=round(result.lift_m, 4),
                   sim_s=round(result.sim_s, 3), grip_opening_m=round(result.grip_opening, 4))
@@ -137,49 +136,58 @@ def _plain(v):
     return v if isinstance(v, (int, float, str, bool)) or v is None else str(v)
 
 
-# ---------------------------------------------------------------------------- parallel runner
-_CTX: TrialContext | None = None
-_PLANNER: Planner | None = None
+def _trial_work(ctx, planner, options, trial, sid):
+    return run_trial(ctx, planner, trial, sid, options)
 
 
-def _init_worker(planner: Planner) -> None:
-    global _CTX, _PLANNER
-    _CTX, _PLANNER = TrialContext(), planner
+def _round_work(ctx, planner, options, index, rid, budget, prompt):
+    start = time.perf_counter()
+    record, before, after = run_round(ctx, planner, options, index, rid, budget, prompt)
+    record["seconds"] = round(time.perf_counter() - start, 3)
+    return record, before, after
 
 
-def _work(task: tuple[int, str]):
-    assert _CTX is not None and _PLANNER is not None
-    return run_trial(_CTX, _PLANNER, *task)
+def _usable_workers(planner_fn: Planner, workers: int, options: RunOptions) -> int:
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
+    if options.gui:
+        return 1  # one window
+    if workers > 1 and not picklable(planner_fn):
+        print("sim_grasp.trials: the planner cannot be pickled; running in one process",
+              file=sys.stderr)
+        return 1
+    return workers
 
 
-def _picklable(obj) -> bool:
-    try:
-        pickle.dumps(obj)
-        return True
-    except Exception:
-        return False
-
-
-def _results(planner: Planner, tasks: list[tuple[int, str]], workers: int):
-    """Yield trial results as they finish, in this process or in `workers` spawned ones."""
-    if workers <= 1 or len(tasks) <= 1:
-        _init_worker(planner)
-        for task in tasks:
-            yield _work(task)
-        return
-    # spawn: every worker opens its own PyBullet client and loads its own model copy.
-    with mp.get_context("spawn").Pool(workers, _init_worker, (planner,)) as pool:
-        yield from pool.imap_unordered(_work, tasks, chunksize=1)
+def _run_tasks(work, planner_fn, options: RunOptions, tasks: list[tuple], workers: int,
+               out: Path, log_name: str, desc: str, progress: bool, score: str):
+    """Run `tasks`, rewriting `<out>/<log_name>` after each; → (records, tiles) in order."""
+    records, tiles = {}, {}
+    bar = tqdm(total=len(tasks), desc=desc, unit=desc.split()[0], disable=not progress,
+               dynamic_ncols=True, file=sys.stderr)
+    for record, before, after in results(work, planner_fn, options, tasks, workers):
+        records[record["trial"]] = record
+        tiles[record["trial"]] = report.tile(record, before, after)
+        report.write_log(out / log_name, list(records.values()))
+        bar.update()
+        bar.set_postfix({score: sum(r[score] for r in records.values())})
+    bar.close()
+    order = sorted(records)
+    return [records[i] for i in order], [tiles[i] for i in order]
 
 
 def run_trials(planner_fn: Planner, category: str, trials: int = 20, seed: int = 0,
                workers: int = 1, out: str | Path | None = None, *, name: str | None = None,
-               scene_ids: list[str] | None = None, progress: bool = True) -> dict:
+               scene_ids: list[str] | None = None, first_index: int = 0,
+               progress: bool = True, options: RunOptions | None = None,
+               provenance: dict | None = None) -> dict:
     """Run `trials` trials of `category` (scene ids `<category>/<seed>/<i>`, or `scene_ids`)
-    with `planner_fn`; write the log, summary and contact sheet under `out`; return the summary.
+    with `planner_fn`; write the log, summary and contact sheets under `out`; return the
+    summary (with `provenance` when given).
 
     `planner_fn` must be picklable for `workers > 1` (registry planners are); otherwise the
-    trials run in this process.
+    trials run in this process.  `options`: noise, trajectories, video, window.  Trials are
+    numbered from `first_index` (a re-run of one trial keeps its number).
     """
     if category not in CATEGORIES:
         raise ValueError(f"unknown category {category!r}; known: {', '.join(CATEGORIES)}")
@@ -187,93 +195,79 @@ def run_trials(planner_fn: Planner, category: str, trials: int = 20, seed: int =
     sids = scene_ids if scene_ids is not None else [scene_id(category, seed, i)
                                                     for i in range(trials)]
     out = Path(out) if out is not None else DEFAULT_OUT / f"{name}_{category}_s{seed}"
-    if workers > 1 and not _picklable(planner_fn):
-        print("sim_grasp.trials: the planner cannot be pickled; running in one process",
-              file=sys.stderr)
-        workers = 1
+    options = replace(options or RunOptions(), out=out)
+    workers = _usable_workers(planner_fn, workers, options)
     start = time.perf_counter()
-    records, tiles = {}, {}
-    bar = tqdm(total=len(sids), desc=f"trials {category}", unit="trial", disable=not progress,
-               dynamic_ncols=True, file=sys.stderr)
-    for record, before, after in _results(planner_fn, list(enumerate(sids)), workers):
-        records[record["trial"]] = record
-        tiles[record["trial"]] = report.tile(record, before, after)
-        report.write_log(out / "trials.jsonl", list(records.values()))
-        bar.update()
-        bar.set_postfix(success=sum(r["success"] for r in records.values()))
-    bar.close()
-    ordered = [records[i] for i in sorted(records)]
-    sheet = report.write_sheet(out / "contact_sheet.png", [tiles[i] for i in sorted(tiles)])
+    tasks = list(enumerate(sids, start=first_index))
+    ordered, tiles = _run_tasks(_trial_work, planner_fn, options, tasks,
+                                workers, out, "trials.jsonl", f"trials {category}", progress,
+                                "success")
+    sheets = report.write_sheets(out / "contact_sheet.png", tiles)
     summary = {"planner": name, "category": category,
                "description": CATEGORIES[category].description, "seed": seed,
                **report.summarize(ordered), "workers": workers,
                "wall_s": round(time.perf_counter() - start, 2),
                "paper_table_i": CATEGORIES[category].paper,
-               "log": str(out / "trials.jsonl"), "contact_sheet": str(sheet) if sheet else None}
+               "noise": options.noise.as_dict() if options.noise.active else None,
+               "log": str(out / "trials.jsonl"),
+               "contact_sheet": str(sheets[0]) if sheets else None,
+               "contact_sheets": [str(p) for p in sheets]}
+    if provenance is not None:
+        summary["provenance"] = provenance
     atomic_write_json(out / "summary.json", summary, indent=2)
     return summary
 
 
-# ------------------------------------------------------------------------------------- CLI
-def build_parser() -> OneLineParser:
-    p = OneLineParser(prog="python -m sim_grasp.trials", description=__doc__.split("\n")[0])
-    p.add_argument("--planner", required=True, choices=sorted(PLANNERS))
-    p.add_argument("--ckpt", help="model checkpoint (the neural planner)")
-    p.add_argument("--trials", type=int, default=20, help="trials per category (default 20)")
-    p.add_argument("--category", default="seen", choices=[*CATEGORIES, "all"])
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=1, help="trial processes (default 1)")
-    p.add_argument("--out", type=Path, help=f"output folder (default {DEFAULT_OUT}/…)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return p
+def run_clutter_removal(planner_fn: Planner, scene: str = "pile", objects: int = 5,
+                        rounds: int = 10, seed: int = 0, workers: int = 1,
+                        out: str | Path | None = None, *, budget: int | None = None,
+                        prompt: str = DEFAULT_PROMPT, name: str | None = None,
+                        round_ids: list[str] | None = None, first_index: int = 0,
+                        progress: bool = True, options: RunOptions | None = None,
+                        provenance: dict | None = None) -> dict:
+    """`rounds` clutter-removal rounds (`sim_grasp.clutter`) of `scene` with `objects`
+    objects; at most `budget` grasps a round (default twice the objects).  Writes
+    `<out>/rounds.jsonl`, `summary.json` and the contact sheets; returns the summary."""
+    if scene not in SCENES:
+        raise ValueError(f"unknown clutter scene {scene!r}; known: {', '.join(SCENES)}")
+    if objects < 1 or rounds < 1:
+        raise ValueError(f"objects and rounds must be at least 1, got {objects}, {rounds}")
+    budget = 2 * objects if budget is None else budget
+    if budget < 1:
+        raise ValueError(f"budget must be at least 1, got {budget}")
+    name = name or getattr(planner_fn, "name", type(planner_fn).__name__)
+    rids = round_ids if round_ids is not None else [round_id(scene, objects, seed, i)
+                                                    for i in range(rounds)]
+    out = Path(out) if out is not None else DEFAULT_OUT / f"{name}_{scene}{objects}_s{seed}"
+    options = replace(options or RunOptions(), out=out)
+    workers = _usable_workers(planner_fn, workers, options)
+    start = time.perf_counter()
+    tasks = [(i, rid, budget, prompt) for i, rid in enumerate(rids, start=first_index)]
+    ordered, tiles = _run_tasks(_round_work, planner_fn, options, tasks, workers, out,
+                                "rounds.jsonl", f"rounds {scene}", progress, "removed")
+    sheets = report.write_sheets(out / "contact_sheet.png", tiles)
+    summary = {"task": "clutter-removal", "planner": name, "scene": scene,
+               "objects_per_round": objects, "budget": budget, "prompt": prompt, "seed": seed,
+               **summarize_rounds(ordered),
+               "per_round": [{k: r[k] for k in ("scene_id", "objects", "attempts",
+                                                "successes", "removed", "end")}
+                             for r in ordered],
+               "workers": workers, "wall_s": round(time.perf_counter() - start, 2),
+               "noise": options.noise.as_dict() if options.noise.active else None,
+               "log": str(out / "rounds.jsonl"),
+               "contact_sheet": str(sheets[0]) if sheets else None,
+               "contact_sheets": [str(p) for p in sheets]}
+    if provenance is not None:
+        summary["provenance"] = provenance
+    atomic_write_json(out / "summary.json", summary, indent=2)
+    return summary
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.trials < 1:
-        parser.error("--trials must be at least 1")
-    if args.planner == "neural":
-        if not args.ckpt:
-            parser.error("--planner neural needs --ckpt")
-        if not Path(args.ckpt).is_file():
-            parser.error(f"--ckpt {args.ckpt}: no such file")
-    kwargs = {"ckpt": args.ckpt} if args.planner == "neural" else {}
-    planner = make_planner(args.planner, **kwargs)
-    if hasattr(planner, "load"):
-        try:
-            planner.load()  # a broken checkpoint fails here, once, not in every trial
-        except Exception as e:
-            parser.exit(1, f"{parser.prog}: error: cannot load --ckpt {args.ckpt}: "
-                           f"{type(e).__name__}: {e}\n")
-    categories = list(CATEGORIES) if args.category == "all" else [args.category]
-    summaries = {}
-    for category in categories:
-        out = args.out / category if args.out and len(categories) > 1 else args.out
-        summaries[category] = run_trials(planner, category, args.trials, args.seed,
-                                         args.workers, out, name=args.planner,
-                                         progress=not args.no_progress)
-    if len(categories) == 1:
-        print(dumps_json(summaries[categories[0]], indent=2), end="")
-    else:
-        print(dumps_json(_overall(args.planner, summaries), indent=2), end="")
-    return 0
+    """The command line (`sim_grasp.trials_cli`)."""
+    from sim_grasp.trials_cli import main as cli_main
 
-
-def _overall(planner: str, summaries: dict) -> dict:
-    """The per-category summaries and their pooled success rate."""
-    n = sum(s["n"] for s in summaries.values())
-    k = sum(s["successes"] for s in summaries.values())
-    lo, hi = report.wilson_interval(k, n)
-    failures: dict[str, int] = {}
-    for s in summaries.values():
-        for reason, count in s["failures"].items():
-            failures[reason] = failures.get(reason, 0) + count
-    seconds = sum(s["seconds_per_trial"] * s["n"] for s in summaries.values()) / max(n, 1)
-    return {"planner": planner, "n": n, "successes": k,
-            "success_rate": round(k / n, 4) if n else 0.0, "ci95": [round(lo, 4), round(hi, 4)],
-            "failures": dict(sorted(failures.items())), "seconds_per_trial": round(seconds, 3),
-            "categories": summaries}
+    return cli_main(argv)
 
 
 if __name__ == "__main__":

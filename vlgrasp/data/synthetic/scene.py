@@ -125,9 +125,7 @@ class TableScene:
         redraws) when an object left the workspace, sank into the table or touches another
         object after settling.
         """
-        for spec in specs:  # measure before reset, so a cache miss leaves no trace
-            if spec.kind == "shape":
-                self._native_extent(spec.asset)
+        self.measure(specs)
         self.reset()
         footprints: list[tuple[float, float, float]] = []
         for spec in specs:
@@ -140,6 +138,19 @@ class TableScene:
         for _ in range(SETTLE_STEPS):
             pb.stepSimulation(physicsClientId=self.client)
         return self._settled_ok(center, half)
+
+    def measure(self, specs: list[ObjectSpec]) -> None:
+        """Measure the shapes among `specs` now; call before `reset`, so that a cache miss
+        (a body made and removed) leaves no trace in the built scene's body ids."""
+        for spec in specs:
+            if spec.kind == "shape":
+                self._native_extent(spec.asset)
+
+    def load(self, spec: ObjectSpec) -> PlacedObject:
+        """Create `spec`'s body out of sight (below the table) without placing it or adding it
+        to `objects`: for callers that place objects their own way (the simulator's piles).
+        `measure` the specs first."""
+        return self._load(spec)
 
     def _load(self, spec: ObjectSpec) -> PlacedObject:
         c = self.client
