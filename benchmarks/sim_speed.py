@@ -1,11 +1,15 @@
-"""Seconds per simulated grasp trial, per category, in one process and over two workers.
+"""Seconds per simulated grasp trial, per category, in one process and over two workers, and
+seconds per clutter-removal round (pile and packed) beside them in the same run.
 
-    python benchmarks/sim_speed.py [--trials 5] [--planner oracle] [--seed 0]
+    python benchmarks/sim_speed.py [--trials 5] [--rounds 2] [--planner oracle] [--seed 0]
 
 A trial is everything the runner does for one scene id: build and settle the scene, render it,
 choose the referred object and its command, plan, convert, execute (pre-grasp, approach, close,
-lift, hold 1 s) and render the after frame.  The target is under 5 s of wall time per
-trial on this machine.  Writes benchmarks/results/sim_speed.json.
+lift, hold 1 s) and render the after frame.  A round builds a pile or a packed scene of 5
+objects and grasps until it is clear, two grasps fail in a row or the budget is spent
+(`sim_grasp.clutter`); its seconds are also given per grasp attempt, the unit comparable with a
+trial.  The target is under 5 s of wall time per trial on this machine.  Writes
+benchmarks/results/sim_speed.json.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from machine import write_result
 
 from sim_grasp.planners import make_planner
 from sim_grasp.scene import CATEGORIES
-from sim_grasp.trials import run_trials
+from sim_grasp.trials import run_clutter_removal, run_trials
 
 TARGET_S = 5.0
 
@@ -37,10 +41,23 @@ def timed(planner: str, category: str, trials: int, seed: int, workers: int) -> 
             "trials_per_s": round(trials / summary["wall_s"], 3)}
 
 
+def timed_rounds(planner: str, scene: str, rounds: int, seed: int) -> dict:
+    """One clutter-removal run's seconds per round and per grasp attempt."""
+    with tempfile.TemporaryDirectory() as tmp:
+        s = run_clutter_removal(make_planner(planner), scene, 5, rounds, seed, 1, tmp,
+                                name=planner, progress=False)
+    return {"scene": scene, "rounds": rounds, "attempts": s["attempts"],
+            "percent_cleared": s["percent_cleared"], "wall_s": s["wall_s"],
+            "seconds_per_round": s["seconds_per_round"],
+            "seconds_per_attempt": round(s["wall_s"] / max(s["attempts"], 1), 3)}
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--trials", type=int, default=5, help="trials per category (default 5)")
+    p.add_argument("--rounds", type=int, default=2,
+                   help="clutter-removal rounds per scene (default 2)")
     p.add_argument("--planner", default="oracle")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
@@ -56,8 +73,16 @@ def main() -> None:
     print(f"{slowest:12s} 2 workers: {parallel['trials_per_s']:.2f} trials/s, "
           f"{ratio}x one worker (includes starting the workers)")
     worst = max(r["max_trial_s"] for r in runs)
+    rounds = [timed_rounds(args.planner, scene, args.rounds, args.seed)
+              for scene in ("pile", "packed")]
+    mean_trial = sum(r["seconds_per_trial"] for r in runs) / len(runs)
+    for r in rounds:
+        r["round_over_trial"] = round(r["seconds_per_round"] / mean_trial, 2)
+        print(f"{r['scene']:12s} round    : {r['seconds_per_round']:.2f} s/round, "
+              f"{r['seconds_per_attempt']:.2f} s/attempt ({r['round_over_trial']}x a trial)")
     result = {"planner": args.planner, "runs": runs, "two_workers": parallel,
               "throughput_2_over_1": ratio, "max_trial_s": worst,
+              "clutter_removal": rounds, "mean_trial_s": round(mean_trial, 3),
               "target_s": TARGET_S, "under_target": worst < TARGET_S}
     print(f"slowest trial {worst:.2f} s (target < {TARGET_S:g} s)")
     print(f"wrote {write_result('sim_speed', result)}")

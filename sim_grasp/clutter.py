@@ -6,7 +6,7 @@
 A *round* builds one scene of `objects` known objects — a **pile** (dropped one by one over a
 12 cm square from above the heap, in random orientations, each settled by physics before the
 next falls: they touch and stack) or a **packed** scene (upright, at random free spots of a
-20 cm square, `MIN_GAP` apart) — and then repeats: render the top-down RGB-D view (robot out of
+26 cm square, `MIN_GAP` apart) — and then repeats: render the top-down RGB-D view (robot out of
 sight), ask the planner for a grasp on `prompt`, execute it (`GraspExecutor.execute_any`: any
 object lifted and held between both fingers through the hold is a success), remove the held
 object, let the rest settle and remove what fell off the table.  The round ends when the table
@@ -51,7 +51,7 @@ CLUTTER_STREAM = 7  # apart from the single-grasp trials' streams
 PILE_HALF = 0.06  # m: a pile's objects fall over a 12 cm square
 PILE_DROP_CLEARANCE = (0.02, 0.06)  # m above the heap's top each object starts
 PILE_DROP_STEPS = 120  # 0.5 s of fall and settle per object
-PACKED_HALF = 0.10  # m: a packed scene's objects stand in a 20 cm square
+PACKED_HALF = 0.13  # m: a packed scene's objects stand in a 26 cm square
 MAX_DRAWS = 30
 SETTLE_AFTER_GRASP = 120  # steps (0.5 s) for the rest to settle after a removal
 FELL_BELOW = TABLE_TOP_Z - 0.05  # m: an object this low has fallen off the table
@@ -202,8 +202,8 @@ def run_round(ctx: TrialContext, planner, options: RunOptions, index: int, rid: 
     try:
         build_round(ctx.table, rid)
     except (UnknownSceneError, RuntimeError) as e:
-        record.update(end="unknown_scene" if isinstance(e, UnknownSceneError) else "error",
-                      detail=str(e), outcome=record["end"])
+        end = "unknown_scene" if isinstance(e, UnknownSceneError) else "error"
+        record.update(end=end, outcome=end, detail=str(e))
         return record, blank, blank
     ctx.engine.configure()
     ctx.engine.reset_clock()

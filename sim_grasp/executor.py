@@ -124,17 +124,39 @@ class GraspPose:
     depth: float
 
 
-def top_depth(depth: np.ndarray, grasp: ImageGrasp, jaw_px: float) -> float:
-    """Smallest finite depth (nearest surface) inside the grasp rectangle (w × jaw px)."""
-    h, w = depth.shape
+def _grasp_frame_px(shape, grasp: ImageGrasp):
+    """Every pixel's (along, across) offset from the grasp centre in the grasp's axes (px)."""
+    h, w = shape
     v, u = np.mgrid[0:h, 0:w]
     axis = np.array([np.cos(grasp.theta), -np.sin(grasp.theta)])  # image (x, y_down)
     du, dv = u - grasp.x, v - grasp.y
-    along = du * axis[0] + dv * axis[1]
-    across = -du * axis[1] + dv * axis[0]
+    return du * axis[0] + dv * axis[1], -du * axis[1] + dv * axis[0]
+
+
+def top_depth(depth: np.ndarray, grasp: ImageGrasp, jaw_px: float) -> float:
+    """Smallest finite depth (nearest surface) inside the grasp rectangle (w × jaw px)."""
+    along, across = _grasp_frame_px(depth.shape, grasp)
     inside = (np.abs(along) <= grasp.width / 2) & (np.abs(across) <= max(jaw_px, 1.0) / 2)
     values = depth[inside & np.isfinite(depth) & (depth > 0)]
     return float(values.min()) if values.size else float("nan")
+
+
+def finger_floor(depth: np.ndarray, grasp: ImageGrasp, camera: Camera, opening_px: float,
+                 thickness_px: float, jaw_px: float) -> float:
+    """World z (m) of the highest surface under either open finger's footprint — the pads
+    from `opening_px / 2` to `opening_px / 2 + thickness_px` out along the axis, `jaw_px`
+    across — as its 95th percentile (a few noisy pixels do not lift the hand); −inf when no
+    pixel there has a depth."""
+    along, across = _grasp_frame_px(depth.shape, grasp)
+    out = np.abs(along) - opening_px / 2
+    under = (out >= 0) & (out <= thickness_px) & (np.abs(across) <= max(jaw_px, 1.0) / 2)
+    under &= np.isfinite(depth) & (depth > 0)
+    rows, cols = np.nonzero(under)
+    if rows.size == 0:
+        return float("-inf")
+    uv = np.column_stack([cols, rows]).astype(np.float64)
+    p_world = backproject_pixels(camera.K_array(), camera.T_array(), uv, depth[rows, cols])
+    return float(np.percentile(p_world[:, 2], 95))
 
 
 GRIPPER = GripperSpec()
@@ -174,6 +196,15 @@ def grasp_pose(grasp: ImageGrasp, depth: np.ndarray, camera: Camera,
     p_grasp[2] = max(p_world_top[2] - below_top, Z_MIN)
     width_m = float(pixel_length_to_metres(grasp.width, d_top, K[0, 0]))
     opening = float(min(width_m + OPENING_MARGIN, GRIPPER_MAX_OPENING))
+    # In a pile the fingers may come down on a neighbour well above the table: stop the
+    # finger tips above whatever lies under their pads, as long as GRASP_DEPTH_MIN of the
+    # object stays between them (higher, no grasp is left: the pose stays, and collides).
+    to_px = K[0, 0] / d_top
+    floor = finger_floor(depth, grasp, camera, opening * to_px,
+                         gripper.finger_thickness * to_px, gripper.jaw * to_px)
+    z_clear = floor + FINGERTIP_BELOW_EE + TABLE_CLEARANCE
+    if z_clear <= p_world_top[2] - GRASP_DEPTH_MIN:
+        p_grasp[2] = max(p_grasp[2], z_clear)
     return GraspPose(make_transform(R_world_grasp, p_grasp), opening, p_world_top, d_top)
 
 

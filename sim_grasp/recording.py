@@ -28,7 +28,7 @@ from vlgrasp.io import atomic_write_bytes
 from vlgrasp.world import Camera
 
 TRAJECTORY_EVERY = 4  # physics steps between samples: 60 Hz
-VIDEO_FPS = 15
+VIDEO_FPS = 6  # a rendered frame costs ~0.2 s of CPU: enough to watch, not a film
 VIDEO_FORMATS = ("mp4", "gif")
 
 
