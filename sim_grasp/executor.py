@@ -64,6 +64,8 @@ IN_HAND = 0.02  # m: a referred object raised this much was lifted, then dropped
 # the shoulder, 0.333 m above the table).
 REACH_XY = (0.25, 0.78)
 MAX_TOP_Z = 0.35  # m: a "surface" higher than this above the table is not an object top
+# m added to the finger pad's footprint: the finger body above the pad is wider and thicker
+FINGER_FOOTPRINT_MARGIN = 0.01
 FINGER_CONTACT = 0.002  # m: a finger this close to the object touches it (contacts flicker)
 ORTHONORMAL_TOL = 1e-6  # of |RᵀR − I| and |det R − 1| for a pose's rotation
 
@@ -201,7 +203,8 @@ def grasp_pose(grasp: ImageGrasp, depth: np.ndarray, camera: Camera,
     # object stays between them (higher, no grasp is left: the pose stays, and collides).
     to_px = K[0, 0] / d_top
     floor = finger_floor(depth, grasp, camera, opening * to_px,
-                         gripper.finger_thickness * to_px, gripper.jaw * to_px)
+                         (gripper.finger_thickness + FINGER_FOOTPRINT_MARGIN) * to_px,
+                         (gripper.jaw + FINGER_FOOTPRINT_MARGIN) * to_px)
     z_clear = floor + FINGERTIP_BELOW_EE + TABLE_CLEARANCE
     if z_clear <= p_world_top[2] - GRASP_DEPTH_MIN:
         p_grasp[2] = max(p_grasp[2], z_clear)
