@@ -202,16 +202,22 @@ def run_trials(planner_fn: Planner, category: str, trials: int = 20, seed: int =
     ordered, tiles = _run_tasks(_trial_work, planner_fn, options, tasks,
                                 workers, out, "trials.jsonl", f"trials {category}", progress,
                                 "success")
-    sheets = report.write_sheets(out / "contact_sheet.png", tiles)
     summary = {"planner": name, "category": category,
                "description": CATEGORIES[category].description, "seed": seed,
                **report.summarize(ordered), "workers": workers,
                "wall_s": round(time.perf_counter() - start, 2),
-               "paper_table_i": CATEGORIES[category].paper,
-               "noise": options.noise.as_dict() if options.noise.active else None,
-               "log": str(out / "trials.jsonl"),
-               "contact_sheet": str(sheets[0]) if sheets else None,
-               "contact_sheets": [str(p) for p in sheets]}
+               "paper_table_i": CATEGORIES[category].paper}
+    return _finish(summary, out, "trials.jsonl", tiles, options, provenance)
+
+
+def _finish(summary: dict, out: Path, log_name: str, tiles: list, options: RunOptions,
+            provenance: dict | None) -> dict:
+    """Write the contact sheets and `summary.json` (with the noise, the log's and sheets'
+    paths and the provenance); return the summary."""
+    sheets = report.write_sheets(out / "contact_sheet.png", tiles)
+    summary.update(noise=options.noise.as_dict() if options.noise.active else None,
+                   log=str(out / log_name), contact_sheet=str(sheets[0]) if sheets else None,
+                   contact_sheets=[str(p) for p in sheets])
     if provenance is not None:
         summary["provenance"] = provenance
     atomic_write_json(out / "summary.json", summary, indent=2)
@@ -245,22 +251,14 @@ def run_clutter_removal(planner_fn: Planner, scene: str = "pile", objects: int =
     tasks = [(i, rid, budget, prompt) for i, rid in enumerate(rids, start=first_index)]
     ordered, tiles = _run_tasks(_round_work, planner_fn, options, tasks, workers, out,
                                 "rounds.jsonl", f"rounds {scene}", progress, "removed")
-    sheets = report.write_sheets(out / "contact_sheet.png", tiles)
     summary = {"task": "clutter-removal", "planner": name, "scene": scene,
                "objects_per_round": objects, "budget": budget, "prompt": prompt, "seed": seed,
                **summarize_rounds(ordered),
                "per_round": [{k: r[k] for k in ("scene_id", "objects", "attempts",
                                                 "successes", "removed", "end")}
                              for r in ordered],
-               "workers": workers, "wall_s": round(time.perf_counter() - start, 2),
-               "noise": options.noise.as_dict() if options.noise.active else None,
-               "log": str(out / "rounds.jsonl"),
-               "contact_sheet": str(sheets[0]) if sheets else None,
-               "contact_sheets": [str(p) for p in sheets]}
-    if provenance is not None:
-        summary["provenance"] = provenance
-    atomic_write_json(out / "summary.json", summary, indent=2)
-    return summary
+               "workers": workers, "wall_s": round(time.perf_counter() - start, 2)}
+    return _finish(summary, out, "rounds.jsonl", tiles, options, provenance)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -12,20 +12,12 @@ from sim_grasp.clutter import (
     round_id,
     summarize_rounds,
 )
-from sim_grasp.engine import Engine
 from sim_grasp.planners import NeuralPlanner, OraclePlanner, RandomPlanner
 from sim_grasp.scene import UnknownSceneError
 from sim_grasp.trials import run_clutter_removal
 from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.scene import TABLE_TOP_Z, WORKSPACE_CENTER, TableScene
+from vlgrasp.data.synthetic.scene import TABLE_TOP_Z, WORKSPACE_CENTER
 from vlgrasp.geometry import quat_to_matrix
-
-
-@pytest.fixture(scope="module")
-def table():
-    engine = Engine()
-    yield TableScene(engine.client)
-    engine.close()
 
 
 def touching_pairs(table) -> int:
@@ -76,6 +68,7 @@ def test_a_round_is_a_pure_function_of_its_id(table):
     np.testing.assert_allclose([p for p, _ in positions(table)], [p for p, _ in first])
 
 
+@pytest.mark.slow
 def test_the_oracle_clears_a_packed_round_and_removes_what_it_lifts(tmp_path):
     s = run_clutter_removal(OraclePlanner(), "packed", objects=3, rounds=1, seed=1,
                             out=tmp_path, progress=False)

@@ -7,7 +7,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sim_grasp.engine import Engine
 from sim_grasp.scene import (
     CATEGORIES,
     UnknownSceneError,
@@ -21,16 +20,8 @@ from vlgrasp.data.synthetic.bullet import pb
 from vlgrasp.data.synthetic.catalog import MESH_ASSETS, NOVEL_SHAPES, SEEN_SHAPES
 from vlgrasp.data.synthetic.expressions import parse
 from vlgrasp.data.synthetic.generate import GeneratorConfig, generate_scene
-from vlgrasp.data.synthetic.scene import TableScene
 from vlgrasp.geometry import quat_to_matrix
 from vlgrasp.grounding.semantics import denote
-
-
-@pytest.fixture(scope="module")
-def table():
-    engine = Engine()
-    yield TableScene(engine.client)
-    engine.close()
 
 
 def test_scene_ids_round_trip_and_bad_ids_are_refused():

@@ -108,6 +108,7 @@ def read_log(path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines()]
 
 
+@pytest.mark.slow
 def test_scene_id_re_runs_one_trial_exactly_with_its_trajectory(tmp_path, capsys):
     main([*ORACLE, "--trials", "2", "--out", str(tmp_path / "run"), "--trajectories"])
     main([*ORACLE, "--scene-id", "1", "--out", str(tmp_path / "again"), "--trajectories",
