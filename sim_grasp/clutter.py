@@ -16,8 +16,8 @@ Metrics (vgn's two): **grasp success rate** = successful grasps / attempted gras
 **percent cleared** = objects removed by grasps / objects in the scene, per round and pooled
 over the rounds.  A round is named `<scene>/<objects>/<seed>/<index>` and is a pure function of
 that id and the planner (`--scene-id` re-runs one).  The oracle grasps the highest object (the
-top of the pile first) by its best labelled grasp; other planners see only the image and the
-prompt.
+top of the pile first) by its best labelled grasp, the next one after a failure; other planners
+see only the image and the prompt.
 """
 
 from __future__ import annotations
@@ -143,20 +143,24 @@ class ClutterView:
     bodies: list[int]
 
 
-def observe(table: TableScene, camera: Camera, sid: str, prompt: str,
-            options: RunOptions) -> ClutterView:
+def observe(table: TableScene, camera: Camera, sid: str, prompt: str, options: RunOptions,
+            skip: int = 0) -> ClutterView:
+    """The view for the next grasp.  The oracle's object is the highest with labelled grasps
+    or, after `skip` failures in a row, the `skip`-th next one: labels come from what the
+    camera sees, and an object hidden under the chosen one can block its grasp — the same
+    grasp asked again would fail again."""
     rgb, depth, labels = table.render(camera)
     cloud = points_world(camera, depth)
     height = np.where(np.isfinite(cloud[..., 2]), cloud[..., 2], -np.inf)
     tops = [float(height[labels == i].max()) if np.any(labels == i) else -np.inf
             for i in range(len(table.objects))]
-    target, grasps = -1, np.zeros((0, 5))
+    candidates = []
     for i in np.argsort(tops)[::-1]:
         if np.isfinite(tops[i]):
             found = sample_grasps(cloud, labels, int(i), camera, np.random.default_rng(0))
             if len(found.positive):
-                target, grasps = int(i), found.positive
-                break
+                candidates.append((int(i), found.positive))
+    target, grasps = candidates[skip % len(candidates)] if candidates else (-1, np.zeros((0, 5)))
     view = ClutterView(sid, camera, rgb, depth, labels, prompt, target, grasps,
                        [o.body for o in table.objects])
     return noisy_view(table, view, options.noise) if target >= 0 else view
@@ -218,7 +222,7 @@ def run_round(ctx: TrialContext, planner, options: RunOptions, index: int, rid: 
             record["end"] = "two_failures" if in_a_row >= MAX_FAILURES_IN_A_ROW else "budget"
             break
         k = record["attempts"]
-        view = observe(ctx.table, camera, f"{rid}/{k}", prompt, options)
+        view = observe(ctx.table, camera, f"{rid}/{k}", prompt, options, skip=in_a_row)
         first = first if first is not None else view.rgb
         attempt = grasp_once(ctx, planner, options, view, f"{index:04d}_{k:02d}", frames)
         record["attempts"] += 1
