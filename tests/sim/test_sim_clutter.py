@@ -7,12 +7,15 @@ import pytest
 
 from sim_grasp.clutter import (
     PACKED_HALF,
+    ROUND_CAMERA,
     build_round,
+    observe,
     parse_round_id,
     round_id,
     summarize_rounds,
 )
 from sim_grasp.planners import NeuralPlanner, OraclePlanner, RandomPlanner
+from sim_grasp.runner import RunOptions
 from sim_grasp.scene import UnknownSceneError
 from sim_grasp.trials import run_clutter_removal
 from vlgrasp.data.synthetic.bullet import pb
@@ -116,3 +119,13 @@ def test_the_neural_planner_grasps_in_a_pile(trained, tmp_path):
                             budget=2, out=tmp_path, progress=False)
     assert 1 <= s["attempts"] <= 2
     assert "planner_error" not in s["failures"] and "error" not in s["ends"]
+
+
+def test_the_oracle_takes_the_highest_object_then_the_next_after_a_failure(table):
+    build_round(table, round_id("pile", 5, 0, 1))
+    camera = ROUND_CAMERA.camera()
+    first = observe(table, camera, "pile/5/0/1/0", "p", RunOptions())
+    second = observe(table, camera, "pile/5/0/1/0", "p", RunOptions(), skip=1)
+    assert first.target != second.target and len(second.grasps) > 0
+    top = [pb.getAABB(o.body, physicsClientId=table.client)[1][2] for o in table.objects]
+    assert top[first.target] >= top[second.target] - 0.005
