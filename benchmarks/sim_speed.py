@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import tempfile
 from pathlib import Path
 
@@ -61,6 +62,7 @@ def main() -> None:
     p.add_argument("--planner", default="oracle")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
+    load_before = os.getloadavg()  # a shared machine's other work slows every figure alike
     runs = [timed(args.planner, c, args.trials, args.seed, 1) for c in CATEGORIES]
     for r in runs:
         print(f"{r['category']:12s} 1 worker : {r['seconds_per_trial']:.2f} s/trial "
@@ -83,6 +85,7 @@ def main() -> None:
     result = {"planner": args.planner, "runs": runs, "two_workers": parallel,
               "throughput_2_over_1": ratio, "max_trial_s": worst,
               "clutter_removal": rounds, "mean_trial_s": round(mean_trial, 3),
+              "load_average_1min": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
               "target_s": TARGET_S, "under_target": worst < TARGET_S}
     print(f"slowest trial {worst:.2f} s (target < {TARGET_S:g} s)")
     print(f"wrote {write_result('sim_speed', result)}")
