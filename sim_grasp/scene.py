@@ -12,10 +12,10 @@ Both are built by the dataset's own `TableScene`, catalogue and camera.  The ref
 one that has ground-truth grasps and a clear-cut referring expression (`choose_expressions`);
 the command is that expression as a person types it — in the training grammar
 (`expressions.command_text`) or, for the categories with `heldout_phrasing`, in the held-out
-grammar (`heldout_phrasing`), from a stream of its own so that the scene and the referent stay
-those of the same id in the training grammar.  `new_commands` is `seen`'s scenes and referents
-in held-out words.  Everything is chosen before any planner runs, so every planner faces the
-same trials.
+grammar (`phrasing.grammar("heldout")`, for evaluation only), from a stream of its own so
+that the scene and the referent stay those of the same id in the training grammar.
+`new_commands` is `seen`'s scenes and referents in held-out words.  Everything is chosen
+before any planner runs, so every planner faces the same trials.
 
 `noisy_view` re-observes a built scene through a `SensorNoise` (the clean-sensor trial is the
 same scene and command).
@@ -41,7 +41,7 @@ from vlgrasp.data.synthetic.generate import (
     world_from_scene,
 )
 from vlgrasp.data.synthetic.grasps import sample_grasps
-from vlgrasp.data.synthetic.heldout_phrasing import heldout_command
+from vlgrasp.data.synthetic.phrasing import grammar, phrase
 from vlgrasp.data.synthetic.scene import CameraSpec, TableScene
 from vlgrasp.grounding.semantics import Ref
 from vlgrasp.world import Camera, World
@@ -213,7 +213,8 @@ def load_scene(table: TableScene, sid: str, camera_spec: CameraSpec = TRIAL_CAME
         raise UnknownSceneError(f"scene {sid!r} has no graspable, describable object")
     world, target, text, grasps, ref = chosen
     if kind != DATASET and CATEGORIES[kind].heldout_phrasing:
-        text = heldout_command(ref, np.random.default_rng([seed, PHRASING_STREAM, index]))
+        rng_words = np.random.default_rng([seed, PHRASING_STREAM, index])
+        text = phrase(grammar("heldout"), ref, rng_words, world)
     return TrialScene(sid, category, camera, rgb, depth, labels, world, target, text, grasps,
                       [o.body for o in table.objects], ref)
 
