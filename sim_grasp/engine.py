@@ -8,6 +8,7 @@ silences its banner.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,14 +35,20 @@ class Engine:
     """One PyBullet client (DIRECT by default: no window, TinyRenderer images).
 
     `Engine()` connects a new client; `Engine(client)` wraps an existing one without owning it
-    (`close` then leaves it connected).  Simulated time `t` counts the steps taken through this
-    wrapper since the last `reset_clock`.
+    (`close` then leaves it connected); `Engine(gui=True)` opens PyBullet's window instead.
+    Simulated time `t` counts the steps taken through this wrapper since the last
+    `reset_clock`.  Each of `observers` is called after every step (a trajectory or video
+    recorder); it must not step the simulation itself.
     """
 
-    def __init__(self, client: int | None = None):
+    def __init__(self, client: int | None = None, gui: bool = False):
         self.owns = client is None
-        self.client = pb.connect(pb.DIRECT) if client is None else client
+        mode = pb.GUI if gui else pb.DIRECT
+        self.client = pb.connect(mode) if client is None else client
+        if self.client < 0:
+            raise RuntimeError("PyBullet could not open its window (no display?)")
         self.steps = 0
+        self.observers: list[Callable[[], None]] = []
 
     # -- time ---------------------------------------------------------------------------
     @property
@@ -62,7 +69,9 @@ class Engine:
         """Advance the simulation by `n` fixed steps."""
         for _ in range(n):
             pb.stepSimulation(physicsClientId=self.client)
-        self.steps += n
+            self.steps += 1
+            for observe in self.observers:
+                observe()
 
     # -- state --------------------------------------------------------------------------
     def body_position(self, body: int) -> np.ndarray:
@@ -80,6 +89,19 @@ class Engine:
         kw = {} if other is None else {"bodyB": other}
         points = pb.getContactPoints(bodyA=body, physicsClientId=self.client, **kw)
         return [Contact(p[1], p[3], p[2], p[4], float(p[9]), float(p[8])) for p in points]
+
+    def bodies(self) -> set[int]:
+        """Unique ids of every body in the simulation."""
+        c = self.client
+        return {pb.getBodyUniqueId(i, physicsClientId=c)
+                for i in range(pb.getNumBodies(physicsClientId=c))}
+
+    def within(self, body: int, other: int, distance: float, link: int | None = None) -> bool:
+        """Whether `body` (its link `link` only, when given) is within `distance` m of
+        `other` (closest points, so a contact that flickers between steps still counts)."""
+        kw = {} if link is None else {"linkIndexA": link}
+        return bool(pb.getClosestPoints(body, other, distance, physicsClientId=self.client,
+                                        **kw))
 
     def close(self) -> None:
         """Disconnect the client when this wrapper opened it."""
