@@ -1,13 +1,17 @@
 """The shipped DCG grounders on the held-out paraphrase split, beside their in-corpus figures.
 
-    python benchmarks/dcg_heldout.py [--lexical] [--folder data/corpora/heldout]
+    python benchmarks/dcg_heldout.py [--lexical] [--folder data/corpora/heldout ...]
+                                     [--failures FILE.jsonl]
 
-Held-out: `data/corpora/heldout/` (written by `vlgrasp.grounding.corpora.paraphrase` from lists
-that share no template with training).  In-corpus: the referring test split, the 003
+Held-out: split A `data/corpora/heldout/` (written by `vlgrasp.grounding.corpora.paraphrase`)
+and split B `data/corpora/heldout_b/` (`vlgrasp.grounding.corpora.heldout_b`: other
+constructions and words), both from lists that share no template with training, reported side
+by side.  In-corpus: the referring test split, the 003
 corrections corpus (training accuracy), the 001 design's trial pool through the UPUP grounder.
 A referring answer is right when confident with exactly the expected objects; a correction when
 its planner symbols are exactly the expected ones; a UPUP sequence when every step has the
 expected kind, objects and action (one grounder and one memory file per sequence).
+`--failures` writes every wrong answer (split, set, id, text, expected, got) for analysis.
 `--lexical` measures 001's lexical features alone.  Writes benchmarks/results/dcg_heldout.json
 (or dcg_heldout_lexical.json).
 """
@@ -40,11 +44,17 @@ def rows(path: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line]
 
 
-def referring(dcg, cases) -> dict:
+def referring(dcg, cases, failed: list) -> dict:
     right, by_form, total = 0, Counter(), Counter()
     for c in cases:
         g = dcg.ground(c["text"], World.from_dict(c["world"]))
         ok = g.object_ids == c["answer"]["object_ids"]
+        if not ok:
+            failed.append({"set": "referring", "id": c["id"], "form": c["form"],
+                           "text": c["text"], "expected": c["answer"]["object_ids"],
+                           "got": g.object_ids, "guess": g.best_guess,
+                           "confidence": round(g.confidence, 3), "message": g.message,
+                           "tree": g.tree})
         right += ok
         by_form[c["form"]] += ok
         total[c["form"]] += 1
@@ -52,15 +62,21 @@ def referring(dcg, cases) -> dict:
             "by_form": {k: round(by_form[k] / v, 3) for k, v in sorted(total.items())}}
 
 
-def corrections(grounder, cases) -> dict:
+def corrections(grounder, cases, failed: list) -> dict:
     right = 0
     for c in cases:
         out = grounder.correct(c["context"], c["text"], World.from_dict(c["world"]))
-        right += out.symbols == sorted(Symbol.from_dict(s) for s in c["answer"]["symbols"])
+        want = sorted(Symbol.from_dict(s) for s in c["answer"]["symbols"])
+        ok = out.symbols == want
+        if not ok:
+            failed.append({"set": "corrections", "id": c["id"], "text": c["text"],
+                           "context": c["context"], "expected": [s.to_dict() for s in want],
+                           "got": [s.to_dict() for s in out.symbols]})
+        right += ok
     return {"n": len(cases), "accuracy": round(right / max(len(cases), 1), 4)}
 
 
-def upup(sequences, generalise: str) -> dict:
+def upup(sequences, generalise: str, failed: list) -> dict:
     right, steps_right, steps = 0, 0, 0
     for seq in sequences:
         with tempfile.TemporaryDirectory() as tmp:
@@ -70,6 +86,11 @@ def upup(sequences, generalise: str) -> dict:
             for step in seq["steps"]:
                 out = g.ground(step["text"], World.from_dict(step["world"])).to_dict()
                 good = all(out.get(k) == v for k, v in step["expect"].items())
+                if not good:
+                    failed.append({"set": "upup", "id": seq["id"], "text": step["text"],
+                                   "expected": step["expect"],
+                                   "got": {k: out.get(k) for k in ("kind", "action",
+                                                                   "object_ids", "message")}})
                 steps += 1
                 steps_right += good
                 ok &= good
@@ -95,19 +116,33 @@ def in_corpus(dcg, cg) -> dict:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--folder", type=Path, default=ROOT / "data" / "corpora" / "heldout")
-    p.add_argument("--lexical", action="store_true")
+    p.add_argument("--folder", type=Path, action="append",
+                   help="held-out folder(s) with referring / corrections / upup .jsonl "
+                        "(default: data/corpora/heldout and data/corpora/heldout_b)")
+    p.add_argument("--lexical", action="store_true", help="001's lexical features alone")
+    p.add_argument("--failures", type=Path, help="write the wrong answers here (JSON Lines)")
     args = p.parse_args()
+    folders = args.folder or [ROOT / "data" / "corpora" / "heldout",
+                              ROOT / "data" / "corpora" / "heldout_b"]
     gen, ugen = ("off", "off") if args.lexical else ("similar", "forms")
     dcg = build_dcg_grounder(generalise=gen)
     cg = build_corrections_grounder(generalise=gen)
-    result = {"features": {"dcg": gen, "upup": ugen},
-              "held_out": {"referring": referring(dcg, rows(args.folder / "referring.jsonl")),
-                           "corrections": corrections(cg, rows(args.folder /
-                                                                "corrections.jsonl")),
-                           "upup": upup(rows(args.folder / "upup.jsonl"), ugen)},
+    failed: list[dict] = []
+    splits = {}
+    for folder in folders:
+        before = len(failed)
+        splits[folder.name] = {
+            "referring": referring(dcg, rows(folder / "referring.jsonl"), failed),
+            "corrections": corrections(cg, rows(folder / "corrections.jsonl"), failed),
+            "upup": upup(rows(folder / "upup.jsonl"), ugen, failed)}
+        for f in failed[before:]:
+            f["split"] = folder.name
+    result = {"features": {"dcg": gen, "upup": ugen}, "held_out": splits,
               "in_corpus": in_corpus(dcg, cg)}
     print(json.dumps(result, indent=1))
+    if args.failures:
+        args.failures.write_text("".join(json.dumps(f) + "\n" for f in failed),
+                                 encoding="utf-8")
     name = "dcg_heldout_lexical" if args.lexical else "dcg_heldout"
     print(f"wrote {write_result(name, result)}")
 
