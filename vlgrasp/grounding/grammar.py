@@ -85,7 +85,7 @@ def _words(spec: str) -> dict[str, dict[str, float]]:
 
 # POS lexicon: a word's tags with relative weights (the parser normalises per word).
 LEXICON = _words("""
-DT | the a an this these those any some each every
+DT | the a an this these those any some each every your my our
 DT:3 WDT | that
 WDT | which
 PRP | it me you them him her us i
@@ -101,7 +101,7 @@ RP:3 IN:2 | up down
 RP:2 RB | away off out
 RP IN:4 | over around
 IN | of on in at from by with beside behind above under below into onto
-IN | without opposite across through toward towards along past like underneath beneath
+IN | without opposite across through toward towards along past like underneath beneath for
 IN:4 JJ | near
 INB | between among
 TO | to

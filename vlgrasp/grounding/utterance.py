@@ -9,7 +9,9 @@ speak:
   is already read as "not" by `parser.tokenize`;
 * politeness and fillers that carry no grounding are dropped: "could you (please)", "can
   you", "I would like you to", "please", "thanks", "um", "okay", and hedges before a
-  comparative ("a bit slower", "a little faster" → "slower", "faster").
+  comparative ("a bit slower", "a little faster" → "slower", "faster");
+* constructions outside the grammar's word order are rewritten by `constructions.rephrase`
+  ("the cube that is largest" → "the largest cube", "there is the mug" → "the mug").
 
 A sentence that would be left with no words is kept as it was, so `parser.parse` can say what
 is wrong with it.  Nothing here depends on a trained model: the same text gives the same
@@ -20,6 +22,8 @@ from __future__ import annotations
 
 import re
 import unicodedata
+
+from vlgrasp.grounding.constructions import rephrase
 
 # Sentence ends: . ! ? ; followed by space or the end ("3.5" and "e.g." stay whole enough:
 # a break needs the next sentence to start after whitespace).
@@ -81,5 +85,5 @@ def normalise(sentence: str) -> str:
     s = _TRAILING.sub("", s)
     s = _ANYWHERE.sub("", s)
     s = _HEDGE.sub("", s)
-    s = re.sub(r"\s+", " ", s).strip(" ,")
+    s = rephrase(re.sub(r"\s+", " ", s).strip(" ,"))
     return s if re.search(r"[^\W_]", s) else sentence

@@ -4,6 +4,7 @@ Rebuilds the three grounding corpora (see data/corpora/README.md):
 
   referring.json        table-top referring expressions over synthetic PyBullet scenes
   corrections_003.json  003's corrections (Table 1 dimensions), with the prior command
+  corrections_people.json  corrections as people phrase them (training beside 003's)
   upup_001.json         001's corpus design: known / unknown / out-of-view objects
 
 Same arguments, same bytes.  Each file is written atomically.
@@ -18,11 +19,12 @@ from pathlib import Path
 
 from vlgrasp.cli import OneLineParser
 from vlgrasp.grounding.corpora.corrections003 import generate_corrections
+from vlgrasp.grounding.corpora.corrections_people import generate_corrections_people
 from vlgrasp.grounding.corpora.referring import generate_referring
 from vlgrasp.grounding.corpora.upup001 import generate_upup
 from vlgrasp.grounding.dcg.corpus import save_corpus
 
-NAMES = ("referring", "corrections_003", "upup_001")
+NAMES = ("referring", "corrections_003", "corrections_people", "upup_001")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,6 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--scenes and --upup-scenes must be ≥ 1 and --seed ≥ 0")
     builders = {"referring": lambda: generate_referring(args.seed, args.scenes),
                 "corrections_003": generate_corrections,
+                "corrections_people": generate_corrections_people,
                 "upup_001": lambda: generate_upup(args.seed, args.upup_scenes)}
     for name in args.only or NAMES:
         t0 = time.perf_counter()

@@ -67,6 +67,10 @@ class Lexicon:
     fast: frozenset = frozenset({"fast", "faster", "quickly", "quicker", "quick", "speed"})
     upright: frozenset = frozenset({"upright", "level", "straight", "spill", "spilling",
                                     "vertical", "flat", "steady"})
+    # "drop the speed", "at a higher pace": a speed noun, raised unless a lowering word says
+    speed_nouns: frozenset = frozenset({"speed", "pace", "velocity", "tempo"})
+    lowering: frozenset = frozenset({"lower", "drop", "cut", "decrease", "reduce", "less",
+                                     "slower", "lessen", "down"})
     negation: frozenset = frozenset({"not", "never", "avoid", "without"})
     pronouns: frozenset = frozenset({"it", "them"})
     region_types: frozenset = frozenset({"left", "right", "front", "back", "near", "between",
@@ -139,6 +143,8 @@ class Annotator:
         return [sym.obj(i) for i in picked]
 
     def _leaf_np(self, words) -> list[Symbol]:
+        if self.lex.speed_nouns & set(words):  # "the speed" names no object
+            return []
         if any(w in self.lex.pronouns for w in words):
             return [sym.obj(i) for i in context_objects(self.context)]
         rel = [self.lex.rel_nouns[w] for w in words if w in self.lex.rel_nouns]
@@ -194,6 +200,11 @@ class Annotator:
         out = [s for s in every if s.is_planner]
         if any(w in self.lex.negation for w in words):
             out = [_flip(s) for s in out]
+        below = {leaf.word for leaf in node.leaves()}
+        if self.lex.speed_nouns & below and not any(s.kind == "constraint" for s in out):
+            target = next(iter(context_objects(self.context)), None)
+            return out + [sym.constraint("velocity", "low" if self.lex.lowering & below
+                                         else "high", target)]
         out += self._modifier(words, [])
         out += self._verb(words, objs, every)
         return out

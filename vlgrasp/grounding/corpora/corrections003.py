@@ -120,9 +120,18 @@ def build_worlds():
 
 def generate_corrections() -> Corpus:
     """The corpus; `ValueError` names the spec whose annotation disagrees with it."""
+    desc = ("Natural-language corrections after 003 Table 1 (speed, orientation, position "
+            "over / behind a box, grasp point by / opposite the handle, from the top / side), "
+            "hand-written, with the prior command as context. Rebuild: "
+            "python -m vlgrasp.grounding.corpora --out data/corpora")
+    return build_corpus("corrections_003", SPECS, "cor", desc)
+
+
+def build_corpus(name: str, specs, prefix: str, desc: str) -> Corpus:
+    """A corrections corpus of `specs` in 003's worlds and prior commands (see the module)."""
     worlds = build_worlds()
     examples = []
-    for n, spec in enumerate(SPECS):
+    for n, spec in enumerate(specs):
         world = worlds[spec.world]
         scene = build_scene(world)
         ctree = parse(CONTEXTS[spec.world])
@@ -136,12 +145,8 @@ def generate_corrections() -> Corpus:
             raise ValueError(f"correction {spec.text!r}: annotated {[str(s) for s in got]}, "
                              f"expected {[str(s) for s in want]}; tree {tree}")
         examples.append(Example(
-            f"cor-{n:02d}", spec.text, spec.world, annotations_from_tree(tree, gold),
+            f"{prefix}-{n:02d}", spec.text, spec.world, annotations_from_tree(tree, gold),
             {"symbols": [s.to_dict() for s in want]},
             {"utterance": CONTEXTS[spec.world], "phrases": annotations_from_tree(ctree, cgold)},
             {"dimension": spec.dimension}))
-    desc = ("Natural-language corrections after 003 Table 1 (speed, orientation, position "
-            "over / behind a box, grasp point by / opposite the handle, from the top / side), "
-            "hand-written, with the prior command as context. Rebuild: "
-            "python -m vlgrasp.grounding.corpora --out data/corpora")
-    return Corpus("corrections_003", worlds, examples, frozenset(), desc)
+    return Corpus(name, worlds, examples, frozenset(), desc)

@@ -83,7 +83,7 @@ def referring_cases(seed: int = 2027, worlds: int = 12) -> list[dict]:
         if len(world.objects) < len(specs):
             continue
         pick = lambda opts, rng=rng: opts[int(rng.integers(len(opts)))]  # noqa: E731
-        color = lambda col, rng=rng: pick(COLOR_WORDS.get(col, (col,)))  # noqa: E731
+        color = lambda col, pick=pick: pick(COLOR_WORDS.get(col, (col,)))  # noqa: E731
 
         def add(text, ids, form, w=w, world=world):
             cases.append({"id": f"refb-{w:02d}-{len(cases)}", "text": text,
@@ -151,7 +151,7 @@ CORRECTION_WORDS = {
                                "you must not move over the box"),
     "do not go behind the box": ("do not pass behind the box", "stay out from behind the box",
                                  "never move behind the box"),
-    "by the handle": ("use the handle", "grip it at the handle", "take hold of the handle",
+    "by the handle": ("go for the handle", "grip it at the handle", "take hold of the handle",
                       "grab the handle instead"),
     "from the top": ("approach from the top", "grip it from on top", "come in from above",
                      "grab it at the top"),

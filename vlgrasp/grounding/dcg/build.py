@@ -32,6 +32,7 @@ from vlgrasp.io import atomic_write_json, read_json
 CORPORA = Path(__file__).resolve().parents[3] / "data" / "corpora"
 REFERRING = CORPORA / "referring.json"
 CORRECTIONS = CORPORA / "corrections_003.json"
+CORRECTIONS_PEOPLE = CORPORA / "corrections_people.json"
 UPUP = CORPORA / "upup_001.json"
 DCG_L2 = 0.1
 CORRECTIONS_L2 = 0.02
@@ -131,12 +132,13 @@ def build_dcg_grounder(corpus_paths=(REFERRING,), splits=None, l2: float = DCG_L
     return DCGGrounder(model, vocab, space, threshold=threshold, beam_width=beam_width)
 
 
-def build_corrections_grounder(corpus_paths=(CORRECTIONS,), splits=None,
+def build_corrections_grounder(corpus_paths=(CORRECTIONS, CORRECTIONS_PEOPLE), splits=None,
                                l2: float = CORRECTIONS_L2,
                                threshold: float = CONFIDENCE_THRESHOLD,
                                use_cache: bool = True,
                                generalise: str = "similar") -> CorrectionsGrounder:
-    """The corrections DCG of 003 (`vlgrasp correct`)."""
+    """The corrections DCG of 003 (`vlgrasp correct`), trained on 003's corpus and the
+    people's phrasings beside it (`corpora.corrections_people`)."""
     corpora = load_corpora(corpus_paths, splits)
     model, vocab, _ = trained(corpora, CORRECTION_SPACE, None, l2, "corrections", use_cache,
                               generalise)

@@ -24,7 +24,6 @@ from vlgrasp.grounding.dcg.grounder import (
 )
 from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.symbols import Symbol
-from vlgrasp.grounding.parser import parse
 from vlgrasp.grounding.semantics import PLACES
 from vlgrasp.grounding.utterance import normalise, sentences
 from vlgrasp.world import World
@@ -74,7 +73,7 @@ class CorrectionsGrounder:
         """The planner symbols of the prior command's most probable grounding; when that has no
         goal (a wording the corpus lacks: "grab the mug", "move the cup to the right"), the
         goal its verb and noun say (`fallback_goal`)."""
-        tree = parse(command)
+        tree = self.dcg.parse(command)
         best = self.dcg.infer(tree, self.dcg.scene(world))[0]
         out = tuple(s for s in best.phrases[len(tree.phrases()) - 1].symbols if s.is_planner)
         if any(s.kind == "goal" for s in out):
@@ -92,12 +91,13 @@ class CorrectionsGrounder:
         scene = self.dcg.scene(world)
         planners, said, unsaid, phrases, trees = [], [], [], [], []
         for k, sentence in enumerate(sentences(text)):
-            tree = parse(normalise(sentence))
+            tree = self.dcg.parse(normalise(sentence))
             best = self.dcg.infer(tree, scene, ctx)[0]
             root = best.phrases[len(tree.phrases()) - 1].symbols
             found = [s for s in root if s.is_planner]
             if ops.has_negation(sentence):  # "avoid going over the box": a penalty
                 found = ops.negated_costs(found)
+                found = ops.negated_speed(found, [x.word for x in tree.leaves()])  # "not so fast"
             # a sentence that says nothing ("Thanks.") does not count against the others
             (said if found else unsaid).append(confidence_of(best))
             planners += [s for s in found if s not in planners]

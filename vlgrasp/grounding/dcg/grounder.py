@@ -28,7 +28,7 @@ from vlgrasp.grounding.dcg.scene import GroundingScene, build_scene
 from vlgrasp.grounding.dcg.space import SymbolSpace
 from vlgrasp.grounding.dcg.symbols import Symbol
 from vlgrasp.grounding.dcg.vocabulary import Vocabulary
-from vlgrasp.grounding.parser import Tree, parse, tokenize
+from vlgrasp.grounding.parser import Tree, is_known_word, parse, tokenize
 from vlgrasp.grounding.utterance import normalise, sentences
 from vlgrasp.world import World
 
@@ -110,27 +110,49 @@ class DCGGrounder:
 
     def ground_described(self, text: str, world: World,
                          context: tuple[Symbol, ...] = ()) -> Grounding:
-        """One sentence with the `operators` applied: negation, quantity, superlatives."""
-        split = ops.negation_split(text)
-        if split is None:
-            g = self.ground_sentence(text, world, context)
+        """One sentence with the `operators` applied: negation, coordination, quantity,
+        superlatives."""
+        parts = ops.negation_parts(text)
+        if parts is not None:
+            g = self._negated(parts[0], parts[1], world, context)
+        elif (conj := ops.conjuncts(text)) is not None:
+            g = self._coordinated(conj, world, context)
         else:
-            g = self._negated(*split, world, context)
+            g = self.ground_sentence(text, world, context)
         return _checked_count(g, tokenize(text))
 
-    def _negated(self, base: str, asserted: str, world: World, context) -> Grounding:
-        """The objects of `base` that `asserted` does not pick out."""
+    def _coordinated(self, texts: list[str], world: World, context) -> Grounding:
+        """The union of the conjuncts' objects; the least confident conjunct decides."""
+        gs = [self.ground_described(t, world, context) for t in texts]
+        out = gs[0]
+        ids = list(dict.fromkeys(i for g in gs for i in (g.object_ids or g.best_guess)))
+        out.confidence = min(g.confidence for g in gs)
+        out.confident = all(g.confident for g in gs) and bool(ids)
+        out.symbols = list(dict.fromkeys(s for g in gs for s in g.symbols))
+        out.phrases = [{**p, "conjunct": k} for k, g in enumerate(gs) for p in g.phrases]
+        out.tree = " ".join(g.tree for g in gs)
+        out.extras["conjuncts"] = texts
+        out.object_ids, out.best_guess = (ids, []) if out.confident else ([], ids)
+        out.message = "; ".join(g.message for g in gs if g.message)
+        return out
+
+    def _negated(self, base: str, asserted, world: World, context) -> Grounding:
+        """The objects of `base` that no `asserted` description (a string or a list of them)
+        picks out."""
+        asserted = [asserted] if isinstance(asserted, str) else list(asserted)
         b = self.ground_sentence(base, world, context)
-        a = self.ground_sentence(asserted, world, context)
-        excluded = set(a.object_ids or a.best_guess)
+        gs = [self.ground_sentence(a, world, context) for a in asserted]
+        excluded = {i for a in gs for i in (a.object_ids or a.best_guess)}
         ids = [i for i in (b.object_ids or b.best_guess) if i not in excluded]
         b.extras["negation"] = {"base": base, "excluded": sorted(excluded)}
-        b.confidence = min(b.confidence, a.confidence) if excluded else b.confidence
+        if excluded:
+            b.confidence = min([b.confidence] + [a.confidence for a in gs])
         b.confident = bool(ids) and b.confidence >= self.threshold
         b.object_ids, b.best_guess = (ids, []) if b.confident else ([], ids)
         b.kind = b.kind if ids else None
         b.message = "" if b.confident else (
-            f"not confident: nothing is {base!r} without being {asserted!r}" if not ids
+            f"not confident: nothing is {base!r} without being {' or '.join(asserted)!r}"
+            if not ids
             else f"not confident: p = {b.confidence:.2f} < {self.threshold:.2f}")
         return b
 
@@ -138,12 +160,25 @@ class DCGGrounder:
                         context: tuple[Symbol, ...] = ()) -> Grounding:
         """Ground one sentence as written (no splitting, no normalisation)."""
         t0 = time.perf_counter()
-        tree = parse(text)
+        tree = self.parse(text)
         scene = self.scene(world)
         best = self.infer(tree, scene, context)[0]
         result = self.answer(tree, scene, best)
         result.ms = (time.perf_counter() - t0) * 1000.0
         return result
+
+    def parse(self, text: str) -> Tree:
+        """The parse of `text` after respelling: a word the POS lexicon does not know that the
+        vocabulary reads as a misspelling or a colour name of a known word ("bule",
+        "scarlet") is parsed as that word, so it gets the known word's tag (an adjective, not
+        the noun an unknown word's suffix suggests).  Inflections and similar words keep
+        their own form (the plural, the NNS tag, matter).  The tree shows the respelt words."""
+        words = tokenize(text)
+        respelt = []
+        for w in words:
+            r = None if is_known_word(w) else self.vocab.resolve(w)
+            respelt.append(r[0] if r is not None and r[1] in ("spelling", "color") else w)
+        return parse(" ".join(respelt) if respelt != words else text)
 
     def answer(self, tree: Tree, scene: GroundingScene, best: Hypothesis) -> Grounding:
         ids, symbols, ungrounded = answer_with_failures(tree, best)
@@ -169,15 +204,19 @@ class DCGGrounder:
 
 
 def _checked_count(g: Grounding, words: list[str]) -> Grounding:
-    """Not confident when the words ask for a number of objects ("the two cubes") or one
-    superlative referent ("the biggest cube") the answer does not have."""
+    """Not confident when the words ask for a number of objects ("the two cubes"), one
+    superlative or ordinal referent ("the biggest cube"), or one object by a definite singular
+    noun phrase ("the red cube" with two red cubes, or an unseen word left out), and the
+    answer does not have it."""
     n = ops.requested_count(words)
     sup = ops.superlative_in(words)
-    want = n if n is not None else (1 if sup else None)
+    one = n is None and not sup and ops.definite_singular(words, g.tree)
+    want = n if n is not None else (1 if sup or one else None)
     got = g.object_ids or g.best_guess
     if want is None or not g.confident or len(got) == want:
         return g
-    what = f"{want} object(s)" if n is not None else f"which one is the {sup}"
+    what = (f"{want} object(s)" if n is not None else f"which one is the {sup}" if sup
+            else "one object")
     g.confident, g.best_guess, g.object_ids = False, list(got), []
     g.message = f"not confident: the words ask for {what}, the scene gives {len(got)}"
     return g

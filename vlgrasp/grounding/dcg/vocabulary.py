@@ -16,8 +16,11 @@ or a misspelling ("cbue", `wordmatch`) of a lexicon word stands for it outright 
 are the known word's.  When `generalise` is "similar", a word that is neither but is near a
 lexicon word by MiniLM cosine ("tiny" → "small", `similarity`) brings that word's meanings and
 its ``SIM:`` similarity-class atom, which every known word also emits beside its own ``W:``
-atom: the L-BFGS weights decide how much a similarity class is evidence.  `generalise` "off"
-is the lexical-only DCG (001's features alone), "forms" adds lemmas and spelling.
+atom: the L-BFGS weights decide how much a similarity class is evidence.  Before that, a
+colour name ("scarlet", "navy") stands for the colour word its RGB falls under
+(`colornames`).
+`generalise` "off" is the lexical-only DCG (001's features alone), "forms" adds lemmas,
+spelling and colour names.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from dataclasses import dataclass, field
 
 from vlgrasp.grounding import grammar
 from vlgrasp.grounding.dcg import similarity as sim
+from vlgrasp.grounding.dcg.colornames import basic_color
 from vlgrasp.grounding.dcg.wordmatch import BASE_FORMS, lemma_candidates, spelling_match, squeezed
 
 OBJECT_PROPERTIES = ("type", "color", "size", "place")
@@ -51,7 +55,8 @@ class Vocabulary:
         return word in self.known
 
     def resolve(self, word: str) -> tuple[str, str] | None:
-        """(known word, how: known | lemma | spelling | similar) `word` stands for, or None."""
+        """(known word, how: known | lemma | spelling | similar | color) `word` stands for,
+        or None."""
         if word in self.known:
             return word, "known"
         if self.generalise == "off":
@@ -75,6 +80,9 @@ class Vocabulary:
         match = spelling_match(word, [w for w in self.lexicon if len(w) > 2])
         if match is not None:
             return match, "spelling"
+        color = self._color_name(word)  # a curated table before a model's neighbourhood
+        if color is not None:
+            return color
         if self.generalise == "similar" and sim.env_enabled() and len(word) > 2:
             known = tuple((w, json.dumps(m, sort_keys=True)) for w, m in self.lexicon.items()
                           if w.isalpha() and len(w) > 2)
@@ -82,6 +90,13 @@ class Vocabulary:
             if near is not None:
                 return near[0], "similar"
         return None
+
+    def _color_name(self, word: str) -> tuple[str, str] | None:
+        """A colour name ("scarlet") → the known word of its colour ("red"), `colornames`."""
+        by_color = {m["color"]: w for w, m in sorted(self.lexicon.items())
+                    if m.get("color") == w}
+        color = basic_color(word, by_color)
+        return (by_color[color], "color") if color is not None else None
 
     def meanings(self, words) -> dict[str, frozenset[str]]:
         """For each property, the values the known `words` name (empty set: none named)."""

@@ -1,0 +1,43 @@
+"""Corrections as people say them, for *training* beside 003's corpus: lists of their own.
+
+003's corpus (`corrections003.py`) keeps to a few verbs and adverbs ("go slower", "by the
+handle").  People name the speed as a thing ("drop the speed", "raise your speed"), say
+"head", "hold", "get" for the motion and the grasp, and add "while moving", "for me".  The
+lists here share no template with either held-out split (`paraphrase.py`, `heldout_b.py`); the
+worlds and prior commands are 003's (`corrections003.WORLDS`, `CONTEXTS`), and each phrase is
+annotated by the same `Annotator` and checked against the symbols written here.  The file is
+`data/corpora/corrections_people.json`; 003's leave-one-out protocol stays on 003's corpus.
+"""
+
+from __future__ import annotations
+
+from vlgrasp.grounding.corpora.corrections003 import _c, build_corpus
+
+SPECS = (
+    _c("banana", "speed_up", "velocity:high", "raise the speed", "boost your speed",
+       "speed it up", "move quicker for me")
+    + _c("baseball", "speed_up", "velocity:high", "raise your speed",
+         "go a lot faster")
+    + _c("banana", "slow_down", "velocity:low", "drop the speed",
+         "move slowly for me")
+    + _c("baseball", "slow_down", "velocity:low", "drop your speed",
+         "go much more slowly")
+    + _c("cup", "orientation", "orientation:upright", "keep it steady",
+         "hold the cup upright")
+    + _c("glass", "orientation", "orientation:upright", "keep the glass steady",
+         "hold it level")
+    + _c("apple_box", "behind", "reward:obj1:back", "head behind the box")
+    + _c("baseball_box", "above", "reward:obj1:above", "head over the box")
+    + _c("cup_grasp", "handle", "grasp:handle", "get it by the handle")
+    + _c("teabox", "top", "grasp:top", "get it from the top")
+    + _c("teabox", "side", "grasp:side", "get it from the side")
+)
+
+
+def generate_corrections_people():
+    """The corpus; `ValueError` names a phrasing whose annotation disagrees with its spec."""
+    return build_corpus(
+        "corrections_people", SPECS, "corp",
+        "Corrections as people phrase them (speed as a noun, other verbs), in 003's worlds "
+        "with its prior commands; training only. Rebuild: "
+        "python -m vlgrasp.grounding.corpora --out data/corpora")
