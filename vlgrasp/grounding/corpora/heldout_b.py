@@ -17,14 +17,13 @@ read by training.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
+from vlgrasp.grounding.corpora.paraphrase import paraphrased_corrections, write_sets
 from vlgrasp.grounding.corpora.worlds import default_camera, place_object, scatter, table_world
 from vlgrasp.grounding.semantics import Ref, clear_referent, denote
-from vlgrasp.io import atomic_write_text
 
 COLORS = ("red", "green", "blue", "yellow", "orange", "purple", "white", "black")
 COLOR_WORDS = {"red": ("red", "scarlet"), "blue": ("blue", "navy"), "purple": ("purple", "violet"),
@@ -176,21 +175,8 @@ CONTEXT_WORDS = {"pick up the cup": "can you lift the cup",
 
 def correction_cases(corpus_path) -> list[dict]:
     """Corrections {id, text, context, world, answer: {symbols}, reference}."""
-    doc = json.loads(Path(corpus_path).read_text(encoding="utf-8"))
-    cases, done = [], set()
-    for e in doc["examples"]:
-        ref = e["utterance"]
-        ctx = (e.get("context") or {}).get("utterance")
-        key = (ref, e["world"], ctx)
-        if ref not in CORRECTION_WORDS or key in done or ctx is None:
-            continue
-        done.add(key)
-        for k, text in enumerate(CORRECTION_WORDS[ref]):
-            context = CONTEXT_WORDS.get(ctx, ctx) if k % 2 == 0 else ctx
-            cases.append({"id": f"corb-{len(cases)}", "text": text, "context": context,
-                          "world": doc["worlds"][e["world"]],
-                          "answer": {"symbols": e["answer"]["symbols"]}, "reference": ref})
-    return cases
+    return paraphrased_corrections(corpus_path, CORRECTION_WORDS, CONTEXT_WORDS, "corb",
+                                   odd_contexts=False)
 
 
 UNKNOWN_B = ("kettle", "stapler", "lamp", "funnel")
@@ -252,13 +238,9 @@ def upup_sequences(seed: int = 31, n: int = 24) -> list[dict]:
 
 
 def write_heldout_b(folder, corrections_corpus) -> dict:
-    folder = Path(folder)
-    out = {"referring": referring_cases(), "corrections": correction_cases(corrections_corpus),
-           "upup": upup_sequences()}
-    for name, rows in out.items():
-        atomic_write_text(folder / f"{name}.jsonl",
-                          "".join(json.dumps(r, ensure_ascii=False) + "\n" for r in rows))
-    return {k: len(v) for k, v in out.items()}
+    return write_sets(folder, {"referring": referring_cases(),
+                               "corrections": correction_cases(corrections_corpus),
+                               "upup": upup_sequences()})
 
 
 def main() -> None:

@@ -154,18 +154,26 @@ CONTEXT_PARAPHRASES = {"pick up the cup": "could you pick up the cup",
 
 def correction_cases(corpus_path) -> list[dict]:
     """Corrections {id, text, context, world, answer: {symbols}, reference}."""
+    return paraphrased_corrections(corpus_path, CORRECTION_PARAPHRASES, CONTEXT_PARAPHRASES,
+                                   "cor", odd_contexts=True)
+
+
+def paraphrased_corrections(corpus_path, phrasings: dict, contexts: dict, prefix: str,
+                            odd_contexts: bool) -> list[dict]:
+    """Each 003 reference utterance's `phrasings` in its worlds, every other one after a
+    paraphrased prior command (`contexts`; the odd ones when `odd_contexts`)."""
     doc = json.loads(Path(corpus_path).read_text(encoding="utf-8"))
     cases, done = [], set()
     for e in doc["examples"]:
         ref = e["utterance"]
         ctx = (e.get("context") or {}).get("utterance")
         key = (ref, e["world"], ctx)
-        if ref not in CORRECTION_PARAPHRASES or key in done or ctx is None:
+        if ref not in phrasings or key in done or ctx is None:
             continue
         done.add(key)
-        for k, text in enumerate(CORRECTION_PARAPHRASES[ref]):
-            context = CONTEXT_PARAPHRASES.get(ctx, ctx) if k % 2 else ctx
-            cases.append({"id": f"cor-{len(cases)}", "text": text, "context": context,
+        for k, text in enumerate(phrasings[ref]):
+            context = contexts.get(ctx, ctx) if (k % 2 == 1) == odd_contexts else ctx
+            cases.append({"id": f"{prefix}-{len(cases)}", "text": text, "context": context,
                           "world": doc["worlds"][e["world"]],
                           "answer": {"symbols": e["answer"]["symbols"]}, "reference": ref})
     return cases
@@ -210,13 +218,18 @@ def upup_sequences(seed: int = 7) -> list[dict]:
 
 
 def write_heldout(folder, corrections_corpus) -> dict:
+    return write_sets(folder, {"referring": referring_cases(),
+                               "corrections": correction_cases(corrections_corpus),
+                               "upup": upup_sequences()})
+
+
+def write_sets(folder, sets: dict) -> dict:
+    """`sets[name]` rows → `folder/name.jsonl` (atomic); returns the row counts."""
     folder = Path(folder)
-    out = {"referring": referring_cases(), "corrections": correction_cases(corrections_corpus),
-           "upup": upup_sequences()}
-    for name, rows in out.items():
+    for name, rows in sets.items():
         atomic_write_text(folder / f"{name}.jsonl",
                           "".join(json.dumps(r, ensure_ascii=False) + "\n" for r in rows))
-    return {k: len(v) for k, v in out.items()}
+    return {k: len(v) for k, v in sets.items()}
 
 
 def main() -> None:
