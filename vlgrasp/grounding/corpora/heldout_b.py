@@ -21,8 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from vlgrasp.grounding.corpora.paraphrase import paraphrased_corrections, write_sets
-from vlgrasp.grounding.corpora.worlds import default_camera, place_object, scatter, table_world
+from vlgrasp.grounding.corpora.paraphrase import (
+    paraphrased_corrections,
+    sized_world,
+    write_sets,
+)
+from vlgrasp.grounding.corpora.worlds import default_camera, place_object, table_world
 from vlgrasp.grounding.semantics import Ref, clear_referent, denote
 
 COLORS = ("red", "green", "blue", "yellow", "orange", "purple", "white", "black")
@@ -48,7 +52,6 @@ PLACE_WORDS = {"left": ("the {noun} furthest to the left", "the {noun} on the fa
 ORDINAL_WORDS = {2: "second", 3: "third"}
 SIZE_WORDS = {"large": ("the big {noun}", "the {noun} that is largest"),
               "small": ("the little {noun}", "the {noun} that is smallest")}
-SIZES = {"small": (0.045, 0.045, 0.05), "large": (0.075, 0.075, 0.08)}
 
 
 def misspell(word: str, rng: np.random.Generator) -> str:
@@ -57,14 +60,6 @@ def misspell(word: str, rng: np.random.Generator) -> str:
         return word
     i = int(rng.integers(1, len(word) - 1))
     return word[:i] + word[i + 1:] if rng.random() < 0.5 else word[:i] + word[i] + word[i:]
-
-
-def _world(rng, specs):
-    cam = default_camera()
-    spots = scatter(rng, len(specs), gap=0.09)
-    objs = [place_object(f"obj{i}", t, c, s, xy, SIZES[s], cam)
-            for i, ((t, c, s), xy) in enumerate(zip(specs, spots, strict=False))]
-    return table_world(objs, cam)
 
 
 def referring_cases(seed: int = 2027, worlds: int = 12) -> list[dict]:
@@ -78,7 +73,7 @@ def referring_cases(seed: int = 2027, worlds: int = 12) -> list[dict]:
         specs = [(t1, c[0], s1[0]), (t1, c[1], s1[1]), (t1, c[2], s1[2]),
                  (t2, c[3], "small"), (t2, c[4], "large"), (t3, c[5], str(rng.choice(
                      ["small", "large"])))]
-        world = _world(rng, specs)
+        world = sized_world(rng, specs, gap=0.09)
         if len(world.objects) < len(specs):
             continue
         pick = lambda opts, rng=rng: opts[int(rng.integers(len(opts)))]  # noqa: E731

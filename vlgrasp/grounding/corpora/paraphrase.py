@@ -50,9 +50,11 @@ def typo(word: str, rng: np.random.Generator) -> str:
     return word[:i] + word[i + 1] + word[i] + word[i + 2:]
 
 
-def _world(rng, specs):
+def sized_world(rng, specs, gap: float = 0.1):
+    """A table world of `specs` [(type, colour, size)] scattered `gap` apart (fewer objects
+    when the table is too full: the caller checks)."""
     cam = default_camera()
-    spots = scatter(rng, len(specs), gap=0.1)
+    spots = scatter(rng, len(specs), gap=gap)
     objs = [place_object(f"obj{i}", t, c, s, xy, SIZES[s], cam)
             for i, ((t, c, s), xy) in enumerate(zip(specs, spots, strict=False))]
     return table_world(objs, cam)
@@ -68,7 +70,7 @@ def referring_cases(seed: int = 101, worlds: int = 12) -> list[dict]:
         sizes = ["small", "large"] if rng.random() < 0.5 else ["large", "small"]
         specs = [(t1, c[0], sizes[0]), (t1, c[1], sizes[1]), (t2, c[2], "small"),
                  (t2 if rng.random() < 0.3 else str(rng.choice(TYPES)), c[3], "large")]
-        world = _world(rng, specs)
+        world = sized_world(rng, specs)
         if len(world.objects) < 4:
             continue
         pick = lambda opts, rng=rng: opts[int(rng.integers(len(opts)))]  # noqa: E731
