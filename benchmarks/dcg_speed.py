@@ -12,13 +12,15 @@ reports 23.6 ms), the DCG-UPUP ms (001 reports 3.32 s), and each model's trainin
 worlds in one run; `dcg_people` times the shipped grounder on the held-out paraphrases
 (`data/corpora/heldout/referring.jsonl`: unseen words, typos, several sentences) after one
 warm-up pass, so MiniLM encodings come from the similarity cache as they would in use.
-Writes benchmarks/results/dcg_speed.json.
+Writes benchmarks/results/dcg_speed.json, with the 1-minute load average at the start and
+the end (timings on a busy machine are not the grounder's).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import time
 from pathlib import Path
@@ -97,6 +99,7 @@ def main() -> None:
     p.add_argument("--utterances", type=int, default=40)
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
+    load_start = os.getloadavg()[0]  # the 2-core machine is shared: say how busy it was
     corpus = load_corpora([REFERRING], ("test",))[0]
     texts = [e.utterance for e in corpus.examples[: args.utterances]]
     dcg, upup = build_dcg_grounder(), build_upup_grounder()
@@ -117,6 +120,7 @@ def main() -> None:
                                      args.seed),
               "corrections_median_ms": time_corrections(build_corrections_grounder()),
               "training_seconds": training_seconds(),
+              "load_average_1m": {"start": load_start, "end": os.getloadavg()[0]},
               "paper": {"003_ms_per_correction": 23.6, "001_s_per_upup_inference": 3.32,
                         "001_training_s": 34.97}}
     for r, q in zip(result["dcg"], result["dcg_lexical"], strict=True):
