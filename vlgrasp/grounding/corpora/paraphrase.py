@@ -50,9 +50,11 @@ def typo(word: str, rng: np.random.Generator) -> str:
     return word[:i] + word[i + 1] + word[i] + word[i + 2:]
 
 
-def _world(rng, specs):
+def sized_world(rng, specs, gap: float = 0.1):
+    """A table world of `specs` [(type, colour, size)] scattered `gap` apart (fewer objects
+    when the table is too full: the caller checks)."""
     cam = default_camera()
-    spots = scatter(rng, len(specs), gap=0.1)
+    spots = scatter(rng, len(specs), gap=gap)
     objs = [place_object(f"obj{i}", t, c, s, xy, SIZES[s], cam)
             for i, ((t, c, s), xy) in enumerate(zip(specs, spots, strict=False))]
     return table_world(objs, cam)
@@ -68,7 +70,7 @@ def referring_cases(seed: int = 101, worlds: int = 12) -> list[dict]:
         sizes = ["small", "large"] if rng.random() < 0.5 else ["large", "small"]
         specs = [(t1, c[0], sizes[0]), (t1, c[1], sizes[1]), (t2, c[2], "small"),
                  (t2 if rng.random() < 0.3 else str(rng.choice(TYPES)), c[3], "large")]
-        world = _world(rng, specs)
+        world = sized_world(rng, specs)
         if len(world.objects) < 4:
             continue
         pick = lambda opts, rng=rng: opts[int(rng.integers(len(opts)))]  # noqa: E731
@@ -154,18 +156,26 @@ CONTEXT_PARAPHRASES = {"pick up the cup": "could you pick up the cup",
 
 def correction_cases(corpus_path) -> list[dict]:
     """Corrections {id, text, context, world, answer: {symbols}, reference}."""
+    return paraphrased_corrections(corpus_path, CORRECTION_PARAPHRASES, CONTEXT_PARAPHRASES,
+                                   "cor", odd_contexts=True)
+
+
+def paraphrased_corrections(corpus_path, phrasings: dict, contexts: dict, prefix: str,
+                            odd_contexts: bool) -> list[dict]:
+    """Each 003 reference utterance's `phrasings` in its worlds, every other one after a
+    paraphrased prior command (`contexts`; the odd ones when `odd_contexts`)."""
     doc = json.loads(Path(corpus_path).read_text(encoding="utf-8"))
     cases, done = [], set()
     for e in doc["examples"]:
         ref = e["utterance"]
         ctx = (e.get("context") or {}).get("utterance")
         key = (ref, e["world"], ctx)
-        if ref not in CORRECTION_PARAPHRASES or key in done or ctx is None:
+        if ref not in phrasings or key in done or ctx is None:
             continue
         done.add(key)
-        for k, text in enumerate(CORRECTION_PARAPHRASES[ref]):
-            context = CONTEXT_PARAPHRASES.get(ctx, ctx) if k % 2 else ctx
-            cases.append({"id": f"cor-{len(cases)}", "text": text, "context": context,
+        for k, text in enumerate(phrasings[ref]):
+            context = contexts.get(ctx, ctx) if (k % 2 == 1) == odd_contexts else ctx
+            cases.append({"id": f"{prefix}-{len(cases)}", "text": text, "context": context,
                           "world": doc["worlds"][e["world"]],
                           "answer": {"symbols": e["answer"]["symbols"]}, "reference": ref})
     return cases
@@ -210,13 +220,18 @@ def upup_sequences(seed: int = 7) -> list[dict]:
 
 
 def write_heldout(folder, corrections_corpus) -> dict:
+    return write_sets(folder, {"referring": referring_cases(),
+                               "corrections": correction_cases(corrections_corpus),
+                               "upup": upup_sequences()})
+
+
+def write_sets(folder, sets: dict) -> dict:
+    """`sets[name]` rows → `folder/name.jsonl` (atomic); returns the row counts."""
     folder = Path(folder)
-    out = {"referring": referring_cases(), "corrections": correction_cases(corrections_corpus),
-           "upup": upup_sequences()}
-    for name, rows in out.items():
+    for name, rows in sets.items():
         atomic_write_text(folder / f"{name}.jsonl",
                           "".join(json.dumps(r, ensure_ascii=False) + "\n" for r in rows))
-    return {k: len(v) for k, v in out.items()}
+    return {k: len(v) for k, v in sets.items()}
 
 
 def main() -> None:
