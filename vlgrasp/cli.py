@@ -31,6 +31,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
                "which objects an utterance refers to (dcg, dcg-upup, neural)"),
     "correct": ("vlgrasp.grounding.correct_command",
                 "the planner symbols of a correction, given the prior command (003)"),
+    "teach": ("vlgrasp.teaching.cli",
+              "teach names, categories and actions at run time, and use them (004)"),
 }
 
 

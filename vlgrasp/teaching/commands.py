@@ -175,7 +175,7 @@ def parse_definition(text: str, taught: dict) -> tuple[str, dict]:
         gap = [n for n in expected if n not in numbers]
         raise DefinitionError(f"the steps are numbered {', '.join(map(str, numbers))}: "
                               + (f"step {gap[0]} is missing" if gap else "a number repeats"))
-    known = dict(taught)
+    known = {**taught, verb: {"params": params, "steps": []}}  # so a self-use is seen
     commands, previous = [], None
     for i, (_, step_text) in enumerate(steps, start=1):
         try:

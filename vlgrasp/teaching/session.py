@@ -240,7 +240,10 @@ class TeachingSession:
             m.actions[verb] = action
 
         self.memory.update(teach)
-        steps = [" ".join([s["verb"].replace("_", " "), *s["args"]]) for s in action["steps"]]
+        params = action["params"]
+        steps = [" ".join([s["verb"].replace("_", " "), *(params[int(a[1:])] if a.startswith("$")
+                                                          else a for a in s["args"])])
+                 for s in action["steps"]]
         return _reply(f"OK, to {verb}: {'; '.join(steps)}", learned=[f"action:{verb}"])
 
     def _command(self, act: Act, point) -> dict:
@@ -260,6 +263,9 @@ class TeachingSession:
             for arg in step.args:
                 oid = ground_phrase(arg, scene.world, names, previous)
                 ids.append(oid)
+            if len(ids) > 1 and ids[0] == ids[1]:
+                raise GroundingError(f"step {i}: I cannot {step.verb.replace('_', ' ')} "
+                                     f"{step.args[0]} on itself")
             previous = ids[0] if ids else previous
             entry = {"step": i, "primitive": step.verb, "object_id": ids[0] if ids else None,
                      "phrase": step.args[0] if step.args else None}

@@ -1,0 +1,71 @@
+"""Fixtures of the teaching tests: a tiny appearance network trained here (no checkpoint file
+is needed), and scenes of distinct novel-split objects rendered twice (two layouts)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+TEST_SPECS = (("shape", 812, "green"), ("shape", 907, "blue"), ("shape", 950, "yellow"),
+              ("cube", 0, "red"))
+
+
+def test_specs():
+    from vlgrasp.data.synthetic.catalog import primitive_spec, shape_spec
+    return [shape_spec(i, c, "large") if k == "shape" else primitive_spec(k, c, "small")
+            for k, i, c in TEST_SPECS]
+
+
+@pytest.fixture(scope="session")
+def tiny_embedder():
+    """An `AppearanceEmbedder` (width 8) trained in seconds on rendered views of the test
+    objects and a few training-pool ones; the layouts below are new views of them."""
+    from vlgrasp.data.synthetic.generate import _client
+    from vlgrasp.data.synthetic.scene import TableScene
+    from vlgrasp.teaching.appearance import AppearanceEmbedder
+    from vlgrasp.teaching.appearance_train import known_threshold, train_net
+    from vlgrasp.teaching.appearance_views import render_views, seen_specs
+
+    rng = np.random.default_rng(0)
+    specs = test_specs() + seen_specs(rng, 8)
+    views = render_views(TableScene(_client()), specs, 4, rng)
+    net = train_net(views.crops, views.identity, steps=80, seed=0, width=8)
+    emb = AppearanceEmbedder(net, known_threshold(net, views.crops, views.identity),
+                             {"id": "tiny-test"})
+    return emb
+
+
+@pytest.fixture(scope="session")
+def two_layouts():
+    """(specs, [(rgb, depth, world, {spec index: object id}) × 2]): 3 novel objects of
+    distinct colours and a red cube, laid out twice at different poses."""
+    from vlgrasp.data.synthetic.generate import _client
+    from vlgrasp.data.synthetic.scene import TableScene
+    from vlgrasp.teaching.appearance_views import render_group
+
+    specs = test_specs()
+    table = TableScene(_client())
+    rng = np.random.default_rng(3)
+    layouts = []
+    for _ in range(2):
+        rgb, depth, world, pairs = render_group(table, specs, rng, jitter=False)
+        assert len(pairs) == len(specs)
+        layouts.append((rgb, depth, world, {k: o.id for o, k in pairs}))
+    return specs, layouts
+
+
+@pytest.fixture
+def session_factory(tiny_embedder, tmp_path):
+    """`make(memory_path=None) -> TeachingSession` with the tiny embedder."""
+    from vlgrasp.teaching.build import build_teaching_session
+
+    def make(memory_path=tmp_path / "memory.json", executor=None):
+        return build_teaching_session(memory_path, None, executor=executor,
+                                      embedder=tiny_embedder)
+    return make
+
+
+def scene_of(layout):
+    from vlgrasp.teaching.recognition import Scene
+    rgb, depth, world, _ = layout
+    return Scene(rgb, depth, world)
