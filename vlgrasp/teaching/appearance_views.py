@@ -80,17 +80,19 @@ def render_group(table: TableScene, specs: list[ObjectSpec], rng: np.random.Gene
                  jitter: bool = True):
     """Build `specs` once at random poses; (rgb, depth, world, [(object, spec index)]).
 
-    Objects that found no free spot or are barely visible are left out of the result."""
-    camera = jittered_camera(rng) if jitter else CameraSpec().camera()
-    for _ in range(10):
-        if table.build(list(specs), rng):
-            break
-    rgb, depth, labels = table.render(camera)
-    world = world_from_scene(table, camera, labels)
-    pairs = [(o, _spec_index(specs, p.spec))
-             for i, (o, p) in enumerate(zip(world.objects, table.objects, strict=True))
-             if (labels == i).sum() >= MIN_VISIBLE_PX]
-    return rgb, depth, world, pairs
+    Layouts in which an object found no free spot or is barely visible are drawn again;
+    `RuntimeError` when 20 draws give none."""
+    for _ in range(20):
+        camera = jittered_camera(rng) if jitter else CameraSpec().camera()
+        if not table.build(list(specs), rng) or len(table.objects) != len(specs):
+            continue
+        rgb, depth, labels = table.render(camera)
+        if all((labels == i).sum() >= MIN_VISIBLE_PX for i in range(len(specs))):
+            world = world_from_scene(table, camera, labels)
+            pairs = [(o, _spec_index(specs, p.spec))
+                     for o, p in zip(world.objects, table.objects, strict=True)]
+            return rgb, depth, world, pairs
+    raise RuntimeError(f"no layout of {len(specs)} objects with all of them visible")
 
 
 def _spec_index(specs: list[ObjectSpec], spec: ObjectSpec) -> int:

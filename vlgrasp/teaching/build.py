@@ -17,13 +17,20 @@ def embedder_id(path: str | Path) -> str:
 
 
 def build_teaching_session(memory_path, appearance_path, executor=None,
-                           embedder=None) -> TeachingSession:
+                           embedder=None, resolver: str = "appearance") -> TeachingSession:
     """The session over the memory at `memory_path` (None: in memory only), recognising
-    with the network at `appearance_path` (or an `embedder` already loaded)."""
+    with the network at `appearance_path` (or an `embedder` already loaded); object phrases
+    of commands are grounded by `resolver` (`teaching.resolvers.TAUGHT_RESOLVERS`)."""
     if embedder is None:
         embedder = load_embedder(appearance_path)
         eid = embedder_id(appearance_path)
     else:
         eid = embedder.info.get("id", "")
+    ground = None
+    if resolver == "dcg":
+        from vlgrasp.teaching.resolvers import TaughtDCG, dcg_phrase_grounder
+        ground = dcg_phrase_grounder(TaughtDCG())
+    elif resolver != "appearance":
+        raise ValueError(f"unknown resolver {resolver!r}; expected dcg or appearance")
     return TeachingSession(MemoryFile(memory_path), embedder, build_act_classifier(),
-                           executor=executor, embedder_id=eid)
+                           executor=executor, embedder_id=eid, ground=ground)

@@ -48,6 +48,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="run plans on the simulated Panda (scenes rebuilt from their worlds)")
     p.add_argument("--appearance", type=Path, default=Path(DEFAULT_APPEARANCE),
                    help=f"appearance network checkpoint (default {DEFAULT_APPEARANCE})")
+    p.add_argument("--resolver", choices=("dcg", "appearance"), default="dcg",
+                   help="grounds the objects of commands: the DCG with taught names as type "
+                        "symbols (default), or appearance matching with spatial rules")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulator's grasp sampler")
 
 
@@ -61,7 +64,8 @@ class Runner:
 
     def __init__(self, args):
         from vlgrasp.teaching.build import build_teaching_session
-        self.session = build_teaching_session(args.memory, args.appearance)
+        self.session = build_teaching_session(args.memory, args.appearance,
+                                              resolver=args.resolver)
         self.execute, self.seed = args.execute, args.seed
         self.sim = None
 

@@ -36,7 +36,8 @@ what which who whom whose where how why whether if or and nor but not no yes tru
 of to in on at by for with from as into onto about over under than then so all every each
 any some other another table missing absent gone lacking not here's there's what's that's
 should have has had put down up cannot can't don't forget unlearn erase delete word
-idea please kindly hey okay ok well right am
+idea please kindly hey okay ok well right am showing shown show showed pointed holding hold
+holds giving present presenting placed
 """.split())
 _CLAUSE = re.compile(r"[;:.?!]+|\s+-\s+")
 _WORD = re.compile(r"[a-z][a-z0-9'-]*")
@@ -76,11 +77,12 @@ class Act:
     seen: list[str] | None = None  # missing task: what is said to be seen (None: perceive)
 
 
-def read_line(text: str, classifier: ActClassifier) -> Act:
-    """The act of `text`; `ValueError` for an empty line."""
+def read_line(text: str, classifier: ActClassifier, pointed: bool = False) -> Act:
+    """The act of `text` (said with a point when `pointed`); `ValueError` for an empty
+    line."""
     if not isinstance(text, str) or not text.strip():
         raise ValueError("empty line: say something (\"this is a flurb\", \"what is this?\")")
-    kind, p = classifier.classify(text.strip())
+    kind, p = classifier.classify(text.strip(), pointed)
     act = Act(kind, text.strip(), p, content_words(text))
     if kind == "missing":
         _read_missing(act)

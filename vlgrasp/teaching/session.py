@@ -47,12 +47,15 @@ def _and(items: list[str]) -> str:
 class TeachingSession:
     """`memory` (a `MemoryFile`), `embedder` (`AppearanceEmbedder`), `classifier`
     (`ActClassifier`), `executor` (optional: runs a plan in the simulator, one outcome a
-    step)."""
+    step), `ground` (object phrase → id; default the rules of `teaching.phrases`, or
+    `teaching.resolvers.dcg_phrase_grounder`)."""
 
     def __init__(self, memory: MemoryFile, embedder, classifier,
-                 executor: Executor | None = None, embedder_id: str = ""):
+                 executor: Executor | None = None, embedder_id: str = "",
+                 ground: Callable | None = None):
         self.memory, self.embedder, self.classifier = memory, embedder, classifier
         self.executor = executor
+        self.ground = ground or ground_phrase  # (phrase, world, names, previous) -> id
         self.embedder_id = embedder_id
         m = memory.memory
         if m.embedder and embedder_id and m.embedder != embedder_id and m.names:
@@ -68,7 +71,7 @@ class TeachingSession:
 
     def say(self, text: str, point=None) -> dict:
         try:
-            act = read_line(text, self.classifier)
+            act = read_line(text, self.classifier, pointed=point is not None)
         except ValueError as e:
             return _reply(str(e))
         handler = getattr(self, f"_{act.kind}")
@@ -111,6 +114,21 @@ class TeachingSession:
                     out.append(c)
                     frontier.append(c)
         return out
+
+    def _vocabulary(self) -> set[str]:
+        """Lemmas of every word the session knows: taught names, categories, catalogue types."""
+        from vlgrasp.data.synthetic.catalog import TYPES
+        m = self.memory.memory
+        words = set(m.names) | set(m.categories) | set(TYPES)
+        words |= {c for cats in m.categories.values() for c in cats}
+        return {lemma(w) for w in words}
+
+    def _known_only(self, words: list[str]) -> list[str]:
+        """The known words of `words` (all of them when none is known): a question's other
+        content words ("placed", "showing") are not what it is about."""
+        vocab = self._vocabulary()
+        known = [w for w in words if lemma(w) in vocab]
+        return known or list(words)
 
     def _is_a(self, word: str, category: str) -> bool:
         return lemma(word) == lemma(category) or any(
@@ -182,9 +200,10 @@ class TeachingSession:
         return _reply(f"a {name}" + (f", a {cats[0]}" if cats else ""), [obj.id])
 
     def _ask_category(self, act: Act, point) -> dict:
-        if len(act.words) < 2:
+        words = self._known_only(act.words)
+        if len(words) < 2:
             return self._ask_kind(act, point)
-        thing, category = act.words[0], act.words[-1]
+        thing, category = words[0], words[-1]
         if self._is_a(thing, category):
             return _reply(f"yes, a {thing} is a {lemma(category)}")
         if not self._categories_of(thing):
@@ -194,16 +213,23 @@ class TeachingSession:
     def _ask_kind(self, act: Act, point) -> dict:
         if not act.words:
             return _reply("a kind of what? I heard no word")
-        thing = act.words[-1]
+        thing = self._known_only(act.words)[-1]
         cats = self._categories_of(thing)
         if not cats:
             return _reply(f"I do not know what kind of thing a {thing} is")
         return _reply(f"a {thing} is a {_and(cats)}")
 
     def _which(self, act: Act, point) -> dict:
-        if not act.words:
+        words = self._known_only(act.words)
+        vocab = self._vocabulary()
+        if point is not None and not any(lemma(w) in vocab for w in words):
+            return self._ask_name(act, point)  # "which object am I showing you?"
+        if not words:
             return _reply("which what? I heard no word")
-        target, candidates = act.words[0], act.words[1:]
+        cats = {lemma(c) for cs in self.memory.memory.categories.values() for c in cs}
+        # what is looked for: the word used as a category, else the first
+        target = next((w for w in words if lemma(w) in cats), words[0])
+        candidates = [w for w in words if w != target]
         names = self._scene_names()
         if candidates:
             fits = [c for c in candidates if self._is_a(c, target)]
@@ -221,11 +247,11 @@ class TeachingSession:
         return _reply("this one" if len(ids) == 1 else "these", ids)
 
     def _missing(self, act: Act, point) -> dict:
-        expected = act.expected or act.words
+        expected = self._known_only(act.expected or act.words)
         if not expected:
             return _reply("which things should there be?")
         if act.seen is not None:
-            seen = {lemma(w) for w in act.seen}
+            seen = {lemma(w) for w in self._known_only(act.seen)}
         else:
             seen = {lemma(n) for n in self._scene_names().values() if n}
         missing = [w for w in expected if lemma(w) not in seen]
@@ -261,7 +287,7 @@ class TeachingSession:
         for i, step in enumerate(steps, start=1):
             ids = []
             for arg in step.args:
-                oid = ground_phrase(arg, scene.world, names, previous)
+                oid = self.ground(arg, scene.world, names, previous)
                 ids.append(oid)
             if len(ids) > 1 and ids[0] == ids[1]:
                 raise GroundingError(f"step {i}: I cannot {step.verb.replace('_', ' ')} "
