@@ -144,8 +144,8 @@ def perception_set(table, emb, set_index: int, seed: int, phrases_per_set: int, 
             q = str(rng.choice(MISSING_SEEN)).format(a=a, b=b, c=c)
             got = s.say(q)["reply"]
         score("task3", q, got, got == f"the {a}")
-    return {"results": results, "failures": failures, "first_unknown": first_unknown, "asked_first": 5,
-            "self_corrections": corrections}
+    return {"results": results, "failures": failures, "first_unknown": first_unknown,
+            "asked_first": 5, "self_corrections": corrections}
 
 
 _asked: set = set()

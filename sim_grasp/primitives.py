@@ -240,8 +240,8 @@ class PrimitiveRunner:
             m = (lo + hi)[:2] / 2.0
             if np.all(m > lo_t[:2]) and np.all(m < hi_t[:2]):
                 inside.append(m)
-        if not inside:
-            return spots[-1]
+        if not inside:  # a corner first: the centre would leave no corner free of it
+            return spots[0]
         return max(spots, key=lambda p: min(float(np.hypot(*(p - m))) for m in inside))
 
     def place(self, oid: str, place: str) -> StepOutcome:

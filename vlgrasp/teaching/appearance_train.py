@@ -47,20 +47,33 @@ def supcon_loss(z: torch.Tensor, ids: torch.Tensor) -> torch.Tensor:
     return -((log_prob * pos).sum(1)[has] / pos.sum(1)[has]).mean()
 
 
-def batches(identity: np.ndarray, per_batch: int, per_id: int, rng: np.random.Generator):
-    """Index batches of `per_batch` identities × `per_id` views each (forever)."""
+def batches(identity: np.ndarray, per_batch: int, per_id: int, rng: np.random.Generator,
+            group: np.ndarray | None = None):
+    """Index batches of about `per_batch` identities × `per_id` views each (forever); the
+    identities of one `group` (colour twins) come into a batch together, as hard negatives."""
     by_id = {int(i): np.nonzero(identity == i)[0] for i in np.unique(identity)}
     usable = [i for i, v in by_id.items() if len(v) >= 2]
+    group_of = {i: (int(group[by_id[i][0]]) if group is not None else i) for i in usable}
+    members: dict[int, list[int]] = {}
+    for i in usable:
+        members.setdefault(group_of[i], []).append(i)
     while True:
-        chosen = rng.choice(usable, size=min(per_batch, len(usable)), replace=False)
+        picked: list[int] = []
+        for g in rng.permutation(list(members)):
+            if len(picked) >= per_batch:
+                break
+            picked += members[int(g)]
+        chosen = np.asarray(picked)
         yield np.concatenate([rng.choice(by_id[int(i)], size=per_id,
                                          replace=len(by_id[int(i)]) < per_id)
                               for i in chosen])
 
 
 def train_net(crops: np.ndarray, identity: np.ndarray, steps: int, seed: int,
-              width: int = 16, dim: int = 64, lr: float = 3e-3, log=None) -> AppearanceNet:
-    """An `AppearanceNet` trained on (crops, identity) for `steps` Adam steps."""
+              width: int = 16, dim: int = 64, lr: float = 3e-3, log=None,
+              group: np.ndarray | None = None) -> AppearanceNet:
+    """An `AppearanceNet` trained on (crops, identity) for `steps` Adam steps (`group`: the
+    colour-twin group of each crop, see `batches`)."""
     torch.manual_seed(seed)
     gen = torch.Generator().manual_seed(seed)
     rng = np.random.default_rng(seed)
@@ -69,7 +82,7 @@ def train_net(crops: np.ndarray, identity: np.ndarray, steps: int, seed: int,
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(steps, 1))
     x_all, y_all = torch.from_numpy(crops), torch.from_numpy(identity)
     net.train()
-    for step, idx in zip(range(steps), batches(identity, 24, 3, rng), strict=False):
+    for step, idx in zip(range(steps), batches(identity, 24, 3, rng, group), strict=False):
         x = augment(x_all[idx], gen)
         loss = supcon_loss(net(x), y_all[idx])
         opt.zero_grad()
@@ -100,7 +113,7 @@ def build_embedder(identities: int, views: int, steps: int, seed: int,
     """Render, train and calibrate; the embedder with a record of how it was made."""
     from vlgrasp.data.synthetic.generate import _client
     from vlgrasp.data.synthetic.scene import TableScene
-    from vlgrasp.teaching.appearance_views import render_views, seen_specs
+    from vlgrasp.teaching.appearance_views import render_views, seen_specs, shape_key
 
     t0 = time.perf_counter()
     rng = np.random.default_rng([seed, 26])
@@ -112,7 +125,10 @@ def build_embedder(identities: int, views: int, steps: int, seed: int,
     render_s = time.perf_counter() - t0
     if log:
         log(f"rendered {len(train.crops)} + {len(calib.crops)} crops in {render_s:.0f} s")
-    net = train_net(train.crops, train.identity, steps, seed, log=log)
+    keys = {}
+    group_of_id = [keys.setdefault(shape_key(sp), len(keys)) for sp in train.specs]
+    group = np.asarray([group_of_id[i] for i in train.identity])
+    net = train_net(train.crops, train.identity, steps, seed, log=log, group=group)
     threshold = known_threshold(net, calib.crops, calib.identity)
     info = {"identities": identities, "views": views, "steps": steps, "seed": seed,
             "crops": int(len(train.crops)), "render_s": round(render_s, 1),

@@ -42,8 +42,16 @@ class ViewSet:
     specs: list[ObjectSpec]
 
 
-def seen_specs(rng: np.random.Generator, n: int) -> list[ObjectSpec]:
-    """`n` distinct identities of the training pool: catalogue types and seen random shapes."""
+def shape_key(spec: ObjectSpec) -> tuple:
+    """What two identities share when they differ only in colour."""
+    return (spec.type, spec.asset, spec.size)
+
+
+def seen_specs(rng: np.random.Generator, n: int, twins: float = 0.5) -> list[ObjectSpec]:
+    """`n` distinct identities of the training pool: catalogue types and seen random shapes.
+
+    With probability `twins` an identity comes with a *colour twin* (the same shape and size
+    in another colour), so that learning sees objects that only their colour tells apart."""
     out, keys = [], set()
     while len(out) < n:
         color, size = str(rng.choice(list(COLORS))), str(rng.choice(SIZES))
@@ -54,9 +62,19 @@ def seen_specs(rng: np.random.Generator, n: int) -> list[ObjectSpec]:
             spec = primitive_spec(t, color, size) if t in PRIMITIVE_TYPES else mesh_spec(
                 t, color, size)
         key = (spec.type, spec.asset, spec.color, spec.size)
-        if key not in keys:
-            keys.add(key)
-            out.append(spec)
+        if key in keys:
+            continue
+        keys.add(key)
+        out.append(spec)
+        if rng.random() < twins and len(out) < n:
+            other = str(rng.choice([c for c in COLORS if c != color]))
+            twin = (shape_spec(int(spec.asset.split("/")[1]), other, size) if spec.kind ==
+                    "shape" else primitive_spec(spec.type, other, size) if spec.kind ==
+                    "primitive" else mesh_spec(spec.type, other, size))
+            tkey = (twin.type, twin.asset, twin.color, twin.size)
+            if tkey not in keys:
+                keys.add(tkey)
+                out.append(twin)
     return out
 
 
