@@ -10,7 +10,7 @@ TEST_SPECS = (("shape", 812, "green"), ("shape", 907, "blue"), ("shape", 950, "y
               ("cube", 0, "red"))
 
 
-def test_specs():
+def fixture_specs():
     from vlgrasp.data.synthetic.catalog import primitive_spec, shape_spec
     return [shape_spec(i, c, "large") if k == "shape" else primitive_spec(k, c, "small")
             for k, i, c in TEST_SPECS]
@@ -27,7 +27,7 @@ def tiny_embedder():
     from vlgrasp.teaching.appearance_views import render_views, seen_specs
 
     rng = np.random.default_rng(0)
-    specs = test_specs() + seen_specs(rng, 8)
+    specs = fixture_specs() + seen_specs(rng, 8)
     views = render_views(TableScene(_client()), specs, 4, rng)
     net = train_net(views.crops, views.identity, steps=80, seed=0, width=8)
     emb = AppearanceEmbedder(net, known_threshold(net, views.crops, views.identity),
@@ -43,7 +43,7 @@ def two_layouts():
     from vlgrasp.data.synthetic.scene import TableScene
     from vlgrasp.teaching.appearance_views import render_group
 
-    specs = test_specs()
+    specs = fixture_specs()
     table = TableScene(_client())
     rng = np.random.default_rng(3)
     layouts = []

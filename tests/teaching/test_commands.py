@@ -69,3 +69,15 @@ def test_bad_definitions(text, message):
 def test_unknown_verb():
     with pytest.raises(UnknownVerb, match="I do not know how to make tea"):
         parse_command("make tea", {})
+
+
+def test_compound_command_and_pronoun_in_first_step():
+    from vlgrasp.teaching.commands import split_commands
+    assert split_commands("grab the blick and put it on the left", {}) == [
+        "grab the blick", "put it on the left"]
+    assert split_commands("put the cube and the mug in the box", {}) == [
+        "put the cube and the mug in the box"]
+    taught = {}
+    _teach(taught, "to pack the blick, first pick it up and then put it in the box")
+    assert _flat("pack the wug", taught) == [("pick_up", "the wug"),
+                                             ("put_in", "the wug", "the box")]

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import test_specs
+from conftest import fixture_specs
 
 
 @pytest.mark.slow
@@ -13,7 +13,7 @@ def test_taught_composite_runs_with_step_outcomes(tiny_embedder):
     from sim_grasp.teaching_sim import TeachingSimulation
     from vlgrasp.teaching.build import build_teaching_session
     from vlgrasp.teaching.recognition import Scene
-    green_shape, _, _, red_cube = test_specs()
+    green_shape, _, _, red_cube = fixture_specs()
     sim = TeachingSimulation()
     rgb, depth, world = sim.build([green_shape, red_cube], np.random.default_rng(2))
     s = build_teaching_session(None, None, embedder=tiny_embedder, executor=sim.executor(0),

@@ -94,6 +94,25 @@ def parse_command(text: str, taught: dict) -> Command:
     raise UnknownVerb(t)
 
 
+def _starts_with_verb(text: str, taught: dict) -> bool:
+    t = clean(text)
+    return any(t == v or t.startswith(v + " ") for v in [*taught, *(w for w, _ in
+                                                                      _PRIMITIVE_VERBS)])
+
+
+def split_commands(text: str, taught: dict) -> list[str]:
+    """"grab the cube and put it on the left" → its two commands (a split only where the
+    next piece starts with a verb, so "the cube and the mug" stays whole)."""
+    pieces = re.split(r"\s*(?:,\s*)?\b(?:and then|then|and|after that)\b\s*", clean(text))
+    out: list[str] = []
+    for piece in pieces:
+        if out and not _starts_with_verb(piece, taught):
+            out[-1] += " and " + piece
+        elif piece:
+            out.append(piece)
+    return out or [text]
+
+
 def _phrases(rest: str) -> list[str]:
     """Object phrases of a composite's arguments: split at "and" / "," before a determiner."""
     if not rest:
@@ -176,7 +195,8 @@ def parse_definition(text: str, taught: dict) -> tuple[str, dict]:
         raise DefinitionError(f"the steps are numbered {', '.join(map(str, numbers))}: "
                               + (f"step {gap[0]} is missing" if gap else "a number repeats"))
     known = {**taught, verb: {"params": params, "steps": []}}  # so a self-use is seen
-    commands, previous = [], None
+    commands = []
+    previous = "$0" if params else None  # "to pack the cube: first pick it up, …"
     for i, (_, step_text) in enumerate(steps, start=1):
         try:
             cmd = parse_command(step_text, known)

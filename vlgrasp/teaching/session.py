@@ -25,6 +25,7 @@ from vlgrasp.teaching.commands import (
     expand,
     parse_command,
     parse_definition,
+    split_commands,
 )
 from vlgrasp.teaching.dialogue import Act, lemma, read_line
 from vlgrasp.teaching.memory import MemoryFile
@@ -274,13 +275,14 @@ class TeachingSession:
 
     def _command(self, act: Act, point) -> dict:
         taught = self.memory.memory.actions
+        steps = []
         try:
-            cmd = parse_command(act.text, taught)
+            for text in split_commands(act.text, taught):
+                steps += expand(parse_command(text, taught), taught)
         except UnknownVerb as e:
             return _reply(str(e))
         except ValueError as e:
             return _reply(str(e))
-        steps = expand(cmd, taught)
         scene = self._need_scene()
         names = self._scene_names()
         plan, previous = [], self.last_object
