@@ -72,7 +72,7 @@ def perception_set(table, emb, set_index: int, seed: int, phrases_per_set: int, 
     s = build_teaching_session(Path(tempfile.mkdtemp()) / "memory.json", None, embedder=emb)
     groups = [list(range(0, 5)), list(range(5, 10))]
     corrections, first_unknown = 0, 0
-    asked_first = set(range(5, 10))
+    asked_first, asked = set(range(5, 10)), set()
     for _ in range(3):  # three taught views: three layouts
         for g in groups:
             scene, ids = _layout(table, [taught[i] for i in g], rng)
@@ -80,8 +80,8 @@ def perception_set(table, emb, set_index: int, seed: int, phrases_per_set: int, 
             for k, i in enumerate(g):
                 if k not in ids:
                     continue
-                if i in asked_first and i not in _asked:
-                    _asked.add(i)
+                if i in asked_first and i not in asked:
+                    asked.add(i)
                     first_unknown += s.say("what is this?", ids[k])["reply"] == \
                         "I do not know this"
                 s.say(f"this is a {names[i]}", ids[k])
@@ -146,9 +146,6 @@ def perception_set(table, emb, set_index: int, seed: int, phrases_per_set: int, 
         score("task3", q, got, got == f"the {a}")
     return {"results": results, "failures": failures, "first_unknown": first_unknown,
             "asked_first": 5, "self_corrections": corrections}
-
-
-_asked: set = set()
 
 
 def recognition_curve(table, emb, views_list, rng, objects: int = 10, trials: int = 5) -> dict:

@@ -268,9 +268,16 @@ class TeachingSession:
 
         self.memory.update(teach)
         params = action["params"]
-        steps = [" ".join([s["verb"].replace("_", " "), *(params[int(a[1:])] if a.startswith("$")
-                                                          else a for a in s["args"])])
-                 for s in action["steps"]]
+
+        def words(step: dict) -> str:
+            args = [params[int(a[1:])] if a.startswith("$") else a for a in step["args"]]
+            verb = step["verb"]
+            if verb in ("put_in", "put_on") and len(args) == 2:
+                return f"put {args[0]} {verb[4:]} {args[1]}"
+            return " ".join([verb.replace("_", " "), *args]
+                            + ([f"to the {step['place']}"] if step.get("place") else []))
+
+        steps = [words(st) for st in action["steps"]]
         return _reply(f"OK, to {verb}: {'; '.join(steps)}", learned=[f"action:{verb}"])
 
     def _command(self, act: Act, point) -> dict:
