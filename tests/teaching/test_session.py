@@ -139,3 +139,14 @@ def test_same_inputs_same_replies(session_factory, two_layouts, tmp_path):
             ("a flurb is a tool", None), ("which is a tool, the flurb or the dax?", None))])
     assert replies[0] == replies[1]
     assert (tmp_path / "m0.json").read_bytes() == (tmp_path / "m1.json").read_bytes()
+
+
+def test_forget_a_name(session_factory, two_layouts):
+    _, (first, _) = two_layouts
+    s = session_factory()
+    s.set_scene(scene_of(first))
+    _say(s, "this is a flurb", first[3][0])
+    r = _say(s, "forget the flurb")
+    assert r["learned"] == ["forgot:name:flurb"]
+    assert _say(s, "what is this?", first[3][0])["reply"] == "I do not know this"
+    assert _say(s, "forget the flurb")["reply"].startswith("I knew nothing")

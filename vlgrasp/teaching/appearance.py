@@ -50,7 +50,9 @@ def object_crop(rgb: np.ndarray, depth: np.ndarray, bbox) -> np.ndarray:
     patch_rgb = rgb[wy0:wy1, wx0:wx1].astype(np.float32) / 255.0
     patch_d = depth[wy0:wy1, wx0:wx1].astype(np.float32)
     finite = np.isfinite(patch_d)
-    # the table under the object is the farthest surface in its box (boxes are loose)
+    # the table is taken as the farthest surface in the box: right for the loose boxes of
+    # rounded or turned objects; a box that the object fills exactly (an axis-aligned block)
+    # gets heights relative to its own lowest visible point
     far = float(np.max(patch_d[finite])) if finite.any() else 0.0
     height = np.where(finite, far - patch_d, 0.0) / HEIGHT_SCALE
     sl = (slice(wy0 - y0, wy1 - y0), slice(wx0 - x0, wx1 - x0))
