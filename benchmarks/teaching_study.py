@@ -215,19 +215,8 @@ def manipulation(emb, scenes: int, seed: int) -> dict:
             "step_success": round(float(np.mean(steps)), 4), "tasks": tasks}
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--appearance", default="runs/appearance/appearance.pt")
-    p.add_argument("--sets", type=int, default=2)
-    p.add_argument("--phrases", type=int, default=375, help="phrases per set")
-    p.add_argument("--scenes", type=int, default=20)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--quick", action="store_true", help="1 set of 60 phrases, 3 scenes")
-    p.add_argument("--skip-manipulation", action="store_true")
-    args = p.parse_args()
-    if args.quick:
-        args.sets, args.phrases, args.scenes = 1, 60, 3
-    emb = load_embedder(args.appearance)
+def perception_study(emb, args) -> dict:
+    """Tasks 1–3 over `args.sets` sets and the recognition curve."""
     table = TableScene(_client())
     t0 = time.perf_counter()
     sets = [perception_set(table, emb, i, args.seed, args.phrases,
@@ -242,20 +231,39 @@ def main() -> None:
         "first_answer_unknown": sum(s["first_unknown"] for s in sets),
         "right_after_one_explanation": sum(s["self_corrections"] for s in sets),
         "of": sum(s["asked_first"] for s in sets)}
-    perception_s = time.perf_counter() - t0
     perception["failures"] = [f for s in sets for f in s["failures"]]
-    print(perception, flush=True)
+    perception_s = time.perf_counter() - t0
+    print({k: v for k, v in perception.items() if k != "failures"}, flush=True)
     curve = recognition_curve(table, emb, [1, 2, 3, 5], np.random.default_rng([args.seed, 7]))
     print(curve, flush=True)
+    return {"perception": perception, "recognition_by_views": curve,
+            "perception_s": round(perception_s, 1)}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--appearance", default="runs/appearance/appearance.pt")
+    p.add_argument("--sets", type=int, default=2)
+    p.add_argument("--phrases", type=int, default=375, help="phrases per set")
+    p.add_argument("--scenes", type=int, default=20)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--quick", action="store_true", help="1 set of 60 phrases, 3 scenes")
+    p.add_argument("--skip-manipulation", action="store_true")
+    p.add_argument("--skip-perception", action="store_true")
+    p.add_argument("--name", default="teaching_study", help="results/<name>.json")
+    args = p.parse_args()
+    if args.quick:
+        args.sets, args.phrases, args.scenes = 1, 60, 3
+    emb = load_embedder(args.appearance)
     result = {"args": vars(args), "appearance": {"path": args.appearance, **emb.info,
-                                                 "known_cosine": round(emb.known_cosine, 4)},
-              "perception": perception, "recognition_by_views": curve,
-              "perception_s": round(perception_s, 1)}
+                                                 "known_cosine": round(emb.known_cosine, 4)}}
+    if not args.skip_perception:
+        result.update(perception_study(emb, args))
     if not args.skip_manipulation:
         t1 = time.perf_counter()
         result["manipulation"] = manipulation(emb, args.scenes, args.seed)
         result["manipulation_s"] = round(time.perf_counter() - t1, 1)
-    print(write_result("teaching_study" + ("_quick" if args.quick else ""), result))
+    print(write_result(args.name + ("_quick" if args.quick else ""), result))
 
 
 if __name__ == "__main__":
