@@ -11,6 +11,9 @@ from vlgrasp.data.image_io import write_depth, write_rgb
 from vlgrasp.teaching.memory import SCHEMA
 from vlgrasp.world import save_world
 
+# the tiny appearance network is trained once for these (about 30 s)
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture
 def scene_files(two_layouts, tiny_embedder, tmp_path):

@@ -9,6 +9,9 @@ from conftest import scene_of
 from vlgrasp.grounding.resolvers import Observation
 from vlgrasp.teaching.resolvers import build_taught_resolver
 
+# the tiny appearance network is trained once for these (about 30 s)
+pytestmark = pytest.mark.slow
+
 
 @pytest.mark.parametrize("kind", ["dcg", "appearance"])
 def test_taught_word_grounds_now_and_after_restart(kind, session_factory, two_layouts,

@@ -142,10 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Train the appearance embedding that recognises taught objects from their "
                     "pixels (rendered views of the training pool; minutes on a CPU).")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"checkpoint to write ({DEFAULT_OUT})")
-    p.add_argument("--identities", type=int, default=240,
+    p.add_argument("--identities", type=int, default=400,
                    help="training objects (shape/type × colour × size) to render")
-    p.add_argument("--views", type=int, default=4, help="views rendered of each object")
-    p.add_argument("--steps", type=int, default=600, help="optimiser steps")
+    p.add_argument("--views", type=int, default=5, help="views rendered of each object")
+    p.add_argument("--steps", type=int, default=1200, help="optimiser steps")
     p.add_argument("--seed", type=int, default=0)
     return p
 

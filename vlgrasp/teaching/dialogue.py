@@ -89,12 +89,26 @@ def read_line(text: str, classifier: ActClassifier, pointed: bool = False) -> Ac
     return act
 
 
+_LISTED = re.compile(r"\b(?:a|an|the|one)\s+(.+?)(?=\s*(?:,|;|\band\b|\bor\b|$))")
+
+
+def listed(clause: str) -> list[str]:
+    """The things a clause lists ("a swan, a cube and a mug" → swan, cube, mug): the last
+    content word after each determiner; the clause's content words when it has none."""
+    out = []
+    for m in _LISTED.finditer(clause.lower()):
+        words = content_words(m.group(1))
+        if words and words[-1] not in out:
+            out.append(words[-1])
+    return out or content_words(clause)
+
+
 def _read_missing(act: Act) -> None:
     clauses = [c for c in _CLAUSE.split(act.text.lower()) if content_words(c)]
     if not clauses:
         return
     seen_clauses = [c for c in clauses[1:] if _SEEING & set(words_of(c))]
-    act.expected = content_words(clauses[0]) if (seen_clauses or len(clauses) > 1) else \
-        act.words
+    act.expected = listed(clauses[0]) if (seen_clauses or len(clauses) > 1) else \
+        listed(act.text)
     if seen_clauses:
-        act.seen = content_words(seen_clauses[0])
+        act.seen = listed(seen_clauses[0])

@@ -248,7 +248,7 @@ class TeachingSession:
         return _reply("this one" if len(ids) == 1 else "these", ids)
 
     def _missing(self, act: Act, point) -> dict:
-        expected = self._known_only(act.expected or act.words)
+        expected = act.expected or act.words
         if not expected:
             return _reply("which things should there be?")
         if act.seen is not None:
