@@ -152,8 +152,8 @@ def recognition_curve(table, emb, views_list, rng, objects: int = 10, trials: in
     """Accuracy of naming a new view of one of `objects` taught novel objects (an untaught
     answer counts wrong) with k taught views, and the share of untaught objects rejected."""
     specs = novel_specs(rng, objects + 10)
-    v = render_views(table, specs[:objects], max(views_list) + 6, rng, group=4)
-    u = render_views(table, specs[objects:], 2, rng, group=4)
+    v = render_views(table, specs[:objects], max(views_list) + 6, rng, group=2)
+    u = render_views(table, specs[objects:], 2, rng, group=2)
     import torch
     with torch.no_grad():
         z = emb.net(torch.from_numpy(v.crops)).numpy()
@@ -234,6 +234,8 @@ def perception_study(emb, args) -> dict:
     perception["failures"] = [f for s in sets for f in s["failures"]]
     perception_s = time.perf_counter() - t0
     print({k: v for k, v in perception.items() if k != "failures"}, flush=True)
+    partial = {"perception": perception, "perception_s": round(perception_s, 1)}
+    write_result(args.name, {"args": vars(args), **partial, "recognition_by_views": None})
     curve = recognition_curve(table, emb, [1, 2, 3, 5], np.random.default_rng([args.seed, 7]))
     print(curve, flush=True)
     return {"perception": perception, "recognition_by_views": curve,

@@ -219,8 +219,8 @@ class PrimitiveRunner:
         lo, hi = self._aabb(oid)
         c = (lo + hi) / 2.0
         over = bool(lo_t[0] < c[0] < hi_t[0] and lo_t[1] < c[1] < hi_t[1])
-        if inside:  # the centre inside the walls' footprint, not above the rim
-            ok = over and c[2] < hi_t[2]
+        if inside:  # the centre over the floor, the lowest point below the rim
+            ok = over and lo[2] < hi_t[2] - 0.005
             where = "in" if ok else "not in"
         else:
             ok = over and lo[2] > hi_t[2] - 0.01

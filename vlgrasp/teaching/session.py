@@ -7,8 +7,9 @@ the line teaches something.  Replies are dicts ``{"reply", "object_ids", "plan",
 
 * teaching a name on an object that looks like an already taught one of *another* name: the
   newest teaching wins — the old name's matching views move to the new name, and the reply
-  says so; teaching a known name on an object of *another* look replaces that name's views
-  (also said); teaching it again on the same look adds a view;
+  says so — unless an object in the scene looks more like the old name (then they are two
+  things, and both names stay); teaching a known name on an object of *another* look
+  replaces that name's views (also said); teaching it again on the same look adds a view;
 * pointing at nothing, or at two objects, is answered with a question; nothing is learnt;
 * a definition with a gap or an unknown step is refused with the reason; nothing is learnt.
 """
@@ -150,12 +151,18 @@ class TeachingSession:
         obj, vec = self._pointed(point)
         known = self.embedder.known_cosine
 
+        others_here = [v for oid, v in self._recogniser().embeddings(self.scene).items()
+                       if oid != obj.id]
+
         def teach(m):
             notes = []
             for other, entry in list(m.names.items()):
                 views = np.asarray(entry["views"], dtype=np.float32)
                 if other == name or views.size == 0:
                     continue
+                mine = float((views @ vec).max())
+                if any(float((views @ v).max()) > mine for v in others_here):
+                    continue  # the other is here too, and looks more like it: two things
                 keep = [v for v in entry["views"] if float(np.dot(v, vec)) < known]
                 if len(keep) < len(entry["views"]):
                     notes.append(f"it was the {other}: it is the {name} now")
