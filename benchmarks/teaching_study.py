@@ -152,22 +152,25 @@ def recognition_curve(table, emb, views_list, rng, objects: int = 10, trials: in
     """Accuracy of naming a new view of one of `objects` taught novel objects (an untaught
     answer counts wrong) with k taught views, and the share of untaught objects rejected."""
     specs = novel_specs(rng, objects + 10)
-    v = render_views(table, specs[:objects], max(views_list) + 6, rng, group=2)
-    u = render_views(table, specs[objects:], 2, rng, group=2)
+    v = render_views(table, specs[:objects], max(views_list) + 6, rng, group=1,
+                     skip_failed=True)
+    u = render_views(table, specs[objects:], 2, rng, group=1, skip_failed=True)
     import torch
     with torch.no_grad():
         z = emb.net(torch.from_numpy(v.crops)).numpy()
         zu = emb.net(torch.from_numpy(u.crops)).numpy()
-    out = {}
+    counts = np.bincount(v.identity, minlength=objects)
+    usable = [i for i in range(objects) if counts[i] > max(views_list)]
+    out = {"objects": len(usable)}
     for k in views_list:
         acc, rej = [], []
         for t in range(trials):
             r = np.random.default_rng([t, k])
             teach = {i: r.choice(np.nonzero(v.identity == i)[0], k, replace=False)
-                     for i in range(objects)}
+                     for i in usable}
             used = set(np.concatenate(list(teach.values())).tolist())
             for j in range(len(z)):
-                if j in used:
+                if j in used or v.identity[j] not in teach:
                     continue
                 sims = {i: float((z[teach[i]] @ z[j]).max()) for i in teach}
                 best = max(sims, key=sims.get)

@@ -118,13 +118,19 @@ def _spec_index(specs: list[ObjectSpec], spec: ObjectSpec) -> int:
 
 
 def render_views(table: TableScene, specs: list[ObjectSpec], views: int,
-                 rng: np.random.Generator, group: int = 4) -> ViewSet:
-    """`views` renders of every spec, built `group` at a time."""
+                 rng: np.random.Generator, group: int = 4, skip_failed: bool = False) -> ViewSet:
+    """`views` renders of every spec, built `group` at a time; with `skip_failed` a group
+    that no layout shows whole is left out of that view (some random shapes roll away)."""
     crops, ids = [], []
     for g0 in range(0, len(specs), group):
         members = specs[g0:g0 + group]
         for _ in range(views):
-            rgb, depth, _, pairs = render_group(table, members, rng)
+            try:
+                rgb, depth, _, pairs = render_group(table, members, rng)
+            except RuntimeError:
+                if not skip_failed:
+                    raise
+                continue
             for obj, k in pairs:
                 crops.append(object_crop(rgb, depth, obj.bbox))
                 ids.append(g0 + k)
