@@ -5,15 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-TEST_SPECS = (("shape", 812, "green"), ("shape", 907, "blue"), ("shape", 950, "yellow"),
-              ("cube", 0, "red"))
-
-
-def fixture_specs():
-    from vlgrasp.data.synthetic.catalog import primitive_spec, shape_spec
-    return [shape_spec(i, c, "large") if k == "shape" else primitive_spec(k, c, "small")
-            for k, i, c in TEST_SPECS]
+from teaching_helpers import fixture_specs
 
 
 @pytest.fixture(scope="session")
@@ -64,8 +56,3 @@ def session_factory(tiny_embedder, tmp_path):
                                       embedder=tiny_embedder)
     return make
 
-
-def scene_of(layout):
-    from vlgrasp.teaching.recognition import Scene
-    rgb, depth, world, _ = layout
-    return Scene(rgb, depth, world)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import fixture_specs
+from teaching_helpers import fixture_specs
 
 
 @pytest.mark.slow

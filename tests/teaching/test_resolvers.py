@@ -4,7 +4,7 @@ restart (a new resolver reading the memory file)."""
 from __future__ import annotations
 
 import pytest
-from conftest import scene_of
+from teaching_helpers import scene_of
 
 from vlgrasp.grounding.resolvers import Observation
 from vlgrasp.teaching.resolvers import build_taught_resolver

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import scene_of
+from teaching_helpers import scene_of
 
 # the tiny appearance network is trained once for these (about 30 s)
 pytestmark = pytest.mark.slow
