@@ -199,7 +199,8 @@ class TableScene:
         radius = 0.5 * float(np.hypot(*(hi - lo)[:2]))
         offset = np.array([0.0, 0.0, -2.0]) - (lo + hi) / 2.0  # base relative to AABB centre
         for _ in range(60):
-            xy = np.asarray(center) + rng.uniform(-half, half, size=2)
+            xy = np.asarray(center, dtype=float) + (rng.uniform(-half, half, size=2)
+                                                    if half > 0 else 0.0)
             if all(np.hypot(*(xy - f[:2])) >= radius + f[2] + MIN_GAP for f in footprints):
                 z_center = TABLE_TOP_Z + 0.002 + (hi[2] - lo[2]) / 2.0
                 base = np.array([xy[0], xy[1], z_center]) + offset
@@ -208,6 +209,17 @@ class TableScene:
                 footprints.append((float(xy[0]), float(xy[1]), radius))
                 return True
         return False
+
+    def place_at(self, spec: ObjectSpec, xy, yaw: float) -> PlacedObject:
+        """Load `spec` resting just above the table with its bounding-box centre at `xy`
+        (world) turned `yaw` rad about z, and add it to `objects` (after `reset`; step the
+        simulation to settle).  For scenes laid out by hand rather than drawn."""
+        obj = self._load(spec)
+        footprints: list = []
+        if not self._place(obj, yaw, None, footprints, xy, 0.0):
+            raise RuntimeError(f"could not place {spec.type} at {xy}")
+        self.objects.append(obj)
+        return obj
 
     def _settled_ok(self, center, half) -> bool:
         """Every object rests on the table (sunk in it by < 4 mm), near the workspace, and
