@@ -25,7 +25,7 @@ from sim_grasp.engine import TIME_STEP, Engine
 from sim_grasp.grasp_parts import grasp_part
 from sim_grasp.language_terms import TaskSettings
 from sim_grasp.panda import Q_HOME, PandaBody, PandaKinematics
-from sim_grasp.task_scene import TaskScene, place_point
+from sim_grasp.task_scene import TaskScene
 from vlgrasp.data.synthetic.bullet import pb
 from vlgrasp.geometry import invert_transform, matrix_to_quat
 
@@ -215,7 +215,7 @@ class TaskExecutor:
             if rise >= LIFT_MIN:
                 return "success", f"lifted {rise * 100:.1f} cm"
             return "dropped" if rise > 0.01 else "missed", f"object rose {rise * 100:.1f} cm"
-        target = place_point(self.scene.geometry(task.landmark_id), g, task.relation)
+        target = pp.target_point(self.scene, task)
         off = float(np.linalg.norm(g.centre_world[:2] - target[:2]))
         gap = float(g.aabb_lo[2] - target[2])
         up = g.T_world_obj[:3, :3] @ T_obj_rest[:3, :3].T @ np.array([0.0, 0.0, 1.0])

@@ -57,12 +57,14 @@ class TaskSettings:
     part: str = "top"
     speed: float = 1.0
     upright: bool = False
+    start_xy: tuple[float, float] | None = None  # where a place without a landmark counts from
     rewards: tuple[tuple[str, str], ...] = field(default_factory=tuple)  # (object, region)
     penalties: tuple[tuple[str, str], ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
         return {"object": self.object_id, "goal": self.goal, "landmark": self.landmark_id,
-                "relation": self.relation, "part": self.part, "speed": self.speed,
+                "relation": self.relation, "start_xy": self.start_xy, "part": self.part,
+                "speed": self.speed,
                 "upright": self.upright, "rewards": [list(r) for r in self.rewards],
                 "penalties": [list(p) for p in self.penalties]}
 
@@ -93,11 +95,15 @@ def task_from_command(command: str | None, world: World, context_symbols=()) -> 
         goal = "place" if words and words[0] in PLACE_VERBS else "grasp"
     others = [i for i in ids if i != ids[0]]
     relations = [PLACE_WORDS[w] for w in words if w in PLACE_WORDS]
-    if goal == "place" and not others:
-        raise TaskError(f"the command {command!r} says where to put the object relative to "
-                        "no other object of the scene")
-    return TaskSettings(ids[0], goal, others[-1] if goal == "place" else None,
-                        (relations[-1] if relations else "on") if goal == "place" else None)
+    relation = (relations[-1] if relations else "on") if goal == "place" else None
+    if goal == "place" and not others:  # "move the cup to the left": from where it stands
+        if relation == "on":
+            raise TaskError(f"the command {command!r} says where to put the object relative "
+                            "to no other object of the scene")
+        start = world.object(ids[0]).position
+        return TaskSettings(ids[0], goal, None, relation,
+                            start_xy=(float(start[0]), float(start[1])))
+    return TaskSettings(ids[0], goal, others[-1] if goal == "place" else None, relation)
 
 
 def apply_symbols(task: TaskSettings, symbols) -> TaskSettings:

@@ -30,6 +30,7 @@ from sim_grasp.language_terms import TaskSettings
 from sim_grasp.motion import PlanningError, plan_line, solve_pose
 from sim_grasp.panda import T_WORLD_BASE, PandaKinematics
 from sim_grasp.task_scene import (
+    DIRECTIONS,
     OBSTACLE_MARGIN,
     ObjectGeometry,
     TaskScene,
@@ -51,6 +52,18 @@ TOOL_FLOOR = TABLE_TOP_Z + 0.03  # m: lowest tool height on the optimised motion
 PICK = ("reach", "descend", "close", "lift")
 PHASES = {"grasp": PICK + ("hold",), "place": PICK + ("carry", "lower", "open", "retreat")}
 OPTIMISED = ("reach", "carry")
+
+
+SHIFT = 0.15  # m a place without a landmark ("to the left") moves the object
+
+
+def target_point(scene: TaskScene, task: TaskSettings) -> np.ndarray:
+    """World point (3,) under the held object's box centre at the task's place; z = support."""
+    g = scene.geometry(task.object_id)
+    if task.landmark_id is not None:
+        return place_point(scene.geometry(task.landmark_id), g, task.relation)
+    d = np.array([*DIRECTIONS[task.relation], 0.0])
+    return np.array([*task.start_xy, TABLE_TOP_Z]) + SHIFT * d
 
 
 class PlanFailure(Exception):
@@ -259,8 +272,7 @@ class TaskPlanner:
         """The tool pose that sets the held object down at the task's place, keeping the
         object's resting orientation."""
         g = self.scene.geometry(task.object_id)
-        landmark = self.scene.geometry(task.landmark_id)
-        target = place_point(landmark, g, task.relation)
+        target = target_point(self.scene, task)
         T_rest = held.T_world_obj_rest
         R = T_rest[:3, :3]
         centre_offset = R @ g.local_center
