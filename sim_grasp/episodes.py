@@ -43,6 +43,7 @@ class EpisodeSpec:
     at_s: float | None = None  # or seconds
     scene_seed: int | None = 0
     world: Path | None = None
+    baseline_correction: str | None = None  # the baseline run's correction (None: none)
 
     @classmethod
     def from_args(cls, args) -> EpisodeSpec:
@@ -78,7 +79,8 @@ def read_batch(path: Path) -> list[EpisodeSpec]:
             raise SpecError(f"{where}: not JSON ({e})") from None
         if not isinstance(d, dict):
             raise SpecError(f"{where}: expected an object")
-        unknown = set(d) - {"id", "world", "scene_seed", "command", "correction", "at", "at_s"}
+        unknown = set(d) - {"id", "world", "scene_seed", "command", "correction", "at", "at_s",
+                            "baseline_correction"}
         if unknown:
             raise SpecError(f"{where}: unknown keys {sorted(unknown)}")
         if ("world" in d) == ("scene_seed" in d):
@@ -100,7 +102,8 @@ def read_batch(path: Path) -> list[EpisodeSpec]:
         for key, v in (("at", at), ("at_s", at_s)):
             if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
                 raise SpecError(f"{where}: `{key}` must be a number")
-        spec = EpisodeSpec(d["id"], d["command"], d["correction"], at, at_s, seed, world)
+        spec = EpisodeSpec(d["id"], d["command"], d["correction"], at, at_s, seed, world,
+                           d.get("baseline_correction"))
         spec.check(where)
         specs.append(spec)
     if not specs:
@@ -142,8 +145,9 @@ def _boxes(scene) -> dict:
             for oid in scene.bodies}
 
 
-def _run(sim: Simulation, spec: EpisodeSpec, grounder, with_correction: bool, video=None):
-    """(episode, scene, task, at_s, boxes): one run of the spec."""
+def _run(sim: Simulation, spec: EpisodeSpec, grounder, correction: str | None, video=None):
+    """(episode, scene, task, at_s, boxes): one run of the spec with `correction` (None: the
+    command alone)."""
     scene, robot = sim.scene(spec)
     world: World = scene.world
     context = grounder.context_symbols(spec.command, world)
@@ -162,7 +166,7 @@ def _run(sim: Simulation, spec: EpisodeSpec, grounder, with_correction: bool, vi
 
     def correct(running):
         t0 = time.perf_counter()
-        c = grounder.correct(spec.command, spec.correction, world)
+        c = grounder.correct(spec.command, correction, world)
         info = {"ground_ms": round((time.perf_counter() - t0) * 1e3, 2),
                 "heard_s": round(sim.engine.t, 3), **c.to_dict()}
         info.pop("phrases", None)
@@ -173,7 +177,7 @@ def _run(sim: Simulation, spec: EpisodeSpec, grounder, with_correction: bool, vi
         return apply_symbols(running, c.symbols), info
 
     boxes = _boxes(scene)
-    episode = executor.run(task, at_s, correct if with_correction else None)
+    episode = executor.run(task, at_s, correct if correction else None)
     return episode, scene, task, at_s, boxes
 
 
@@ -186,8 +190,8 @@ def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True
     sim = sim or Simulation(gui)
     try:
         recorder = VideoRecorder(sim.engine.client) if video else None
-        ep, scene, task, at_s, boxes = _run(sim, spec, grounder, True, recorder)
-        base = _run(sim, spec, grounder, False)[0] if baseline else None
+        ep, scene, task, at_s, boxes = _run(sim, spec, grounder, spec.correction, recorder)
+        base = (_run(sim, spec, grounder, spec.baseline_correction)[0] if baseline else None)
     finally:
         if own:
             sim.close()
@@ -219,7 +223,8 @@ def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True
         b = base.log.arrays()
         start = int(np.searchsorted(b["t"], arrays["t"][split] if split < len(arrays["t"])
                                     else b["t"][-1]))
-        rec["baseline"] = {"success": base.outcome == "success", "outcome": base.outcome,
+        rec["baseline"] = {"correction": spec.baseline_correction,
+                           "success": base.outcome == "success", "outcome": base.outcome,
                            "after": measure(b, slice(start, None), boxes, held, path_phases),
                            "whole": measure(b, slice(0, None), boxes, held, path_phases),
                            "grasp": base.grasp}

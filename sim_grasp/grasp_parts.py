@@ -6,8 +6,8 @@ fingers' closing axis) and the opening before closing.  Parts (003 §4.1.2: an o
 
 * top — straight down onto the top of the object's box, closing across its narrower horizontal
   side (for a mug, across the body, perpendicular to the handle);
-* side — from the robot's side, the approach tilted `SIDE_TILT` from vertical, on the face
-  that looks at the robot, closing horizontally;
+* side — on the face away from the robot, the approach tilted `SIDE_TILT` from vertical
+  towards the robot, closing horizontally;
 * handle — a mug's handle, found in its collision mesh as the vertices outside the body's
   radius: straight down onto the handle's top, closing across it;
 * bottom — under an object resting on the table: no grasp (`PartError`).
@@ -31,7 +31,11 @@ PARTS = ("top", "side", "handle", "bottom")
 TOP_DEPTH = (0.015, 0.03)  # m below the top: half the height, within these bounds
 SIDE_TILT = np.deg2rad(40.0)
 SIDE_MIN_TILT = np.deg2rad(20.0)
-SIDE_INSET = 0.012  # m from the near face inwards
+SIDE_INSET = 0.012  # m from the face inwards
+# turns (rad) about z of the far face, tried in order; a mug's face within SIDE_HANDLE_CLEAR
+# of its handle is skipped
+SIDE_TURNS = (0.0, np.pi / 4, -np.pi / 4, np.pi / 2, -np.pi / 2)
+SIDE_HANDLE_CLEAR = np.deg2rad(70.0)
 HANDLE_DEPTH = 0.012  # m below the handle's top
 HANDLE_MARGIN = 0.004  # m beyond the body radius where the handle starts
 OPENING_MARGIN = 0.02  # m wider than the part before closing
@@ -68,8 +72,14 @@ def _pose(approach_world, closing_world, p_world) -> np.ndarray:
     return make_transform(np.column_stack([np.cross(y, z), y, z]), p_world)
 
 
-def part_grasp(part: str, g: ObjectGeometry, client: int) -> tuple[np.ndarray, float]:
-    """(T_world_grasp (4, 4), opening m) for `part` of the object `g`; `PartError` when none."""
+def _turned(v: np.ndarray, angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+
+def part_grasp(part: str, g: ObjectGeometry, client: int) -> list[tuple[np.ndarray, float]]:
+    """Candidate (T_world_grasp (4, 4), opening m) for `part` of the object `g`, best first
+    (the planner takes the first the arm reaches); `PartError` when there is none."""
     R, t = g.T_world_obj[:3, :3], g.T_world_obj[:3, 3]
     height = g.top_z - TABLE_TOP_Z
     handle = handle_of(g.body, client) if g.type == "mug" else None
@@ -81,7 +91,7 @@ def part_grasp(part: str, g: ObjectGeometry, client: int) -> tuple[np.ndarray, f
         centre, top, _ = handle
         p = R @ np.array([centre[0], centre[1], top - HANDLE_DEPTH]) + t
         closing = R @ np.array([1.0, 0.0, 0.0])  # across the handle (its loop is in y-z)
-        return _pose(np.array([0.0, 0.0, -1.0]), closing, p), 0.04
+        return [(_pose(np.array([0.0, 0.0, -1.0]), closing, p), 0.04)]
     if handle is not None:  # a mug: its body, not its handle-stretched box
         body_r = handle[2]
         c_obj, width = np.array([0.0, 0.0, 0.0]), 2.0 * body_r
@@ -96,18 +106,31 @@ def part_grasp(part: str, g: ObjectGeometry, client: int) -> tuple[np.ndarray, f
     if part == "top":
         depth = float(np.clip(0.5 * height, *TOP_DEPTH))
         p = np.array([c_world[0], c_world[1], max(g.top_z - depth, FINGERTIP_CLEARANCE)])
-        return _pose(np.array([0.0, 0.0, -1.0]), closing, p), opening
+        return [(_pose(np.array([0.0, 0.0, -1.0]), closing, p), opening)]
     if part == "side":
         radial = np.array([c_world[0], c_world[1], 0.0])
         radial /= np.linalg.norm(radial)
-        half = 0.5 * float(np.abs(radial[:2]) @ (g.aabb_hi - g.aabb_lo)[:2])
-        approach = np.cos(SIDE_TILT) * np.array([0.0, 0.0, -1.0]) + np.sin(SIDE_TILT) * radial
-        p = c_world - radial * (half - SIDE_INSET)
-        p[2] = max(TABLE_TOP_Z + 0.6 * height, FINGERTIP_CLEARANCE + 0.01)
-        closing = np.cross(np.array([0.0, 0.0, 1.0]), radial)
-        side_width = float(np.abs(closing[:2]) @ (g.aabb_hi - g.aabb_lo)[:2])
-        return _pose(approach, closing, p), float(min(side_width + OPENING_MARGIN,
-                                                      GRIPPER_MAX_OPENING))
+        handle_dir = None
+        if handle is not None:
+            handle_dir = R @ np.array([handle[0][0], handle[0][1], 0.0])
+            handle_dir /= np.linalg.norm(handle_dir)
+        out = []
+        for turn in SIDE_TURNS:  # the hand moves along h, onto the face at −h
+            h = -_turned(radial, turn)
+            if handle_dir is not None and float(-h @ handle_dir) > np.cos(SIDE_HANDLE_CLEAR):
+                continue  # that face carries the handle
+            half = 0.5 * float(np.abs(h[:2]) @ (g.aabb_hi - g.aabb_lo)[:2])
+            if handle is not None:
+                half = handle[2]
+            approach = np.cos(SIDE_TILT) * np.array([0.0, 0.0, -1.0]) + np.sin(SIDE_TILT) * h
+            p = c_world - h * (half - SIDE_INSET)
+            p[2] = max(TABLE_TOP_Z + 0.6 * height, FINGERTIP_CLEARANCE + 0.01)
+            closing = np.cross(np.array([0.0, 0.0, 1.0]), h)
+            width = (2.0 * handle[2] if handle is not None
+                     else float(np.abs(closing[:2]) @ (g.aabb_hi - g.aabb_lo)[:2]))
+            out.append((_pose(approach, closing, p),
+                        float(min(width + OPENING_MARGIN, GRIPPER_MAX_OPENING))))
+        return out
     raise PartError(f"unknown part {part!r} (known: {', '.join(PARTS)})")
 
 

@@ -107,10 +107,23 @@ class TaskPlanner:
 
     # -- geometry --------------------------------------------------------------------------
     def grasp(self, task: TaskSettings) -> tuple[np.ndarray, float]:
+        """The part's grasp, or the same grasp with the hand turned by π about its approach
+        (the same for a symmetric gripper) when only that one is inside the joint limits."""
         try:
-            return part_grasp(task.part, self.scene.geometry(task.object_id), self.client)
+            candidates = part_grasp(task.part, self.scene.geometry(task.object_id), self.client)
         except PartError as e:
             raise PlanFailure("no_part", str(e)) from None
+        for T_grasp, opening in candidates:
+            for T in (T_grasp, T_grasp @ np.diag([-1.0, -1.0, 1.0, 1.0])):  # and turned Rz(π)
+                T_pre = T.copy()
+                T_pre[:3, 3] -= PRE_GRASP * T[:3, 2]
+                if all(self.kin.ik(invert_transform(T_WORLD_BASE) @ X).success
+                       for X in (T_pre, T)):
+                    return T, opening
+        if not candidates:
+            raise PlanFailure("no_part", f"no {task.part} grasp of the object clear of its "
+                              "handle")
+        return candidates[0]
 
     def obstacles(self, skip: tuple[str, ...]) -> list[trajopt.Obstacle]:
         out = []
