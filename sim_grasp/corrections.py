@@ -18,8 +18,8 @@ symbols, `replanned`, `success`, the properties `before` / `after` the correctio
 `DIR/<id>/trajectory.npz` (`t`, `q`, `ee_pose`, `object_pose`, `correction_index`) with a
 top / side plot `path.png` (and `episode.mp4` or `.gif` with `--video`).  With `--batch` the
 episode folders go to the folder beside OUT.jsonl named after its stem.  Batch lines:
-{"id", "world" | "scene_seed", "command", "correction", "at"}; a `world` path is relative to
-the batch file's folder.
+{"id", "world" | "scene_seed", "command", "correction", "at"} (optional "at_phase", "at_s",
+"baseline_correction"); a `world` path is relative to the batch file's folder.
 """
 
 from __future__ import annotations
@@ -44,6 +44,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--at", type=float, default=0.3,
                    help="when the correction arrives: a fraction (0, 1] of the planned "
                         "duration (default 0.3)")
+    p.add_argument("--at-phase", default=None,
+                   help="make --at a fraction of this phase of the plan (reach, descend, close, "
+                        "lift, hold, carry, lower, open, retreat)")
     p.add_argument("--at-s", type=float, help="when the correction arrives, in seconds")
     p.add_argument("--seed", type=int, default=0, help="the seeded scene (default 0)")
     p.add_argument("--world", type=Path, help="a vlgrasp.world/1 file instead of --seed")

@@ -22,12 +22,14 @@ from sim_grasp.execution import TaskExecutor
 from sim_grasp.language_terms import TaskError, apply_symbols, task_from_command
 from sim_grasp.panda import Q_HOME, PandaBody, PandaKinematics
 from sim_grasp.path_measures import measure, satisfied
-from sim_grasp.pick_place import PlanFailure, TaskPlanner
+from sim_grasp.pick_place import PHASES, PlanFailure, TaskPlanner
 from sim_grasp.task_scene import SceneError, build_seed_scene, build_world_scene
 from vlgrasp.data.synthetic.bullet import pb
 from vlgrasp.data.synthetic.scene import TableScene
 from vlgrasp.io import atomic_write_bytes
 from vlgrasp.world import World, WorldSchemaError, load_world
+
+PHASE_NAMES = tuple(dict.fromkeys(p for ps in PHASES.values() for p in ps))
 
 
 class SpecError(ValueError):
@@ -44,12 +46,13 @@ class EpisodeSpec:
     scene_seed: int | None = 0
     world: Path | None = None
     baseline_correction: str | None = None  # the baseline run's correction (None: none)
+    at_phase: str | None = None  # `at` is a fraction of this phase (reach, carry …) instead
 
     @classmethod
     def from_args(cls, args) -> EpisodeSpec:
         spec = cls(args.id or (f"seed{args.seed}" if args.world is None else args.world.stem),
                    args.command, args.correction, args.at, args.at_s,
-                   None if args.world else args.seed, args.world)
+                   None if args.world else args.seed, args.world, None, args.at_phase)
         spec.check("the arguments")
         return spec
 
@@ -62,6 +65,9 @@ class EpisodeSpec:
             raise SpecError(f"{where}: give a `world` file or a `scene_seed` ≥ 0")
         if not self.command or not str(self.command).strip():
             raise SpecError(f"{where}: a correction needs a running command (`command`)")
+        if self.at_phase is not None and self.at_phase not in PHASE_NAMES:
+            raise SpecError(f"{where}: `at_phase` {self.at_phase!r} is not one of "
+                            f"{', '.join(PHASE_NAMES)}")
         if "/" in self.id or self.id in ("", ".", ".."):
             raise SpecError(f"{where}: `id` {self.id!r} must be a plain name")
 
@@ -80,7 +86,7 @@ def read_batch(path: Path) -> list[EpisodeSpec]:
         if not isinstance(d, dict):
             raise SpecError(f"{where}: expected an object")
         unknown = set(d) - {"id", "world", "scene_seed", "command", "correction", "at", "at_s",
-                            "baseline_correction"}
+                            "baseline_correction", "at_phase"}
         if unknown:
             raise SpecError(f"{where}: unknown keys {sorted(unknown)}")
         if ("world" in d) == ("scene_seed" in d):
@@ -103,7 +109,7 @@ def read_batch(path: Path) -> list[EpisodeSpec]:
             if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
                 raise SpecError(f"{where}: `{key}` must be a number")
         spec = EpisodeSpec(d["id"], d["command"], d["correction"], at, at_s, seed, world,
-                           d.get("baseline_correction"))
+                           d.get("baseline_correction"), d.get("at_phase"))
         spec.check(where)
         specs.append(spec)
     if not specs:
@@ -125,7 +131,9 @@ class Simulation:
             try:
                 world = load_world(spec.world)
             except (OSError, WorldSchemaError, ValueError) as e:
-                raise SpecError(f"{spec.world}: {e}") from None
+                text = str(e)
+                raise SpecError(text if str(spec.world) in text else f"{spec.world}: {text}") \
+                    from None
             try:
                 scene = build_world_scene(self.table, world, str(spec.world))
             except SceneError as e:
@@ -157,10 +165,20 @@ def _run(sim: Simulation, spec: EpisodeSpec, grounder, correction: str | None, v
         raise SpecError(f"{spec.id}: {e}") from None
     planner = TaskPlanner(sim.kin, scene)
     try:
-        total = sum(s.duration for s in planner.plan(task, "reach", Q_HOME))
+        plan = planner.plan(task, "reach", Q_HOME)
     except PlanFailure:
-        total = 0.0
-    at_s = spec.at_s if spec.at_s is not None else spec.at * total
+        plan = []
+    at_s = spec.at_s
+    if at_s is None:
+        start, span = 0.0, sum(s.duration for s in plan)
+        if spec.at_phase is not None:
+            phases = [s.phase for s in plan]
+            if spec.at_phase not in phases:
+                raise SpecError(f"{spec.id}: the plan of {spec.command!r} has no "
+                                f"{spec.at_phase} phase")
+            k = phases.index(spec.at_phase)
+            start, span = sum(s.duration for s in plan[:k]), plan[k].duration
+        at_s = start + spec.at * span
     executor = TaskExecutor(sim.engine, robot, sim.kin, scene, planner,
                             camera_follow=video.capture if video else None)
 
@@ -202,7 +220,7 @@ def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True
     held = task.object_id
     rec = {"id": spec.id, "command": spec.command, "correction": spec.correction,
            "scene_seed": spec.scene_seed, "world": None if spec.world is None else str(spec.world),
-           "at": spec.at, "at_s": round(at_s, 3), "task": task.to_dict(),
+           "at": spec.at, "at_phase": spec.at_phase, "at_s": round(at_s, 3), "task": task.to_dict(),
            "corrected_task": ep.task.to_dict(),
            "symbols": ep.correction.get("symbols", []),
            "context": ep.correction.get("context", []),

@@ -39,7 +39,7 @@ KNOTS = 16
 LIMIT_MARGIN = 0.02  # rad kept clear of the joint limits
 W_SMOOTH = 1.0
 W_GOAL = 300.0
-W_REGION = 30.0
+W_REGION = 100.0
 W_INEQ0 = 100.0  # first weight of the hinge constraints ...
 W_INEQ_GROWTH = 10.0  # ... multiplied by this each round they are still violated
 ROUNDS = 3
@@ -284,10 +284,10 @@ def _optimise(kin: PandaKinematics, problem: MotionProblem) -> OptimisedMotion:
                 lam *= 5.0
                 if lam > 1e6:
                     break
-        if _violations(parts) == {}:
+        if _violations(parts, problem.max_tilt) == {}:
             break
         w_ineq *= W_INEQ_GROWTH
-    violations = _violations(parts)
+    violations = _violations(parts, problem.max_tilt)
     knots = res.knots(x)
     v0 = np.zeros(7) if problem.v_start is None else np.asarray(problem.v_start, float)
     ms = (time.perf_counter() - t0) * 1000.0
@@ -295,11 +295,12 @@ def _optimise(kin: PandaKinematics, problem: MotionProblem) -> OptimisedMotion:
                            iterations, ms)
 
 
-def _violations(parts: dict) -> dict:
-    """The terms still violated beyond their tolerances (name → largest residual)."""
+def _violations(parts: dict, max_tilt: float) -> dict:
+    """The terms still violated beyond their tolerances (name → largest residual).  The tilt
+    hinge sits `TILT_TOL` inside `max_tilt`: a residual up to that margin is still within it."""
     tol = {"goal_position": GOAL_POS_TOL, "goal_rotation": GOAL_ROT_TOL,
            "joint_limits": 1e-3, "table": CLEARANCE_TOL, "clearance": CLEARANCE_TOL,
-           "tilt": 1.0 - np.cos(TILT_TOL)}
+           "tilt": float(np.cos(max_tilt - TILT_TOL) - np.cos(max_tilt))}
     return {k: round(v, 5) for k, v in parts.items() if k in tol and v > tol[k]}
 
 
