@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim_grasp.engine import Engine
+from sim_grasp.engine import TIME_STEP, Engine
 from sim_grasp.execution import TaskExecutor
 from sim_grasp.language_terms import TaskError, apply_symbols, task_from_command
 from sim_grasp.panda import Q_HOME, PandaBody, PandaKinematics
@@ -148,6 +148,12 @@ class Simulation:
         self.engine.close()
 
 
+def _phase_seconds(arrays: dict) -> dict:
+    """Simulated seconds spent in each phase."""
+    phases, counts = np.unique(arrays["phase"], return_counts=True)
+    return {str(p): round(float(c) * TIME_STEP, 3) for p, c in zip(phases, counts, strict=True)}
+
+
 def _boxes(scene) -> dict:
     return {oid: (scene.geometry(oid).aabb_lo, scene.geometry(oid).aabb_hi)
             for oid in scene.bodies}
@@ -236,7 +242,8 @@ def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True
            "grasp": ep.grasp, "ground_ms": ep.correction.get("ground_ms"),
            "replan_ms": (round(ep.correction["replan_ms"], 2)
                          if "replan_ms" in ep.correction else None),
-           "plan_ms": round(ep.plan_ms, 2)}
+           "plan_ms": round(ep.plan_ms, 2),
+           "motion_s": _phase_seconds(base.log.arrays() if base is not None else arrays)}
     if base is not None:
         b = base.log.arrays()
         start = int(np.searchsorted(b["t"], arrays["t"][split] if split < len(arrays["t"])

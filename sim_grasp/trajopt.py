@@ -8,7 +8,7 @@ Gauss–Newton steps on the stacked residuals, the sum of
   carries the current joint velocity (a re-plan mid-motion continues smoothly) and one after
   the last that repeats it (the motion ends at rest);
 * the goal — the tool pose at the last knot (position and either the full orientation or only
-  the approach axis);
+  the approach axis), weighted up with the constraints in each continuation round;
 * inequality constraints as squared hinges whose weight grows until they hold (a quadratic
   penalty continuation in place of RieMO's barrier / augmented-Lagrangian terms): joint limits,
   clearance of the tool point and of the held object's lowest point from the table and from the
@@ -190,6 +190,8 @@ class _Residuals:
             add("", acc, [(k - 1, eye), (k, -2 * eye), (min(k + 1, self.K - 1), eye)],
                 W_SMOOTH)
         pb = self.pb
+        # the goal is an equality: its weight grows with the hinges' so neither gives way
+        w_goal = W_GOAL * w_ineq / W_INEQ0
         for k in range(1, self.K):
             q = Q[k]
             p, R, Jw = self.frames(q)
@@ -223,13 +225,13 @@ class _Residuals:
                     add("reward", r, [(k, Jp @ Jw[:3])], W_REGION)
             if k == self.K - 1:
                 r, Jp = ct.position_error(p, pb.T_world_goal[:3, 3])
-                add("goal_position", r, [(k, Jp @ Jw[:3])], W_GOAL)
+                add("goal_position", r, [(k, Jp @ Jw[:3])], w_goal)
                 if pb.axis_only:
                     r, Jr = ct.axis_alignment(R, np.array([0.0, 0.0, 1.0]),
                                               pb.T_world_goal[:3, 2])
                 else:
                     r, Jr = ct.rotation_error(R, pb.T_world_goal[:3, :3])
-                add("goal_rotation", r, [(k, Jr @ Jw[3:])], W_GOAL)
+                add("goal_rotation", r, [(k, Jr @ Jw[3:])], w_goal)
         J = np.zeros((row, n))
         for r0, k, Jk in blocks:
             J[r0:r0 + len(Jk), 7 * (k - 1):7 * k] += Jk
