@@ -115,7 +115,7 @@ def compact(kind, expected, rec: dict) -> dict:
             "confident": rec["confident"], "grounded_right": grounded_right(rec["symbols"],
                                                                             expected),
             "replanned": rec["replanned"], "success": rec["success"], "outcome": rec["outcome"],
-            "baseline_success": rec.get("baseline", {}).get("success", False),
+            "baseline_success": rec.get("baseline", {}).get("success", rec["success"]),
             "satisfied": rec.get("satisfied"), "ground_ms": rec["ground_ms"],
             "replan_ms": rec["replan_ms"],
             "speed_ratio": (round(after["peak_speed"] / base["peak_speed"], 4)
@@ -149,9 +149,10 @@ def main() -> None:
     sim = Simulation()
     t0 = time.perf_counter()
     todo = [] if args.summarise else [e for e in episodes(n) if e[2].id not in done]
+    baselines: dict = {}  # speed and position episodes of a seed share their baseline
     with tempfile.TemporaryDirectory() as tmp, open(partial, "a") as log:
         for kind, expected, spec in tqdm(todo, desc="episodes", file=sys.stderr):
-            rec = run_episode(spec, grounder, Path(tmp), sim=sim)
+            rec = run_episode(spec, grounder, Path(tmp), sim=sim, baselines=baselines)
             row = compact(kind, expected, rec)
             done[spec.id] = row
             log.write(json.dumps(row) + "\n")

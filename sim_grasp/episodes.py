@@ -206,8 +206,13 @@ def _run(sim: Simulation, spec: EpisodeSpec, grounder, correction: str | None, v
 
 
 def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True,
-                gui: bool = False, video: bool = False, sim: Simulation | None = None) -> dict:
-    """Run `spec` (and its uncorrected baseline) and write its files; the JSON record."""
+                gui: bool = False, video: bool = False, sim: Simulation | None = None,
+                baselines: dict | None = None) -> dict:
+    """Run `spec` (and its uncorrected baseline) and write its files; the JSON record.
+
+    The baseline is skipped when the correction changed nothing (not re-planned: the run is its
+    own baseline); `baselines` (a dict the caller keeps) shares baseline runs between specs of
+    the same scene, command and baseline correction."""
     from sim_grasp.episode_media import VideoRecorder, plot_paths
 
     own = sim is None
@@ -215,7 +220,15 @@ def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True
     try:
         recorder = VideoRecorder(sim.engine.client) if video else None
         ep, scene, task, at_s, boxes = _run(sim, spec, grounder, spec.correction, recorder)
-        base = (_run(sim, spec, grounder, spec.baseline_correction)[0] if baseline else None)
+        base = None
+        if baseline and (ep.correction.get("replanned") or spec.baseline_correction):
+            key = (spec.scene_seed, str(spec.world), spec.command, spec.baseline_correction)
+            if baselines is not None and key in baselines:
+                base = baselines[key]
+            else:
+                base = _run(sim, spec, grounder, spec.baseline_correction)[0]
+                if baselines is not None:
+                    baselines[key] = base
     finally:
         if own:
             sim.close()

@@ -114,6 +114,7 @@ class TaskExecutor:
         held: pp.Held | None = None
         heard, pending = at_s is None or correct is None, False
         i, q_cmd = 0, Q_HOME.copy()
+        planned_part = task.part  # the part the current segments grasp
         while i < len(segments):
             seg = segments[i]
             if seg.opening is not None:
@@ -132,6 +133,7 @@ class TaskExecutor:
                     episode.correction = info
                     if new_task is None:
                         continue
+                    planned_part = task.part
                     task = new_task
                     episode.task = task
                     if seg.phase not in pp.OPTIMISED:
@@ -157,7 +159,10 @@ class TaskExecutor:
                 self._settle(log, task, q_cmd, seg.phase)
             if pending and nxt is not None:
                 pending = False
-                new = self._replan(episode, task, nxt.phase, q_cmd, None, held, None)
+                # a new grasp part before the fingers closed: back up to its pre-grasp
+                phase = ("reach" if held is None and seg.phase != "close"
+                         and task.part != planned_part else nxt.phase)
+                new = self._replan(episode, task, phase, q_cmd, None, held, None)
                 if new is None:
                     self._stop(log, task, q_cmd)
                     return episode

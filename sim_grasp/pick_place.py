@@ -235,8 +235,9 @@ class TaskPlanner:
         todo = phases[phases.index(phase):]
         out: list[Segment] = []
         q = np.asarray(q, float)
-        T_grasp, grasp_opening = self.grasp(task) if "reach" in todo else (None, opening)
         T_now = T_WORLD_BASE @ self.kin.fk(q)
+        # past the reach the hand is at (or on its line to) the grasp it planned
+        T_grasp, grasp_opening = self.grasp(task) if "reach" in todo else (T_now, opening)
         for ph in todo:
             if ph == "reach":
                 T_pre = T_grasp.copy()
