@@ -19,7 +19,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.catalog import COLORS, MESHES, PRIMITIVES, mesh_spec, primitive_spec
+from vlgrasp.data.synthetic.catalog import (
+    COLORS,
+    MESHES,
+    PRIMITIVES,
+    SHAPE_MAX_EXTENT,
+    ObjectSpec,
+    mesh_spec,
+    primitive_spec,
+)
 from vlgrasp.data.synthetic.generate import world_from_scene
 from vlgrasp.data.synthetic.scene import SETTLE_STEPS, TABLE_TOP_Z, CameraSpec, TableScene
 from vlgrasp.geometry import make_transform, quat_to_matrix
@@ -176,12 +184,24 @@ def build_world_scene(table: TableScene, world: World, source: str = "world",
             raise SceneError(f"{where}: non-finite position or orientation")
         q = o.orientation or [0.0, 0.0, 0.0, 1.0]
         yaw = float(pb.getEulerFromQuaternion(q)[2])
+        color = o.color if o.color in COLORS else "white"
+        size = o.size if o.size in ("small", "large") else "small"
+        asset = str(o.extras.get("asset", ""))
         try:
-            spec = _spec(o.type, o.color if o.color in COLORS else "white",
-                         o.size if o.size in ("small", "large") else "small")
+            if asset.startswith("random_urdfs/"):  # the generator's shapes name their asset
+                spec = ObjectSpec(o.type, color, size, "shape", asset=asset,
+                                  scale=SHAPE_MAX_EXTENT[size])
+            else:
+                spec = _spec(o.type, color, size)
         except SceneError as e:
             raise SceneError(f"{where}: {e}") from None
         if abs(o.position[0] - 0.5) > 0.45 or abs(o.position[1]) > 0.45:
             raise SceneError(f"{where}: position {o.position} is off the table")
         table.place_at(spec, (float(o.position[0]), float(o.position[1])), yaw)
-    return _finish(table, camera_spec)
+    scene = _finish(table, camera_spec)
+    # keep the file's ids, so its commands' and corrections' object ids stay valid
+    for rebuilt, original in zip(scene.world.objects, world.objects, strict=True):
+        rebuilt.id = original.id
+    scene.bodies = {o.id: obj.body for o, obj in zip(scene.world.objects, table.objects,
+                                                     strict=True)}
+    return scene

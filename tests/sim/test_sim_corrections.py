@@ -125,3 +125,20 @@ def test_batch_lines_are_checked_with_file_and_line(tmp_path):
     batch.write_text(json.dumps(good) + "\n")
     (only,) = read_batch(batch)
     assert only.scene_seed == 0 and math.isclose(only.at, 0.3)
+
+
+def test_a_world_file_rebuilds_its_objects_with_their_ids(sim, tmp_path):
+    from sim_grasp.task_scene import build_seed_scene, build_world_scene
+    from vlgrasp.world import World, save_world
+
+    seeded = build_seed_scene(sim.table, 3).world
+    renamed = World(seeded.time, seeded.camera, seeded.robot_base,
+                    [type(o)(**{**o.__dict__, "id": f"thing{i}"})
+                     for i, o in enumerate(seeded.objects)])
+    path = save_world(tmp_path / "w.json", renamed)
+    rebuilt = build_world_scene(sim.table, World.from_dict(json.loads(path.read_text())),
+                                str(path)).world
+    assert [o.id for o in rebuilt.objects] == [f"thing{i}" for i in range(len(seeded.objects))]
+    for a, b in zip(seeded.objects, rebuilt.objects, strict=True):
+        assert a.type == b.type
+        assert np.linalg.norm(np.subtract(a.position, b.position)) < 0.005
