@@ -49,8 +49,8 @@ STEP_TOL = 1e-6  # rad: converged when no knot moves more than this
 GOAL_POS_TOL = 0.004  # m
 GOAL_ROT_TOL = np.deg2rad(3.0)
 CLEARANCE_TOL = 0.004  # m of allowed residual penetration of the inflated obstacles
-TILT_TOL = np.deg2rad(3.0)  # the hinge sits this far inside the bound: the spline between
-# knots and the tracking lag add a little tilt
+TILT_TOL = np.deg2rad(5.0)  # the hinge sits this far inside the bound: the spline between
+# knots, the tracking lag and the object turning in the fingers add up to ~4 deg
 SPEED_FRACTION = 0.35  # nominal peak of the fastest joint, of its URDF velocity limit
 MAX_SPEED_FRACTION = 0.9  # no re-timing takes a joint above this share of its limit
 MIN_DURATION = 0.6  # s
