@@ -54,6 +54,8 @@ PHASES = {"grasp": PICK + ("hold",), "place": PICK + ("carry", "lower", "open", 
 OPTIMISED = ("reach", "carry")
 
 
+BESIDE = ("back", "front", "left", "right", "around")
+OVER_TOP_RADIUS = 0.08  # m beyond its footprint: the ball over a landmark a path beside avoids
 SHIFT = 0.15  # m a place without a landmark ("to the left") moves the object
 
 
@@ -147,6 +149,9 @@ class TaskPlanner:
                 box = self._region(g, region, p_from, p_to)
                 if out is rewards:
                     rewards.append(box)
+                    if region in BESIDE:  # beside it, not over it: keep off its top
+                        top = np.array([*g.centre_world[:2], g.top_z + OVER_TOP_RADIUS / 2])
+                        penalties.append((top, g.radius_xy + OVER_TOP_RADIUS))
                 else:
                     centre = 0.5 * (box[0] + box[1])
                     radius = 0.5 * float(np.linalg.norm(box[1] - box[0]))
