@@ -13,8 +13,9 @@ Gauss–Newton steps on the stacked residuals, the sum of
   penalty continuation in place of RieMO's barrier / augmented-Lagrangian terms): joint limits,
   clearance of the tool point and of the held object's lowest point from the table and from the
   other objects (vertical capsules), the held object's tilt (`upright`);
-* the language's task-space costs: reward regions pull the path's nearest knot into a box,
-  penalty regions push every knot out of a ball.
+* the language's task-space costs: reward regions pull the path's nearest knot into a box
+  (weighted up with the constraints while the knot is still outside), penalty regions push
+  every knot out of a ball.
 
 Task-space terms are the pure functions of `sim_grasp.cost_terms`, chained with Pinocchio's
 frame Jacobian.  `OptimisedMotion.feasible` is False when, after the last continuation round,
@@ -49,6 +50,7 @@ STEP_TOL = 1e-6  # rad: converged when no knot moves more than this
 GOAL_POS_TOL = 0.004  # m
 GOAL_ROT_TOL = np.deg2rad(3.0)
 CLEARANCE_TOL = 0.004  # m of allowed residual penetration of the inflated obstacles
+REWARD_TOL = 0.01  # m outside a reward region that still ends the continuation
 TILT_TOL = np.deg2rad(5.0)  # the hinge sits this far inside the bound: the spline between
 # knots, the tracking lag and the object turning in the fingers add up to ~4 deg
 SPEED_FRACTION = 0.35  # nominal peak of the fastest joint, of its URDF velocity limit
@@ -223,7 +225,7 @@ class _Residuals:
             for (lo, hi), kr in zip(pb.rewards, self.reward_knots, strict=True):
                 if kr == k:
                     r, Jp = ct.outside_box(p, lo, hi)
-                    add("reward", r, [(k, Jp @ Jw[:3])], W_REGION)
+                    add("reward", r, [(k, Jp @ Jw[:3])], W_REGION * w_ineq / W_INEQ0)
             if k == self.K - 1:
                 r, Jp = ct.position_error(p, pb.T_world_goal[:3, 3])
                 add("goal_position", r, [(k, Jp @ Jw[:3])], w_goal)
@@ -287,7 +289,8 @@ def _optimise(kin: PandaKinematics, problem: MotionProblem) -> OptimisedMotion:
                 lam *= 5.0
                 if lam > 1e6:
                     break
-        if _violations(parts, problem.max_tilt) == {}:
+        # a reward region is a cost, never infeasible, but an unmet one is weighted up too
+        if _violations(parts, problem.max_tilt) == {} and parts.get("reward", 0.0) < REWARD_TOL:
             break
         w_ineq *= W_INEQ_GROWTH
     violations = _violations(parts, problem.max_tilt)
