@@ -132,6 +132,8 @@ def main() -> None:
     p.add_argument("--quick", action="store_true", help="10 episodes per type")
     p.add_argument("--skip-loo", action="store_true", help="no leave-one-out of the DCG")
     p.add_argument("--fresh", action="store_true", help="ignore episodes already written")
+    p.add_argument("--name", default="corrections_study",
+                   help="results name: results/<name>.json and <name>_episodes.jsonl")
     p.add_argument("--summarise", action="store_true",
                    help="run no episode: summarise those already written")
     args = p.parse_args()
@@ -139,7 +141,7 @@ def main() -> None:
     from vlgrasp.grounding.dcg.build import build_corrections_grounder
 
     RESULTS.mkdir(parents=True, exist_ok=True)
-    partial = RESULTS / "corrections_study_episodes.jsonl"
+    partial = RESULTS / f"{args.name}_episodes.jsonl"
     done = {}
     if partial.exists() and not args.fresh:
         for line in partial.read_text().splitlines():
@@ -169,7 +171,7 @@ def main() -> None:
         from dcg_accuracy import corrections_report
 
         result["dcg_leave_one_out"] = corrections_report()
-    path = write_result("corrections_study", result)
+    path = write_result(args.name, result)
     print(json.dumps(result["types"], indent=1))
     print(f"-> {path}", file=sys.stderr)
 
