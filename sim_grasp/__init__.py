@@ -4,5 +4,8 @@
 (IK-planned lines, timed joint paths), `scene` (trial scenes by id), `executor` (image grasp →
 world pose → motion → outcome), `planners` (callables `(rgb, depth, text, camera) -> grasp`),
 `report` (statistics, log, contact sheet) and `trials` (the runner and its command line).
+Corrections during execution (003): `trajopt` and `cost_terms` (the trajectory optimiser),
+`task_scene`, `grasp_parts`, `language_terms`, `pick_place`, `execution`, `path_measures`,
+`episodes`, `episode_media` and `corrections` (the command line).
 `sim_grasp` imports `vlgrasp`, never the reverse.
 """
