@@ -33,8 +33,10 @@ def test_sizes_and_splits(corpora):
     kinds = Counter(e.answer["kind"] for e in corpora["upup_001"].examples)
     assert set(kinds) == {"known_perceived", "unknown_perceived", "known_hypothetical",
                           "unknown_hypothetical"}
-    total = sum(p.stat().st_size for p in CORPORA.glob("*.json"))
-    assert total < 1.5e6
+    # The table-top corpora this package's corpora command writes (LG-TAP's corpora keep a
+    # budget of their own, in tests/lgtap).
+    own = [p for p in CORPORA.glob("*.json") if not p.name.startswith("lgtap_")]
+    assert sum(p.stat().st_size for p in own) < 1.5e6
 
 
 @pytest.mark.parametrize("name,space", [("referring", SymbolSpace()),

@@ -74,3 +74,11 @@ def _cut(h, share):
 
     n = max(1, int(round(len(h.times) * share)))
     return History(h.id, h.type, h.color, h.extent, h.times[-n:], h.p_world[-n:])
+
+
+def test_shipped_corpora_stay_small():
+    from vlgrasp.grounding.dcg.build import CORPORA
+
+    shipped = sorted(CORPORA.glob("lgtap_*.json"))
+    assert {p.name for p in shipped} == {"lgtap_gci.json", "lgtap_lgp.json", "lgtap_nlu.json"}
+    assert sum(p.stat().st_size for p in shipped) < 1.0e6
