@@ -54,28 +54,42 @@ def read_request(d: dict, base: Path) -> tuple[str, World, str | None]:
 def run_batch(in_path: str | os.PathLike, out_path: str | os.PathLike,
               handle: Handler) -> tuple[int, int]:
     """Process every line of `in_path` into `out_path`; returns (lines, errors)."""
+    return run_json_lines(in_path, out_path, lambda d, base: handle(*read_request(d, base)))
+
+
+def run_json_lines(in_path: str | os.PathLike, out_path: str | os.PathLike,
+                   answer: Callable[[dict, Path], dict],
+                   errors: tuple[type[BaseException], ...] = ()) -> tuple[int, int]:
+    """The JSON Lines runner of every `--batch` command: each non-blank line of `in_path` is
+    a JSON object, answered by `answer(line, folder of in_path)` as `{"id", **answer}`; a
+    line that is not UTF-8, not JSON, not an object, or whose answer raises one of
+    `ValueError`, `KeyError`, `OSError`, `WorldSchemaError` or `errors`, becomes
+    `{"id", "line", "error": "line N: …"}` and the others are still answered.  The output is
+    written at once (atomic), in input order; returns (lines, error lines)."""
     in_path = Path(in_path)
-    base = in_path.parent
-    out, errors = [], 0
+    caught = _ERRORS + tuple(errors)
+    out, failed = [], 0
     for lineno, raw in enumerate(in_path.read_bytes().splitlines(), start=1):
         if not raw.strip():
             continue
-        rid, result = None, None
+        rid, result, message = None, None, None
         try:
             d = json.loads(raw.decode("utf-8"))
-            rid = d.get("id") if isinstance(d, dict) else None
-            result = {"id": rid, **handle(*read_request(d, base))}
+            if not isinstance(d, dict):
+                raise ValueError(f"expected a JSON object, got {type(d).__name__}")
+            rid = d.get("id")
+            result = {"id": rid, **answer(d, in_path.parent)}
         except UnicodeDecodeError as e:
             message = f"not UTF-8 (byte {e.start + 1} of the line)"
         except json.JSONDecodeError as e:
             message = f"invalid JSON: {e.msg} (column {e.colno})"
-        except _ERRORS as e:
+        except caught as e:
             message = error_text(e)
         if result is None:
-            result, errors = _error(rid, lineno, message), errors + 1
+            result, failed = _error(rid, lineno, message), failed + 1
         out.append(writable(dumps_json(result)))
     atomic_write_text(out_path, "".join(out))
-    return len(out), errors
+    return len(out), failed
 
 
 def error_text(e: BaseException) -> str:

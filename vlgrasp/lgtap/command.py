@@ -15,11 +15,10 @@ detection line or depth chunk is skipped and counted (`skipped_detection_lines`,
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
-from vlgrasp.grounding.batch import error_text, text_argument, writable
+from vlgrasp.grounding.batch import error_text, run_json_lines, text_argument, writable
 from vlgrasp.io import atomic_write_text, dumps_json
 from vlgrasp.lgtap.episode import EpisodeError, load_episode
 from vlgrasp.lgtap.language import tokenize
@@ -96,38 +95,17 @@ def _check(args) -> str | None:
 
 
 def _batch(resolver, episodes, in_path: Path, out_path: Path) -> int:
+    def answer(d: dict, base: Path) -> dict:
+        if not isinstance(d.get("episode"), str):
+            raise ValueError("missing or non-text 'episode'")
+        folder = Path(d["episode"])
+        folder = folder if folder.is_absolute() else base / folder
+        return _query(resolver, episodes, folder, d.get("text"), d.get("time"))
+
     try:
-        raw_lines = in_path.read_bytes().splitlines()
+        lines, errors = run_json_lines(in_path, out_path, answer, (EpisodeError,))
     except OSError as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 1
-    out, errors = [], 0
-    for lineno, raw in enumerate(raw_lines, start=1):
-        if not raw.strip():
-            continue
-        rid = None
-        try:
-            d = json.loads(raw.decode("utf-8"))
-            if not isinstance(d, dict):
-                raise ValueError(f"expected a JSON object, got {type(d).__name__}")
-            rid = d.get("id")
-            if not isinstance(d.get("episode"), str):
-                raise ValueError("missing or non-text 'episode'")
-            folder = Path(d["episode"])
-            folder = folder if folder.is_absolute() else in_path.parent / folder
-            result = {"id": rid, **_query(resolver, episodes, folder, d.get("text"),
-                                          d.get("time"))}
-        except UnicodeDecodeError as e:
-            result, errors = _error(rid, lineno, f"not UTF-8 (byte {e.start + 1})"), errors + 1
-        except json.JSONDecodeError as e:
-            result, errors = _error(rid, lineno, f"invalid JSON: {e.msg}"), errors + 1
-        except _ERRORS as e:
-            result, errors = _error(rid, lineno, error_text(e)), errors + 1
-        out.append(writable(dumps_json(result)))
-    atomic_write_text(out_path, "".join(out))
-    print(f"{PROG}: {len(out)} line(s), {errors} error(s) → {out_path}", file=sys.stderr)
+    print(f"{PROG}: {lines} line(s), {errors} error(s) → {out_path}", file=sys.stderr)
     return 1 if errors else 0
-
-
-def _error(rid, lineno: int, message: str) -> dict:
-    return {"id": rid, "line": lineno, "error": f"line {lineno}: {message}"}

@@ -19,13 +19,12 @@ simulator's own rendering of the scene.  Recognition uses the appearance network
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import sys
 import time
 from pathlib import Path
 
-from vlgrasp.io import atomic_write_text, dumps_json
+from vlgrasp.grounding.batch import run_json_lines
 
 DEFAULT_APPEARANCE = "runs/appearance/appearance.pt"
 _POINT = re.compile(r"\s@(\S+)\s*$")
@@ -102,35 +101,15 @@ def _scene_paths(d, base: Path) -> tuple[Path, Path, Path]:
 
 
 def run_batch(runner: Runner, in_path: Path, out_path: Path) -> tuple[int, int]:
-    out, errors = [], 0
-    for lineno, raw in enumerate(in_path.read_bytes().splitlines(), start=1):
-        if not raw.strip():
-            continue
-        rid = None
-        try:
-            d = json.loads(raw.decode("utf-8"))
-            if not isinstance(d, dict):
-                raise ValueError(f"expected a JSON object, got {type(d).__name__}")
-            rid = d.get("id")
-            if not isinstance(d.get("say"), str):
-                raise ValueError("missing or non-text 'say'")
-            if d.get("scene") is not None:
-                runner.load_scene(*_scene_paths(d["scene"], in_path.parent))
-            result = {"id": rid, **runner.say(d["say"], d.get("point"))}
-        except UnicodeDecodeError as e:
-            result = _error(rid, lineno, f"not UTF-8 (byte {e.start + 1} of the line)")
-        except json.JSONDecodeError as e:
-            result = _error(rid, lineno, f"invalid JSON: {e.msg} (column {e.colno})")
-        except (ValueError, KeyError, OSError, RuntimeError) as e:
-            result = _error(rid, lineno, str(e))
-        errors += "error" in result
-        out.append(dumps_json(result))
-    atomic_write_text(out_path, "".join(out))
-    return len(out), errors
+    """Answer every line of `in_path` into `out_path` (`run_json_lines`); (lines, errors)."""
+    def answer(d: dict, base: Path) -> dict:
+        if not isinstance(d.get("say"), str):
+            raise ValueError("missing or non-text 'say'")
+        if d.get("scene") is not None:
+            runner.load_scene(*_scene_paths(d["scene"], base))
+        return runner.say(d["say"], d.get("point"))
 
-
-def _error(rid, lineno: int, message: str) -> dict:
-    return {"id": rid, "line": lineno, "error": f"line {lineno}: {message}"}
+    return run_json_lines(in_path, out_path, answer, (RuntimeError,))
 
 
 def parse_point(text: str):
