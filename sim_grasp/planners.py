@@ -219,3 +219,70 @@ def _explores(answer: dict) -> bool:
     """Whether a resolver's answer asks for another view (a hypothetical object)."""
     return answer.get("action") == "explore" or any(
         str(i).startswith("hyp:") for i in answer.get("object_ids", []))
+
+
+@register("lgtap")
+class LGTAPPlanner:
+    """A temporal resolver (`vlgrasp.lgtap.loop`: lgtap, exhaustive or exhaustive-ssp) grounds
+    the command in the trial's episode history (`scene.episode`, handed over by
+    `set_truth`); the answered track's last perceived position, projected into the trial's
+    view, picks the segment there (`_segment_at`), and the
+    grasp is that segment's best labelled grasp (as the dcg planner without a checkpoint).
+    The referred object and `truth.json` are never read.  Pickles as its arguments only."""
+
+    SNAP_M = 0.05  # m: farther than this from every segment, the answer is not in view
+
+    def __init__(self, resolver: str = "lgtap"):
+        self.resolver_name = resolver
+        self._resolver = self._scene = None
+        self._episodes: dict = {}
+
+    def __getstate__(self) -> dict:
+        return {"resolver_name": self.resolver_name, "_resolver": None, "_scene": None,
+                "_episodes": {}}
+
+    def set_truth(self, scene) -> None:
+        self._scene = scene
+
+    def __call__(self, rgb, depth, text, camera):
+        from vlgrasp.data.synthetic.grasps import sample_grasps
+        from vlgrasp.lgtap.episode import load_episode
+        from vlgrasp.lgtap.loop import EpisodeObservation, build_temporal_resolver
+
+        scene, self._scene = self._scene, None
+        if scene is None or getattr(scene, "episode", None) is None:
+            raise RuntimeError("the lgtap planner grounds in an episode: run the temporal "
+                               "category (--category temporal --episode DIR)")
+        if self._resolver is None:
+            self._resolver = build_temporal_resolver(self.resolver_name)
+        key = str(scene.episode)
+        if key not in self._episodes:
+            self._episodes = {key: load_episode(scene.episode)}  # one episode at a time
+        answer = self._resolver(text, EpisodeObservation(self._episodes[key], scene.time))
+        if len(answer["objects"]) != 1:
+            raise RuntimeError(f"the resolver names {answer['object_ids']} "
+                               f"(confidence {answer['confidence']}): no single object")
+        cloud = points_world(camera, depth)
+        index = self._segment_at(answer["objects"][0]["position"], scene.labels, cloud)
+        rects = sample_grasps(cloud, scene.labels, index, camera,
+                              np.random.default_rng(index)).positive
+        if len(rects) == 0:
+            raise RuntimeError(f"the segment under {answer['object_ids'][0]} has no "
+                               "labelled grasp")
+        return {**rect_to_grasp(rects[0]), "track_id": answer["object_ids"][0],
+                "lgtap_confidence": answer["confidence"], "lgtap_ms": answer["ms"]["total"]}
+
+    def _segment_at(self, p_world, labels: np.ndarray, cloud: np.ndarray) -> int:
+        """The segment whose visible points' centroid is nearest `p_world` (within
+        `SNAP_M`): the perceived track and the trial's view are both seen from above."""
+        p = np.asarray(p_world, float)
+        best, index = np.inf, -1
+        for k in np.unique(labels[labels >= 0]):
+            pts = cloud[(labels == k) & np.all(np.isfinite(cloud), axis=-1)]
+            if len(pts):
+                d = float(np.linalg.norm(pts.mean(axis=0) - p))
+                best, index = (d, int(k)) if d < best else (best, index)
+        if index < 0 or best > self.SNAP_M:
+            raise RuntimeError(f"no object in the view within {self.SNAP_M * 100:.0f} cm of "
+                               f"the answer at {list(p_world)}")
+        return index

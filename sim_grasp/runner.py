@@ -31,13 +31,15 @@ AFTER_CAMERA = CameraSpec(width=224, height=224, fov_y_deg=55.0, eye=(0.62, -0.7
 class RunOptions:
     """A run's settings beyond its trials: `noise` on the observations; under `out`, per task,
     `trajectories/<task>.npz` when `trajectories` and `videos/<task>.<video>` when `video` is
-    mp4 or gif; `gui` opens PyBullet's window (one process only)."""
+    mp4 or gif; `gui` opens PyBullet's window (one process only); `episode` is the LG-TAP
+    episode folder of `temporal` trials (`sim_grasp.temporal`)."""
 
     noise: SensorNoise = field(default_factory=SensorNoise)
     out: Path | None = None
     trajectories: bool = False
     video: str | None = None
     gui: bool = False
+    episode: Path | None = None
 
     def __post_init__(self):
         if self.video is not None and self.video not in VIDEO_FORMATS:

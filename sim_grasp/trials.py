@@ -46,6 +46,14 @@ from sim_grasp.panda import PandaBody
 from sim_grasp.planners import Planner
 from sim_grasp.runner import AFTER_CAMERA, RunOptions, TrialContext, picklable, results
 from sim_grasp.scene import CATEGORIES, UnknownSceneError, load_scene, noisy_view, scene_id
+from sim_grasp.temporal import CATEGORY as TEMPORAL_CATEGORY
+from sim_grasp.temporal import (
+    TEMPORAL,
+    context_scene,
+    is_temporal,
+    single_expressions,
+    temporal_scene_id,
+)
 from vlgrasp.io import atomic_write_json
 
 DEFAULT_OUT = Path("runs/trials")
@@ -69,7 +77,9 @@ def run_trial(ctx: TrialContext, planner: Planner, trial: int, sid: str,
     before = after = blank
     scene = None
     try:
-        scene = noisy_view(ctx.table, load_scene(ctx.table, sid), options.noise)
+        scene = (context_scene(ctx, sid, options.episode) if is_temporal(sid)
+                 else load_scene(ctx.table, sid))
+        scene = noisy_view(ctx.table, scene, options.noise)
     except UnknownSceneError as e:
         _failed(record, "unknown_scene", str(e))
     except Exception as e:  # e.g. no usable layout in MAX_TRIES draws
@@ -189,11 +199,11 @@ def run_trials(planner_fn: Planner, category: str, trials: int = 20, seed: int =
     trials run in this process.  `options`: noise, trajectories, video, window.  Trials are
     numbered from `first_index` (a re-run of one trial keeps its number).
     """
-    if category not in CATEGORIES:
-        raise ValueError(f"unknown category {category!r}; known: {', '.join(CATEGORIES)}")
+    known = {**CATEGORIES, TEMPORAL: TEMPORAL_CATEGORY}
+    if category not in known:
+        raise ValueError(f"unknown category {category!r}; known: {', '.join(known)}")
     name = name or getattr(planner_fn, "name", type(planner_fn).__name__)
-    sids = scene_ids if scene_ids is not None else [scene_id(category, seed, i)
-                                                    for i in range(trials)]
+    sids = scene_ids if scene_ids is not None else _scene_ids(category, seed, trials, options)
     out = Path(out) if out is not None else DEFAULT_OUT / f"{name}_{category}_s{seed}"
     options = replace(options or RunOptions(), out=out)
     workers = _usable_workers(planner_fn, workers, options)
@@ -203,11 +213,24 @@ def run_trials(planner_fn: Planner, category: str, trials: int = 20, seed: int =
                                 workers, out, "trials.jsonl", f"trials {category}", progress,
                                 "success")
     summary = {"planner": name, "category": category,
-               "description": CATEGORIES[category].description, "seed": seed,
+               "description": known[category].description, "seed": seed,
                **report.summarize(ordered), "workers": workers,
                "wall_s": round(time.perf_counter() - start, 2),
-               "paper_table_i": CATEGORIES[category].paper}
+               "paper_table_i": known[category].paper}
+    if category == TEMPORAL:
+        summary["episode"] = str(options.episode)
     return _finish(summary, out, "trials.jsonl", tiles, options, provenance)
+
+
+def _scene_ids(category: str, seed: int, trials: int, options: RunOptions | None) -> list:
+    """The run's scene ids: `trials` fresh scenes, or, for `temporal`, the first `trials`
+    single-answer expressions of the run's episode (fewer when it has fewer)."""
+    if category != TEMPORAL:
+        return [scene_id(category, seed, i) for i in range(trials)]
+    if options is None or options.episode is None:
+        raise ValueError("the temporal category needs an episode folder (RunOptions.episode)")
+    count = min(trials, len(single_expressions(options.episode)))
+    return [temporal_scene_id(i) for i in range(count)]
 
 
 def _finish(summary: dict, out: Path, log_name: str, tiles: list, options: RunOptions,

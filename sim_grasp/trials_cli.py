@@ -20,6 +20,7 @@ from sim_grasp.recording import VIDEO_FORMATS
 from sim_grasp.runner import RunOptions
 from sim_grasp.scene import CATEGORIES, UnknownSceneError, parse_scene_id, scene_id
 from sim_grasp.sensors import SensorNoise
+from sim_grasp.temporal import TEMPORAL, parse_temporal_id, single_expressions, temporal_scene_id
 from sim_grasp.trials import DEFAULT_OUT, run_clutter_removal, run_trials
 from vlgrasp.cli import OneLineParser
 from vlgrasp.io import dumps_json
@@ -46,7 +47,11 @@ def build_parser() -> OneLineParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     g = p.add_argument_group("grasp trials")
     g.add_argument("--trials", type=int, default=20, help="trials per category")
-    g.add_argument("--category", default="seen", choices=[*CATEGORIES, "all"])
+    g.add_argument("--category", default="seen", choices=[*CATEGORIES, TEMPORAL, "all"],
+                   help=f"all: the categories before {TEMPORAL}; {TEMPORAL}: the single-answer "
+                   "expressions of --episode, on its final scene (sim_grasp.temporal)")
+    g.add_argument("--episode", type=Path,
+                   help=f"{TEMPORAL}: an LG-TAP episode folder (python -m vlgrasp.lgtap.episodes)")
     g = p.add_argument_group("clutter removal")
     g.add_argument("--scene", default="pile", choices=list(SCENES),
                    help="pile: dropped, touching, stacked; packed: upright, close together")
@@ -99,6 +104,24 @@ def _check_planner(parser: OneLineParser, args) -> None:
         parser.error(f"--ckpt {args.ckpt}: no such file")
     if args.task == "clutter-removal" and args.planner not in CLUTTER_PLANNERS:
         parser.error(f"--task clutter-removal takes --planner {', '.join(CLUTTER_PLANNERS)}")
+    _check_temporal(parser, args)
+
+
+def _check_temporal(parser: OneLineParser, args) -> None:
+    temporal = args.task == "grasp" and args.category == TEMPORAL
+    if args.planner == "lgtap" and not temporal:
+        parser.error(f"--planner lgtap grounds in an episode: give --category {TEMPORAL}")
+    if temporal != (args.episode is not None):
+        parser.error(f"--episode goes with --category {TEMPORAL}, and it needs one")
+    if not temporal:
+        return
+    if args.planner not in ("lgtap", "oracle", "random"):
+        parser.error(f"--category {TEMPORAL} takes --planner lgtap, oracle or random")
+    try:
+        if not single_expressions(args.episode):
+            parser.error(f"--episode {args.episode}: no single-answer expression")
+    except (UnknownSceneError, ValueError, OSError) as e:
+        parser.error(f"--episode {args.episode}: {e}")
 
 
 def _scene_ids(parser: OneLineParser, args) -> tuple[list[str] | None, int]:
@@ -108,6 +131,8 @@ def _scene_ids(parser: OneLineParser, args) -> tuple[list[str] | None, int]:
     text = str(args.scene_id)
     if args.task == "grasp" and args.category == "all":
         parser.error("--scene-id names one trial: give one --category, not all")
+    if args.task == "grasp" and args.category == TEMPORAL:
+        return _temporal_id(parser, args, text)
     try:
         if text.isdigit():
             index = int(text)
@@ -126,6 +151,17 @@ def _scene_ids(parser: OneLineParser, args) -> tuple[list[str] | None, int]:
         parser.error(f"--scene-id {text}: {e}")
 
 
+def _temporal_id(parser: OneLineParser, args, text: str) -> tuple[list[str], int]:
+    try:
+        index = int(text) if text.isdigit() else parse_temporal_id(text)
+    except UnknownSceneError as e:
+        parser.error(f"--scene-id {text}: {e}")
+    count = len(single_expressions(args.episode))
+    if index >= count:
+        parser.error(f"--scene-id {text}: --episode has {count} single-answer expressions")
+    return [temporal_scene_id(index)], index
+
+
 def _options(parser: OneLineParser, args, out: Path) -> RunOptions:
     try:
         noise = SensorNoise(depth_sigma=args.depth_noise, edge_dropout=args.edge_dropout,
@@ -134,7 +170,7 @@ def _options(parser: OneLineParser, args, out: Path) -> RunOptions:
     except ValueError as e:
         parser.error(f"sensor noise: {e}")
     return RunOptions(noise=noise, out=out, trajectories=args.trajectories, video=args.video,
-                      gui=args.gui)
+                      gui=args.gui, episode=args.episode)
 
 
 def _out(parser: OneLineParser, args, sids: list[str] | None) -> Path:
@@ -178,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
                                       prompt=args.prompt, round_ids=sids, **common)
         print(dumps_json(summary, indent=2), end="")
         return 0
-    categories = list(CATEGORIES) if args.category == "all" else [args.category]
+    categories = list(CATEGORIES) if args.category == "all" else [args.category]  # no temporal
     summaries = {}
     for category in categories:
         where = out / category if len(categories) > 1 else out

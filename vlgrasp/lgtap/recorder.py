@@ -31,6 +31,7 @@ from vlgrasp.lgtap.table import (
     FITS_CONTAINER,
     MOVABLE_TYPES,
     EpisodeTable,
+    Item,
     build_table,
 )
 
@@ -115,6 +116,31 @@ def record_episode(folder: str | os.PathLike, n_objects: int, duration: float, r
             "max_penetration_m": round(penetration, 4)}
     atomic_write_json(folder / "episode.json", meta, indent=1)
     return folder
+
+
+def final_scene(table: EpisodeTable, n_objects: int, duration: float, rate: float,
+                seed: int) -> list[Item]:
+    """Rebuild on `table` the scene as `record_episode` with these arguments left it at its
+    last frame, without rendering: the same table, then the script's events (put-downs
+    settled by physics as in the recording; an event still under way at the last frame leaves
+    its object in the hand).  Returns the items (`items[i]` is `table.objects[i]`)."""
+    rng = np.random.default_rng([seed, n_objects])
+    items = build_table(table, n_objects, rng)
+    by_id = {it.id: it for it in items}
+    footprints = {it.id: table.footprint(it.placed) for it in items}
+    events = plan_events(items, duration, rng, footprints, FITS_CONTAINER)
+    t_last = float(int(round(duration * rate)) / rate)
+    holders = {it.id: [[0.0, None]] for it in items if not it.is_container}
+    logged: list = []
+    for e in events:
+        if e.t_start > t_last + 1e-9:
+            break
+        active = _start(table, by_id, e, holders)
+        if e.t_end <= t_last + 1e-9:
+            _finish(table, by_id, active, logged, holders)
+        else:
+            table.carry(by_id[e.object].placed, carry_point(e, t_last, active[1]))
+    return items
 
 
 def _extent(it) -> np.ndarray:
