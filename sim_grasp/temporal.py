@@ -7,7 +7,7 @@ episode's arguments (`episode.json`: object count, duration, rate, seed) by
 `vlgrasp.lgtap.recorder.final_scene`, and checked against the recording: every object must lie
 within `MATCH_TOL_M` of its last recorded position, or the trial fails naming the object (an
 episode written by another version of the recorder).  The observation is the episode's own
-camera; the command is the expression's text (its held-out phrasing with `heldout`); the
+camera; the command is the expression's text (`text`, the training phrasing); the
 referred object is the expression's answer.  Only expressions with exactly one answer are
 trials (a grasp takes one object), numbered in the order of `expressions.json`.
 
@@ -93,8 +93,8 @@ def _check_against_recording(table: EpisodeTable, items, truth_path: Path) -> No
                                     "its last recorded position (another recorder version?)")
 
 
-def load_temporal_scene(table: EpisodeTable, sid: str, episode: str | Path | None,
-                        heldout: bool = False) -> TemporalScene:
+def load_temporal_scene(table: EpisodeTable, sid: str, episode: str | Path | None
+                        ) -> TemporalScene:
     """Rebuild `episode`'s final scene on `table` for trial `sid` (see the module)."""
     if episode is None:
         raise UnknownSceneError(f"scene {sid!r}: a temporal trial needs an episode folder")
@@ -115,8 +115,8 @@ def load_temporal_scene(table: EpisodeTable, sid: str, episode: str | Path | Non
     world = world_from_scene(table, camera, labels)
     grasps = sample_grasps(points_world(camera, depth), labels, target, camera,
                            np.random.default_rng(index)).positive
-    text = expression["heldout_text"] if heldout else expression["text"]
-    return TemporalScene(sid, TEMPORAL, camera, rgb, depth, labels, world, target, text,
+    return TemporalScene(sid, TEMPORAL, camera, rgb, depth, labels, world, target,
+                         expression["text"],
                          grasps, [o.body for o in table.objects], None, episode, None)
 
 
