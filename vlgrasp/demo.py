@@ -4,7 +4,8 @@
 2. train `configs/demo.yaml` (Lightning; resumed from `last.ckpt` when present);
 3. evaluate on testA, testB and the novel-objects split (grounding, the decoder on true boxes,
    referring grasp) with pictures;
-4. run 20 simulated Panda trials per category of 002 Table I with the trained model.
+4. run 20 simulated Panda trials per category of 002 Table I with the trained model, and the
+   temporal trials on a small LG-TAP episode (`vlgrasp.demo_temporal`: `trials.temporal`).
 
 The demo fits a time budget (`--budget-min`, or `DEMO_BUDGET_MIN`; default 30 minutes): after
 the dataset it measures this machine (a few training steps of each stage, one evaluation batch,
@@ -47,6 +48,7 @@ from vlgrasp.demo_budget import (
     trial_seconds,
     worker_start_seconds,
 )
+from vlgrasp.demo_temporal import temporal_trials
 from vlgrasp.io import atomic_write_json, atomic_write_text, read_json
 
 DEMO_DATA = Path("data/generated/demo")
@@ -458,6 +460,14 @@ def main(argv: list[str] | None = None) -> int:
         summary.put("trials", trials(ckpt, args.run / "trials", args.workers, trials_n, clock),
                     "trials_s", time.perf_counter() - t)
         clock.report("trials done")
+    if "trials" not in args.skip:  # LG-TAP needs no checkpoint
+        t = time.perf_counter()
+        part = temporal_trials(args.run / "temporal", clock)
+        summary.put("trials", {**summary.data.get("trials", {}), "temporal": part},
+                    "temporal_s", time.perf_counter() - t)
+        print(f"[demo] trials temporal: {part.get('skipped') or part.get('success_rate')}"
+              + (f" ({part['budget_cut']})" if "budget_cut" in part else ""), flush=True)
+        clock.report("temporal trials done")
     summary.put("timing", {**summary.data["timing"], "wall_s": round(clock.elapsed(), 1)})
     print(f"[demo] summary: {summary.path}  (wall {summary.data['timing']['wall_s']} s)")
     return 0
