@@ -3,6 +3,8 @@ against seeded scenes.
 
     python -m sim_grasp.trials --planner oracle|random|neural|dcg [--ckpt C] --trials 20 \
         --category seen|unseen|clutter|unseen_pose|new_commands|all --seed 0 [--workers 2]
+    python -m sim_grasp.trials --planner lgtap|oracle|random --category temporal \
+        --episode DIR [--trials 12]
     python -m sim_grasp.trials --task clutter-removal --scene pile|packed --objects 5 \
         --rounds 100 --planner oracle|random|neural [--ckpt C]
 
@@ -19,7 +21,8 @@ trial with its reason; the run goes on and its log stays valid.
 Writes `<out>/trials.jsonl` (one record a trial, atomically rewritten; `rounds.jsonl` for
 clutter removal), `<out>/summary.json` and the contact sheets `<out>/contact_sheet.png`,
 `contact_sheet_2.png`, … (`report.MAX_SHEET_TRIALS` a page); prints the summary as JSON on
-stdout, progress on stderr.  Clutter-removal rounds: `sim_grasp.clutter`.
+stdout, progress on stderr.  Clutter-removal rounds: `sim_grasp.clutter`; temporal trials (an
+LG-TAP episode's final scene, scene ids `temporal/<i>`): `sim_grasp.temporal`.
 """
 
 from __future__ import annotations
