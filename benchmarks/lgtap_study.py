@@ -29,8 +29,8 @@ from vlgrasp.lgtap.loop import LGTAP, EpisodeObservation, Exhaustive
 from vlgrasp.lgtap.models import build_models
 from vlgrasp.lgtap.scoring import answer_from_output
 
-CONFIGS = ("lgtap", "lgtap_no_egu", "lgtap_no_lgp", "lgtap_no_lgp_no_egu", "exhaustive",
-           "exhaustive_ssp")
+CONFIGS = ("lgtap", "lgtap_doubling", "lgtap_no_egu", "lgtap_no_lgp", "lgtap_no_lgp_no_egu",
+           "exhaustive", "exhaustive_ssp")
 
 
 ABLATION = ("lgtap_no_egu", "lgtap_no_lgp", "lgtap_no_lgp_no_egu")
@@ -40,7 +40,10 @@ def resolvers(models):
     exhaustive = Exhaustive(models, reuse_perception=True)
     ssp = Exhaustive(models, ssp=True, reuse_perception=True)
     ssp.share_perception(exhaustive)  # one exhaustive tracking run per episode for both
-    return {"lgtap": LGTAP(models), "lgtap_no_egu": LGTAP(models, use_egu=False),
+    # lgtap_doubling: the window doubling all the way (`loop.window_schedule(steps=None)`), the
+    # schedule before steps of a sixth of the history: their lag panels side by side.
+    return {"lgtap": LGTAP(models), "lgtap_doubling": LGTAP(models, steps=None),
+            "lgtap_no_egu": LGTAP(models, use_egu=False),
             "lgtap_no_lgp": LGTAP(models, use_lgp=False),
             "lgtap_no_lgp_no_egu": LGTAP(models, use_lgp=False, use_egu=False),
             "exhaustive": exhaustive, "exhaustive_ssp": ssp}
@@ -122,9 +125,13 @@ def summarise(rows) -> dict:
                                      for c in ("lgtap", "exhaustive")}
         per_count[str(n)] = entry
     by_lag = {str(g): {c: mean_ci([r["ms"]["total"] for r in sel(c, lag=g)])
-                       for c in ("lgtap", "exhaustive")} for g in (0, 1, 2, 3)}
+                       for c in ("lgtap", "lgtap_doubling", "exhaustive")}
+              for g in (0, 1, 2, 3)}
     by_lag_frames = {str(g): mean_ci([r["frames"] for r in sel("lgtap", lag=g)])
                      for g in (0, 1, 2, 3)}
+    by_lag_frames_doubling = {str(g): mean_ci([r["frames"] for r in sel("lgtap_doubling",
+                                                                       lag=g)])
+                              for g in (0, 1, 2, 3)}
 
     def slope(config):
         x = np.asarray(counts, float)
@@ -149,12 +156,16 @@ def summarise(rows) -> dict:
         "slope_ratio_lgtap_over_exhaustive": (slopes["lgtap"] / slopes["exhaustive"]
                                               if slopes["exhaustive"] else None),
         "lgtap_ms_by_lag_group": {g: v["lgtap"]["mean"] for g, v in by_lag.items()},
+        "lgtap_doubling_ms_by_lag_group": {g: v["lgtap_doubling"]["mean"]
+                                           for g, v in by_lag.items()},
         "world_objects_at_max": {"lgtap": per_count[last]["lgtap"]["world_objects"]["mean"],
                                  "exhaustive": per_count[last]["exhaustive"]["world_objects"][
                                      "mean"], "world": counts[-1]},
         "perception_fps_ratio_at_max": round(fps_ratio, 3)}
     return {"object_counts": counts, "per_count": per_count, "by_lag_ms": by_lag,
-            "by_lag_frames_lgtap": by_lag_frames, "accuracy": acc, "heldout_accuracy": held,
+            "by_lag_frames_lgtap": by_lag_frames,
+            "by_lag_frames_lgtap_doubling": by_lag_frames_doubling, "accuracy": acc,
+            "heldout_accuracy": held,
             "acceptance": acceptance}
 
 
@@ -166,8 +177,9 @@ def plot(summary: dict, path: Path) -> None:
 
     counts = summary["object_counts"]
     pc = summary["per_count"]
-    colors = {"lgtap": "green", "lgtap_no_egu": "red", "lgtap_no_lgp": "blue",
-              "lgtap_no_lgp_no_egu": "gray", "exhaustive": "black", "exhaustive_ssp": "orange"}
+    colors = {"lgtap": "green", "lgtap_doubling": "olive", "lgtap_no_egu": "red",
+              "lgtap_no_lgp": "blue", "lgtap_no_lgp_no_egu": "gray", "exhaustive": "black",
+              "exhaustive_ssp": "orange"}
     fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
     panels = [("(a) world-model objects", "world_objects", ("lgtap", "exhaustive")),
               ("(b) world-model time span (s)", "world_span_s", ("lgtap", "exhaustive")),
@@ -179,7 +191,7 @@ def plot(summary: dict, path: Path) -> None:
     for ax, (title, key, configs) in zip(axes.ravel(), panels, strict=True):
         if title is None:
             lags = [0, 1, 2, 3]
-            for c in ("lgtap", "exhaustive"):
+            for c in ("lgtap", "lgtap_doubling", "exhaustive"):
                 m = [summary["by_lag_ms"][str(g)][c] for g in lags]
                 _errorbar(ax, lags, m, colors[c], c)
             ax.set_title("(e) response time by event lag (ms)")

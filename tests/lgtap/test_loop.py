@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from vlgrasp.lgtap.episode import load_episode
 from vlgrasp.lgtap.expressions import histories_from_truth, unique
-from vlgrasp.lgtap.loop import GROWTH, LGTAP, EpisodeObservation, Exhaustive
+from vlgrasp.lgtap.loop import LGTAP, EpisodeObservation, Exhaustive, window_schedule
 from vlgrasp.lgtap.phrasings import noun_phrase
 from vlgrasp.lgtap.scoring import MATCH_M
 
@@ -44,12 +45,31 @@ def test_the_window_extends_until_the_event_and_no_further(tiny_episode, models)
         t0, t1 = out["window"]
         width = t1 - t0
         assert t0 <= event["t_start"] + 1.0  # the window holds the move ...
+        schedule = window_schedule(t1 - ep.t0)
+        assert width == pytest.approx(schedule[out["iterations"] - 1], abs=1.0)
         if out["iterations"] > 1:  # ... and the one before it did not
-            assert t1 - width / GROWTH > event["t_start"] - 1.0
+            assert t1 - schedule[out["iterations"] - 2] > event["t_start"] - 1.0
         assert out["frames_perceived"] == round(width * ep.meta["rate"]) + 1
         iterations.append((event["t_start"], out["iterations"]))
     iterations.sort()
     assert iterations[0][1] > iterations[-1][1]  # older events need more iterations
+
+
+def test_the_schedule_doubles_then_steps_by_a_sixth_of_the_history():
+    assert window_schedule(180.0, steps=None) == [10, 20, 40, 80, 160, 180]
+    assert window_schedule(180.0) == [10, 20, 40, 70, 100, 130, 160, 180]
+    assert window_schedule(40.0) == [10, 20, 30, 40]  # never a step below the first window
+    assert window_schedule(6.0) == [6.0]
+    # The window a lag needs, averaged over each lag group of a 3-minute history (000's
+    # whole minutes, rounded): doubling lumps groups 2 and 3 into its 160 s window.
+    def group_means(steps):
+        schedule = window_schedule(180.0, steps=steps)
+        return np.diff([np.mean([next(w for w in schedule if w >= lag)
+                                 for lag in np.linspace(lo, hi, 60, endpoint=hi == 180)])
+                        for lo, hi in ((0, 30), (30, 90), (90, 150), (150, 180))])
+    assert min(group_means(None)) < 15.0 and min(group_means(6)) > 35.0
+    with pytest.raises(ValueError, match="history_s > 0"):
+        window_schedule(0.0)
 
 
 def test_unsatisfiable_search_exhausts_the_history(tiny_episode, models):

@@ -3,10 +3,11 @@
 **LG-TAP**: LGP names the detectors the utterance needs and GCI its grounding constraints;
 the perception (PRCP) tracks the last `WINDOW0` seconds before the utterance with only those
 detectors, *backwards* from the utterance time; NLU grounds the utterance in the tracks'
-world and GCC checks the answer.  While the check fails the window doubles backwards
-(10, 20, 40, 80, 160 s, ... until the history's start) and only the frames newly included are
-perceived — the same tracker continues into the past.  EGU keeps each factor's
-world-independent atoms between iterations (`spaces.Context.cache`).
+world and GCC checks the answer.  While the check fails the window grows backwards
+(`window_schedule`: doubling from 10 s while the step is at most a sixth of the history, then
+steps of a sixth — 10, 20, 40, 70, 100, 130, 160, 180 s for a 180 s history) and only the
+frames newly included are perceived — the same tracker continues into the past.  EGU keeps
+each factor's world-independent atoms between iterations (`spaces.Context.cache`).
 
 **Exhaustive**: every detector, the whole history tracked forwards as it streamed, NLU over the
 full world, no loop.  **Exhaustive + SSP**: the same, with the world's objects pruned after
@@ -35,7 +36,29 @@ from vlgrasp.lgtap.spaces import Context
 from vlgrasp.lgtap.tracking import Tracker
 
 WINDOW0 = 10.0  # s: the first window before the utterance
-GROWTH = 2.0  # each extension doubles the window
+GROWTH = 2.0  # each extension doubles the window ...
+STEPS = 6  # ... until the step would exceed 1/STEPS of the history: then steps of that size
+
+
+def window_schedule(history_s: float, window0: float = WINDOW0, growth: float = GROWTH,
+                    steps: int | None = STEPS) -> list[float]:
+    """The widths (s) the loop tries, ascending, the last one the whole `history_s`.
+
+    Doubling finds a short lag in few iterations, but its last window can be twice the lag
+    needs, and every frame of it is perceived: lags in one octave cost the same.  So the
+    growth is geometric only while its step is at most `history_s / steps`, then linear in
+    steps of that size, bounding the overshoot to 1/`steps` of the history at the price of at
+    most `steps` more iterations (each a grounding, cheap beside perception).  `steps=None`:
+    doubling all the way (10, 20, 40, 80, 160 s, ..., then the history)."""
+    if history_s <= 0 or window0 <= 0 or growth <= 1:
+        raise ValueError(f"window_schedule: needs history_s > 0, window0 > 0, growth > 1; "
+                         f"got {history_s}, {window0}, {growth}")
+    cap = np.inf if steps is None else history_s / steps
+    widths, width = [], window0
+    while width < history_s:
+        widths.append(width)
+        width = width + min(width * (growth - 1.0), max(cap, window0))
+    return [*widths, history_s]
 RESOLVERS = ("lgtap", "exhaustive", "exhaustive-ssp")
 
 
@@ -125,9 +148,9 @@ class LGTAP:
     name = "lgtap"
 
     def __init__(self, models: Models, use_lgp: bool = True, use_egu: bool = True,
-                 window0: float = WINDOW0, growth: float = GROWTH):
+                 window0: float = WINDOW0, growth: float = GROWTH, steps: int | None = STEPS):
         self.models, self.use_lgp, self.use_egu = models, use_lgp, use_egu
-        self.window0, self.growth = window0, growth
+        self.window0, self.growth, self.steps = window0, growth, steps
 
     def __call__(self, utterance: str, observation: EpisodeObservation) -> dict:
         t_start = time.perf_counter()
@@ -141,8 +164,10 @@ class LGTAP:
         cache = {} if self.use_egu else None
         last = ep.frame_index(t)
         done_from = last + 1  # frames [done_from, last] are perceived
-        width, iterations = self.window0, 0
-        while True:
+        schedule = window_schedule(max(t - ep.t0, 1e-6), self.window0, self.growth,
+                                   self.steps)
+        iterations = 0
+        for width in schedule:
             iterations += 1
             t0 = max(ep.t0, t - width)
             first = int(np.searchsorted(ep.times, t0 - 1e-9))
@@ -156,7 +181,6 @@ class LGTAP:
             grounding_s += time.perf_counter() - g0
             if result.satisfied or first == 0:
                 break
-            width *= self.growth
         return _output(self.name, ids, confidence, constraints, result.satisfied,
                        (float(ep.times[first]), t), iterations, histories, perceiver, t_start,
                        grounding_s, {"detectors": list(detectors),
