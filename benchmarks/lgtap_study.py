@@ -34,6 +34,7 @@ CONFIGS = ("lgtap", "lgtap_doubling", "lgtap_no_egu", "lgtap_no_lgp", "lgtap_no_
 
 
 ABLATION = ("lgtap_no_egu", "lgtap_no_lgp", "lgtap_no_lgp_no_egu")
+LAG_BOUND = ("event", "past")  # expression kinds whose needed window grows with the lag
 
 
 def resolvers(models):
@@ -132,6 +133,12 @@ def summarise(rows) -> dict:
     by_lag_frames_doubling = {str(g): mean_ci([r["frames"] for r in sel("lgtap_doubling",
                                                                        lag=g)])
                               for g in (0, 1, 2, 3)}
+    # The kinds whose window the lag sets: an event or a past state must be seen; present and
+    # count hold in the current state, order spans the history, whatever their lag.
+    by_lag_bound = {str(g): {c: {k: mean_ci([r[k] if k == "frames" else r["ms"]["total"]
+                                             for r in sel(c, lag=g) if r["kind"] in LAG_BOUND])
+                                 for k in ("ms", "frames")}
+                             for c in ("lgtap", "lgtap_doubling")} for g in (0, 1, 2, 3)}
 
     def slope(config):
         x = np.asarray(counts, float)
@@ -164,7 +171,8 @@ def summarise(rows) -> dict:
         "perception_fps_ratio_at_max": round(fps_ratio, 3)}
     return {"object_counts": counts, "per_count": per_count, "by_lag_ms": by_lag,
             "by_lag_frames_lgtap": by_lag_frames,
-            "by_lag_frames_lgtap_doubling": by_lag_frames_doubling, "accuracy": acc,
+            "by_lag_frames_lgtap_doubling": by_lag_frames_doubling,
+            "by_lag_event_past": by_lag_bound, "accuracy": acc,
             "heldout_accuracy": held,
             "acceptance": acceptance}
 
