@@ -60,8 +60,9 @@ TABLE_IV = {1: 1.13, 2: 2.26, 3: 3.39, 4: 4.52, 6: 6.78}  # 002: GFLOPs per enco
 TABLE_V = {1: 2.34, 2: 4.68, 4: 9.36, 6: 14.04, 8: 18.72}  # 002: GFLOPs per decoder depth
 SENTENCES = ["pick up the red mug on the left", "grasp the small blue bowl next to the banana",
              "give me the green block in front of the yellow cup", "the apple at the back"]
-# The parts the query path calls itself (the grasp window calls the decoder inside it).
-PART_CALLS = ("text_encoder", "visual_encoder", "fusion", "box_head", "box_refiner",
+# The parts the query path calls itself (the grasp window calls the decoder inside it).  The
+# text branch is timed at its BERT, which both the text cache and `TextEncoder.forward` call.
+PART_CALLS = ("text_encoder.bert", "visual_encoder", "fusion", "box_head", "box_refiner",
               "grasp_window", "grasp_decoder", "grasp_verifier")
 PARTS = {"text": "text_encoder", "visual_backbone": "visual_encoder.backbone",
          "visual_encoder": "visual_encoder", "fusion": "fusion", "box_head": "box_head",

@@ -50,6 +50,7 @@ def test_tiny_run_writes_every_measurement(tmp_path):
     assert path["batch1_ms"] == res["demo_query_ms_batch1"] and path["gflops_bound_ms"] > 0
     spent = path["parts_ms"]
     assert {"visual_encoder", "fusion", "box_head", "grasp_verifier", "other"} <= set(spent)
+    assert spent["text_encoder.bert"] > 0  # each query brings a new sentence
     assert sum(v for k, v in spent.items() if k != "total") == pytest.approx(spent["total"],
                                                                               abs=0.01)
     for table in ("encoder", "decoder"):
