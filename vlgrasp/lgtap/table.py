@@ -17,7 +17,13 @@ import numpy as np
 
 from vlgrasp.data.synthetic import catalog
 from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.scene import SETTLE_STEPS, CameraSpec, PlacedObject, TableScene
+from vlgrasp.data.synthetic.scene import (
+    SETTLE_STEPS,
+    CameraSpec,
+    PlacedObject,
+    TableScene,
+    turned_box,
+)
 
 GRID = 11
 PITCH = 0.076  # m between slot centres
@@ -97,12 +103,7 @@ class EpisodeTable(TableScene):
     def put(self, obj: PlacedObject, xy, yaw: float, z_base: float) -> None:
         """Rest `obj` just above height `z_base` at `xy` (its AABB centred there)."""
         c = self.client
-        q_yaw = pb.getQuaternionFromEuler([0.0, 0.0, yaw])
-        q_rpy = pb.getQuaternionFromEuler(obj.spec.rpy)
-        _, quat = pb.multiplyTransforms([0, 0, 0], q_yaw, [0, 0, 0], q_rpy)
-        pb.resetBasePositionAndOrientation(obj.body, [0, 0, -2], quat, physicsClientId=c)
-        lo, hi = (np.asarray(v) for v in pb.getAABB(obj.body, physicsClientId=c))
-        offset = np.array([0.0, 0.0, -2.0]) - (lo + hi) / 2.0
+        quat, lo, hi, offset = turned_box(c, obj, yaw)
         centre = np.array([xy[0], xy[1], z_base + 0.002 + (hi[2] - lo[2]) / 2.0])
         pb.resetBasePositionAndOrientation(obj.body, (centre + offset).tolist(), quat,
                                            physicsClientId=c)

@@ -95,6 +95,18 @@ def asset_path(asset: str) -> str:
     return str(Path(pybullet_data.getDataPath(), asset))
 
 
+def turned_box(client: int, obj: PlacedObject, yaw: float):
+    """Turn `obj` to `yaw` rad about z (on top of its spec's rpy) at the parking spot below the
+    table and measure it: (world quaternion, AABB lo (3,), AABB hi (3,), the base position
+    relative to the AABB centre (3,)) — what placing it by its box centre needs."""
+    q_yaw = pb.getQuaternionFromEuler([0.0, 0.0, yaw])
+    q_rpy = pb.getQuaternionFromEuler(obj.spec.rpy)
+    _, quat = pb.multiplyTransforms([0, 0, 0], q_yaw, [0, 0, 0], q_rpy)
+    pb.resetBasePositionAndOrientation(obj.body, [0, 0, -2], quat, physicsClientId=client)
+    lo, hi = (np.asarray(v) for v in pb.getAABB(obj.body, physicsClientId=client))
+    return quat, lo, hi, np.array([0.0, 0.0, -2.0]) - (lo + hi) / 2.0
+
+
 class TableScene:
     """Builds, settles and renders table-top scenes on one PyBullet client."""
 
@@ -202,13 +214,8 @@ class TableScene:
     def _place(self, obj: PlacedObject, yaw: float, rng, footprints, center, half) -> bool:
         """Drop `obj` just above the table at a free spot; record its footprint circle."""
         c = self.client
-        q_yaw = pb.getQuaternionFromEuler([0.0, 0.0, yaw])
-        q_rpy = pb.getQuaternionFromEuler(obj.spec.rpy)
-        _, quat = pb.multiplyTransforms([0, 0, 0], q_yaw, [0, 0, 0], q_rpy)
-        pb.resetBasePositionAndOrientation(obj.body, [0, 0, -2], quat, physicsClientId=c)
-        lo, hi = (np.asarray(v) for v in pb.getAABB(obj.body, physicsClientId=c))
+        quat, lo, hi, offset = turned_box(c, obj, yaw)
         radius = 0.5 * float(np.hypot(*(hi - lo)[:2]))
-        offset = np.array([0.0, 0.0, -2.0]) - (lo + hi) / 2.0  # base relative to AABB centre
         for _ in range(60):
             xy = np.asarray(center, dtype=float) + (rng.uniform(-half, half, size=2)
                                                     if half > 0 else 0.0)
