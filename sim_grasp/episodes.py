@@ -70,6 +70,18 @@ class EpisodeSpec:
                             f"{', '.join(PHASE_NAMES)}")
         if "/" in self.id or self.id in ("", ".", ".."):
             raise SpecError(f"{where}: `id` {self.id!r} must be a plain name")
+        if self.world is not None:
+            load_world_file(self.world, where)  # refused before any episode runs
+
+
+def load_world_file(path: Path, where: str | None = None) -> World:
+    """The world of `path`; a missing or malformed file (NaN included) raises `SpecError`
+    naming it (after `where`, the argument or batch line that gave it)."""
+    try:
+        return load_world(path)
+    except (OSError, WorldSchemaError, ValueError) as e:
+        text = str(e) if str(path) in str(e) else f"{path}: {e}"
+        raise SpecError(f"{where}: {text}" if where else text) from None
 
 
 def read_batch(path: Path) -> list[EpisodeSpec]:
@@ -128,12 +140,7 @@ class Simulation:
 
     def scene(self, spec: EpisodeSpec):
         if spec.world is not None:
-            try:
-                world = load_world(spec.world)
-            except (OSError, WorldSchemaError, ValueError) as e:
-                text = str(e)
-                raise SpecError(text if str(spec.world) in text else f"{spec.world}: {text}") \
-                    from None
+            world = load_world_file(spec.world)
             try:
                 scene = build_world_scene(self.table, world, str(spec.world))
             except SceneError as e:

@@ -125,3 +125,15 @@ def overfit_grasps(module, batch: dict, steps: int = 300, lr: float = 6e-3) -> d
     for i, gts in enumerate(batch["grasps"]):
         meter.update(res["grasps_gt_box"][i].numpy(), gts)
     return meter.compute()
+
+
+class FixedClock:
+    """A budgeted demo clock whose time left stays `left_s` (the demo parts' budget tests)."""
+
+    budget_s = 1800.0
+
+    def __init__(self, left_s: float):
+        self.left_s = left_s
+
+    def left(self) -> float:
+        return self.left_s

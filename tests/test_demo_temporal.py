@@ -4,19 +4,9 @@ from __future__ import annotations
 
 import json
 
+from helpers import FixedClock
+
 from vlgrasp.demo_temporal import MAX_TRIALS, RECORD_S, TRIAL_S, planned_trials, temporal_trials
-
-
-class FixedClock:
-    """A budgeted clock whose time left stays `left_s`."""
-
-    budget_s = 1800.0
-
-    def __init__(self, left_s: float):
-        self.left_s = left_s
-
-    def left(self) -> float:
-        return self.left_s
 
 
 def test_planned_trials_fit_the_time_left():

@@ -5,7 +5,9 @@
 3. evaluate on testA, testB and the novel-objects split (grounding, the decoder on true boxes,
    referring grasp) with pictures;
 4. run 20 simulated Panda trials per category of 002 Table I with the trained model, and the
-   temporal trials on a small LG-TAP episode (`vlgrasp.demo_temporal`: `trials.temporal`).
+   temporal trials on a small LG-TAP episode (`vlgrasp.demo_temporal`: `trials.temporal`);
+5. hold a short teaching session: two names, a category and a composite action taught at run
+   time, the action executed on the simulated Panda (`vlgrasp.demo_teaching`: `teaching`).
 
 The demo fits a time budget (`--budget-min`, or `DEMO_BUDGET_MIN`; default 30 minutes): after
 the dataset it measures this machine (a few training steps of each stage, one evaluation batch,
@@ -48,6 +50,8 @@ from vlgrasp.demo_budget import (
     trial_seconds,
     worker_start_seconds,
 )
+from vlgrasp.demo_teaching import reserve_s as teaching_reserve_s
+from vlgrasp.demo_teaching import teaching_session
 from vlgrasp.demo_temporal import temporal_trials
 from vlgrasp.io import atomic_write_json, atomic_write_text, read_json
 
@@ -193,6 +197,8 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
     # A neural trial: the simulated grasp plus one query.
     trial = trial_seconds() + per_query
     available = clock.left() * (1.0 - MARGIN)
+    if "teaching" not in args.skip:  # the teaching part runs after the trials
+        available -= teaching_reserve_s()
     # Each category's trial workers load the model as this process just did.
     category_s = worker_start_seconds(m["build_s"], args.workers)
     schedule = plan_schedule(full, m["epoch_s"], ev, trial, args.trials, available,
@@ -403,7 +409,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--schedule", type=_schedule_list, default=None,
                    help="fixed epochs per stage, e.g. 12,8,4,0 (attributes, grounding, grasp,"
                         " joint): no measuring, no budget cuts")
-    p.add_argument("--skip", nargs="*", default=[], choices=("train", "evaluate", "trials"),
+    p.add_argument("--skip", nargs="*", default=[],
+                   choices=("train", "evaluate", "trials", "teaching"),
                    help="parts to leave out")
     args = p.parse_args(argv)
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
@@ -468,6 +475,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[demo] trials temporal: {part.get('skipped') or part.get('success_rate')}"
               + (f" ({part['budget_cut']})" if "budget_cut" in part else ""), flush=True)
         clock.report("temporal trials done")
+    if "teaching" not in args.skip:  # the appearance network is its own; the model optional
+        t = time.perf_counter()
+        part = teaching_session(args.run / "teaching", clock, ckpt)
+        summary.put("teaching", part, "teaching_s", time.perf_counter() - t)
+        print("[demo] teaching: " + (part.get("skipped") or
+                                     f"composite {part['steps_succeeded']} of {part['steps']} "
+                                     f"steps succeeded"), flush=True)
+        clock.report("teaching done")
     summary.put("timing", {**summary.data["timing"], "wall_s": round(clock.elapsed(), 1)})
     print(f"[demo] summary: {summary.path}  (wall {summary.data['timing']['wall_s']} s)")
     return 0

@@ -110,7 +110,8 @@ def test_nan_world_is_named(tmp_path, capsys):
                      '"type": "cube", "position": [NaN, 0, 0]}]}')
     code = corrections.main(["--command", "pick up the cube", "--correction", "slower",
                              "--world", str(world), "--out", str(tmp_path / "o")])
-    assert code != 0
+    assert code == 2  # bad input, refused before the simulator starts
+    assert not (tmp_path / "o").exists()
     err = capsys.readouterr().err
     assert str(world) in err and "non-finite" in err
 

@@ -86,3 +86,13 @@ def test_missing_appearance_network_says_how_to_train(tmp_path, capsys):
                    str(tmp_path / "m.json"), "--appearance", str(tmp_path / "none.pt")])
     assert status == 1
     assert "appearance_train" in capsys.readouterr().err
+
+
+def test_neural_resolver_needs_its_checkpoint(tmp_path, capsys):
+    base = ["teach", "--batch", "x", "--out", str(tmp_path / "o"), "--memory",
+            str(tmp_path / "m.json")]
+    assert main([*base, "--resolver", "neural"]) == 2
+    assert "--checkpoint" in capsys.readouterr().err
+    assert main([*base, "--checkpoint", str(tmp_path / "c.ckpt")]) == 2
+    assert "works with --resolver neural" in capsys.readouterr().err
+    assert not (tmp_path / "m.json").exists()

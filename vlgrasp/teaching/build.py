@@ -17,20 +17,22 @@ def embedder_id(path: str | Path) -> str:
 
 
 def build_teaching_session(memory_path, appearance_path, executor=None,
-                           embedder=None, resolver: str = "appearance") -> TeachingSession:
+                           embedder=None, resolver: str = "appearance",
+                           checkpoint: str | None = None) -> TeachingSession:
     """The session over the memory at `memory_path` (None: in memory only), recognising
     with the network at `appearance_path` (or an `embedder` already loaded); object phrases
-    of commands are grounded by `resolver` (`teaching.resolvers.TAUGHT_RESOLVERS`)."""
+    of commands are grounded by `resolver` (`teaching.resolvers.TAUGHT_RESOLVERS`; `neural`
+    with the Language-Grasp `checkpoint`)."""
     if embedder is None:
         embedder = load_embedder(appearance_path)
         eid = embedder_id(appearance_path)
     else:
         eid = embedder.info.get("id", "")
     ground = None
-    if resolver == "dcg":
-        from vlgrasp.teaching.resolvers import TaughtDCG, dcg_phrase_grounder
-        ground = dcg_phrase_grounder(TaughtDCG())
+    if resolver in ("dcg", "neural"):
+        from vlgrasp.teaching.resolvers import phrase_grounder
+        ground = phrase_grounder(resolver, checkpoint=checkpoint)
     elif resolver != "appearance":
-        raise ValueError(f"unknown resolver {resolver!r}; expected dcg or appearance")
+        raise ValueError(f"unknown resolver {resolver!r}; expected dcg, appearance or neural")
     return TeachingSession(MemoryFile(memory_path), embedder, build_act_classifier(),
                            executor=executor, embedder_id=eid, ground=ground)

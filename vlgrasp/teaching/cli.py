@@ -47,9 +47,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="run plans on the simulated Panda (scenes rebuilt from their worlds)")
     p.add_argument("--appearance", type=Path, default=Path(DEFAULT_APPEARANCE),
                    help=f"appearance network checkpoint (default {DEFAULT_APPEARANCE})")
-    p.add_argument("--resolver", choices=("dcg", "appearance"), default="dcg",
+    p.add_argument("--resolver", choices=("dcg", "appearance", "neural"), default="dcg",
                    help="grounds the objects of commands: the DCG with taught names as type "
-                        "symbols (default), or appearance matching with spatial rules")
+                        "symbols (default), appearance matching with spatial rules, or the "
+                        "Language-Grasp model (--checkpoint) with taught names described "
+                        "in its words")
+    p.add_argument("--checkpoint", type=Path,
+                   help="with --resolver neural: the Language-Grasp checkpoint")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulator's grasp sampler")
 
 
@@ -63,8 +67,9 @@ class Runner:
 
     def __init__(self, args):
         from vlgrasp.teaching.build import build_teaching_session
-        self.session = build_teaching_session(args.memory, args.appearance,
-                                              resolver=args.resolver)
+        self.session = build_teaching_session(
+            args.memory, args.appearance, resolver=args.resolver,
+            checkpoint=str(args.checkpoint) if args.checkpoint else None)
         self.execute, self.seed = args.execute, args.seed
         self.sim = None
 
@@ -144,6 +149,10 @@ def run(args) -> int:
     if args.batch is not None and args.out is None:
         return _fail("--batch needs --out", 2)
     images = args.scene_rgb is not None and args.scene_depth is not None
+    if args.resolver == "neural" and args.checkpoint is None:
+        return _fail("--resolver neural needs --checkpoint (a Language-Grasp checkpoint)", 2)
+    if args.checkpoint is not None and args.resolver != "neural":
+        return _fail("--checkpoint works with --resolver neural", 2)
     if args.batch is None and (args.world is None or not (images or args.execute)):
         return _fail("give --scene-rgb, --scene-depth and --world (or --batch IN --out OUT)", 2)
     try:

@@ -9,6 +9,13 @@
 * ``appearance``: the taught embedding matched against the scene's objects (the package's
   appearance network) with the rule grounder of `teaching.phrases` for colours, sizes and
   relations.
+* ``neural``: the Language-Grasp model (`vlgrasp.grounding.resolvers.neural_resolver`).  A
+  trained network cannot learn a word at run time, so the taught name is grounded by the
+  appearance network and the sentence handed to the model names that object in the words
+  it was trained on: "the flurb left of the mug" becomes "the small green object left of the
+  mug" — the generator's own description (`expressions.candidate_refs` / `realize`) that
+  picks out exactly that object in the world (`in_model_words`).  The model then grounds the
+  whole sentence, relations and landmarks included; its answer keeps `model_sentence`.
 
 Both read the memory file at each call, so a word taught by another process (or before a
 restart) is used at once.
@@ -16,7 +23,10 @@ restart) is used at once.
 
 from __future__ import annotations
 
+import re
 import time
+
+import numpy as np
 
 from vlgrasp.teaching.dialogue import content_words
 from vlgrasp.teaching.memory import MemoryFile
@@ -24,7 +34,11 @@ from vlgrasp.teaching.phrases import GroundingError, ground_phrase
 from vlgrasp.teaching.recognition import Recogniser, Scene
 from vlgrasp.world import World
 
-TAUGHT_RESOLVERS = ("dcg", "appearance")
+TAUGHT_RESOLVERS = ("dcg", "appearance", "neural")
+# Words that may stand between a determiner and a taught name ("the small red flurb"): the
+# sentence given to the model replaces them with the object's own description.
+_MODIFIERS = ("small", "large", "big", "little", "tiny", "huge", "red", "green", "blue",
+              "yellow", "orange", "purple", "white", "black")
 
 
 def taught_world(world: World, names: dict[str, str | None]) -> World:
@@ -66,13 +80,71 @@ class TaughtDCG:
         return self.grounder(taught).ground(text, taught_world(world, names)).to_dict()
 
 
-def build_taught_resolver(kind: str, memory_path, embedder, dcg_base=None):
-    """A resolver callable of `kind` (one of `TAUGHT_RESOLVERS`) reading `memory_path`."""
+def describe_object(world: World, object_id: str, seed: int = 0) -> str:
+    """A noun phrase in the generator's template words that picks out `object_id` in `world`
+    ("the small green object", "the cube on the left"): the first clear-cut description of
+    `expressions.candidate_refs` (words, then place, ordinal, relation); with none, its
+    fullest word description."""
+    from vlgrasp.data.synthetic.expressions import candidate_refs, realize, word_refs
+    target = world.object(object_id)
+    found = candidate_refs(world, target)
+    refs = (found["words"][:1] or found["place"][:1] or found["ordinal"][:1]
+            or found["relation"][:1] or word_refs(target)[-1:])
+    return realize(refs[0], np.random.default_rng(seed))
+
+
+def in_model_words(utterance: str, world: World, names: dict[str, str | None],
+                   taught: list[str]) -> str:
+    """`utterance` with each mention of a `taught` name ("the flurb", "a small flurb")
+    replaced by `describe_object` of the one scene object recognised as it (`names`: object
+    id → taught name or None).  `GroundingError` when a mentioned name is recognised on no
+    object, or on several."""
+    out = utterance
+    for name in sorted(taught, key=len, reverse=True):  # "red flurb" before "flurb"
+        mods = "|".join(_MODIFIERS)
+        pattern = re.compile(rf"\b(?:(?:the|a|an|this|that)\s+)?(?:(?:{mods})\s+)*"
+                             rf"{re.escape(name)}(?:s|es)?\b", re.IGNORECASE)
+        if not pattern.search(out):
+            continue
+        ids = [oid for oid, n in names.items() if n == name]
+        if len(ids) != 1:
+            raise GroundingError(f"I do not see a {name} here" if not ids else
+                                 f"{len(ids)} objects look like the {name}; which one?")
+        out = pattern.sub(describe_object(world, ids[0]), out)
+    return out
+
+
+class TaughtNeural:
+    """The neural resolver of a checkpoint with taught names put into its words."""
+
+    def __init__(self, checkpoint: str):
+        from vlgrasp.grounding.resolvers import neural_resolver
+        self.base = neural_resolver(checkpoint)
+
+    def ground(self, text: str, observation, names: dict[str, str | None],
+               taught: list[str]) -> dict:
+        try:
+            sentence = in_model_words(text, observation.world, names, taught)
+        except GroundingError as e:
+            return {"object_ids": [], "kind": None, "confidence": 0.0, "action": "none",
+                    "reason": str(e)}
+        out = self.base(sentence, observation)
+        out["model_sentence"] = sentence
+        return out
+
+
+def build_taught_resolver(kind: str, memory_path, embedder, dcg_base=None,
+                          checkpoint: str | None = None):
+    """A resolver callable of `kind` (one of `TAUGHT_RESOLVERS`) reading `memory_path`;
+    `neural` needs the Language-Grasp `checkpoint`."""
     if kind not in TAUGHT_RESOLVERS:
         raise ValueError(f"unknown taught resolver {kind!r}; expected one of "
                          f"{', '.join(TAUGHT_RESOLVERS)}")
+    if kind == "neural" and not checkpoint:
+        raise ValueError("the neural taught resolver needs a model checkpoint")
     memory = MemoryFile(memory_path)
     dcg = TaughtDCG(dcg_base) if kind == "dcg" else None
+    neural = TaughtNeural(checkpoint) if kind == "neural" else None
 
     def resolve(utterance: str, observation) -> dict:
         if observation.rgb is None or observation.depth is None:
@@ -83,6 +155,8 @@ def build_taught_resolver(kind: str, memory_path, embedder, dcg_base=None):
         names = Recogniser(embedder, m.names).names_in(scene)
         if dcg is not None:
             out = dcg.ground(utterance, observation.world, names, list(m.names))
+        elif neural is not None:
+            out = neural.ground(utterance, observation, names, list(m.names))
         else:
             out = {"object_ids": [], "kind": None, "confidence": 0.0, "action": "none"}
             try:
@@ -108,21 +182,41 @@ def _object_phrase(utterance: str) -> str:
         return " ".join(content_words(utterance)) or utterance
 
 
-def dcg_phrase_grounder(dcg: TaughtDCG):
-    """A session's object-phrase grounder `(phrase, world, names, previous) -> id` by the
-    taught DCG; a pronoun is the previous object."""
+def phrase_grounder(kind: str, dcg_base=None, checkpoint: str | None = None):
+    """A session's object-phrase grounder `(phrase, scene, names, previous) -> id` by the
+    taught DCG (`dcg`) or the taught neural resolver (`neural`); a pronoun, or a phrase with
+    no content word, is the previous object."""
+    from vlgrasp.grounding.resolvers import Observation
     from vlgrasp.teaching.phrases import PRONOUNS
 
-    def ground(phrase: str, world: World, names: dict[str, str | None],
+    if kind == "dcg":
+        dcg = TaughtDCG(dcg_base)
+
+        def answer(phrase, scene, names, taught):
+            return dcg.ground(phrase, scene.world, names, taught)
+    elif kind == "neural":
+        if not checkpoint:
+            raise ValueError("the neural resolver needs a model checkpoint")
+        neural = TaughtNeural(checkpoint)
+
+        def answer(phrase, scene, names, taught):
+            return neural.ground(phrase, Observation(scene.world, scene.rgb, scene.depth),
+                                 names, taught)
+    else:
+        raise ValueError(f"unknown phrase grounder {kind!r}; expected dcg or neural")
+
+    def ground(phrase: str, scene, names: dict[str, str | None],
                previous: str | None = None) -> str:
         if phrase.strip().lower() in PRONOUNS or not content_words(phrase):
-            return ground_phrase(phrase, world, names, previous)
+            return ground_phrase(phrase, scene.world, names, previous)
         taught = sorted({n for n in names.values() if n})
-        r = dcg.ground(phrase, world, names, taught)
-        ids = [i for i in r["object_ids"] if any(o.id == i for o in world.objects)]
+        r = answer(phrase, scene, names, taught)
+        ids = [i for i in r["object_ids"] if any(o.id == i for o in scene.world.objects)]
         if len(ids) != 1:
-            raise GroundingError(f"I do not see {phrase.strip()} here" if not ids else
-                                 f"{phrase.strip()!r} fits {len(ids)} objects; which one?")
+            fits = len(ids) or len(r.get("best_guess") or [])  # the DCG's unsure candidates
+            raise GroundingError(r.get("reason") or (
+                f"I do not see {phrase.strip()} here" if fits < 2 else
+                f"{phrase.strip()!r} fits {fits} objects; which one?"))
         return ids[0]
 
     return ground

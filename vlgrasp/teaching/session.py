@@ -42,6 +42,12 @@ def _reply(text: str, object_ids=(), plan=(), learned=()) -> dict:
             "learned": list(learned)}
 
 
+def rule_grounder(phrase: str, scene: Scene, names: dict[str, str | None],
+                  previous: str | None = None) -> str:
+    """`teaching.phrases.ground_phrase` on the scene's world (the session's default)."""
+    return ground_phrase(phrase, scene.world, names, previous)
+
+
 def _and(items: list[str]) -> str:
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
@@ -49,15 +55,16 @@ def _and(items: list[str]) -> str:
 class TeachingSession:
     """`memory` (a `MemoryFile`), `embedder` (`AppearanceEmbedder`), `classifier`
     (`ActClassifier`), `executor` (optional: runs a plan in the simulator, one outcome a
-    step), `ground` (object phrase → id; default the rules of `teaching.phrases`, or
-    `teaching.resolvers.dcg_phrase_grounder`)."""
+    step), `ground` (object phrase → id, called as ``ground(phrase, scene, names,
+    previous)``; default the rules of `teaching.phrases`, or one of
+    `teaching.resolvers.phrase_grounder`'s)."""
 
     def __init__(self, memory: MemoryFile, embedder, classifier,
                  executor: Executor | None = None, embedder_id: str = "",
                  ground: Callable | None = None):
         self.memory, self.embedder, self.classifier = memory, embedder, classifier
         self.executor = executor
-        self.ground = ground or ground_phrase  # (phrase, world, names, previous) -> id
+        self.ground = ground or rule_grounder  # (phrase, scene, names, previous) -> id
         self.embedder_id = embedder_id
         m = memory.memory
         if m.embedder and embedder_id and m.embedder != embedder_id and m.names:
@@ -303,7 +310,7 @@ class TeachingSession:
         for i, step in enumerate(steps, start=1):
             ids = []
             for arg in step.args:
-                oid = self.ground(arg, scene.world, names, previous)
+                oid = self.ground(arg, scene, names, previous)
                 ids.append(oid)
             if len(ids) > 1 and ids[0] == ids[1]:
                 raise GroundingError(f"step {i}: I cannot {step.verb.replace('_', ' ')} "
