@@ -63,10 +63,12 @@ def grounded_right(symbols: list[dict], expected: tuple[str, str, str]) -> bool:
                and detail in (s.get("value"), s.get("landmark")) for s in symbols)
 
 
-def episodes(n: int):
+def episodes(n: int, types=tuple(STUDY)):
     """(type, expected symbol, spec), the types interleaved so that a partial run covers all."""
     for seed in range(n):
         for kind, (command, phase, at, wordings) in STUDY.items():
+            if kind not in types:
+                continue
             text, expected, base = wordings[seed % len(wordings)]
             yield kind, expected, EpisodeSpec(f"{kind}-{seed}", command, text, at, None, seed,
                                               None, base, phase)
@@ -136,6 +138,8 @@ def main() -> None:
                    help="results name: results/<name>.json and <name>_episodes.jsonl")
     p.add_argument("--summarise", action="store_true",
                    help="run no episode: summarise those already written")
+    p.add_argument("--types", nargs="+", choices=tuple(STUDY), default=tuple(STUDY),
+                   help="correction types to run (default: all)")
     args = p.parse_args()
     n = 10 if args.quick else args.episodes
     from vlgrasp.grounding.dcg.build import build_corrections_grounder
@@ -150,7 +154,8 @@ def main() -> None:
     grounder = build_corrections_grounder()
     sim = Simulation()
     t0 = time.perf_counter()
-    todo = [] if args.summarise else [e for e in episodes(n) if e[2].id not in done]
+    todo = [] if args.summarise else [e for e in episodes(n, args.types)
+                                      if e[2].id not in done]
     baselines: dict = {}  # speed and position episodes of a seed share their baseline
     with tempfile.TemporaryDirectory() as tmp, open(partial, "a") as log:
         for kind, expected, spec in tqdm(todo, desc="episodes", file=sys.stderr):
@@ -160,7 +165,7 @@ def main() -> None:
             log.write(json.dumps(row) + "\n")
             log.flush()
     sim.close()
-    wanted = {e[2].id for e in episodes(n)}
+    wanted = {e[2].id for e in episodes(n, args.types)}
     records = [r for i, r in done.items() if i in wanted]
     result = {"protocol": f"{n} seeded episodes per type, each with and without the "
                           "correction (benchmarks/corrections_study.py)",

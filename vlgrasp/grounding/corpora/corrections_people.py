@@ -28,6 +28,10 @@ SPECS = (
          "hold it level")
     + _c("apple_box", "behind", "reward:obj1:back", "head behind the box")
     + _c("baseball_box", "above", "reward:obj1:above", "head over the box")
+    # 003's corpus has no "around": people steer round a landmark as often as over it
+    + _c("apple_box", "around", "reward:obj1:around", "head around the box",
+         "steer around the box")
+    + _c("baseball_box", "around", "reward:obj1:around", "swing around the box")
     + _c("cup_grasp", "handle", "grasp:handle", "get it by the handle")
     + _c("teabox", "top", "grasp:top", "get it from the top")
     + _c("teabox", "side", "grasp:side", "get it from the side")
