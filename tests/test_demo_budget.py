@@ -92,3 +92,23 @@ def test_a_plan_without_trials_cuts_training_and_scoring_only():
     assert s.train_fraction == MIN_TRAIN_FRACTION
     assert MIN_EVAL_FRACTION <= s.eval_fraction < 1.0
     assert s.estimate_s["trials_s"] == 0.0
+
+
+def test_measure_epochs_probes_a_few_steps_and_scales_them_to_an_epoch(tiny_synthetic,
+                                                                        monkeypatch):
+    import vlgrasp.demo as demo
+    from helpers import ROOT
+
+    probed = []
+
+    def fake_step_seconds(module, dm, precision, clip, stage, steps):
+        probed.append((stage, steps))  # the probe's length, not an epoch's
+        return 0.5
+
+    monkeypatch.setattr(demo, "step_seconds", fake_step_seconds)
+    m = demo.measure_epochs(ROOT / "configs" / "demo.yaml", tiny_synthetic / "refcoco",
+                            ["grounding", "grasp"], steps=5)
+    assert probed == [("grounding", 5), ("grasp", 5)]
+    assert m["steps_per_epoch"] >= 1
+    assert m["epoch_s"] == {"grounding": 0.5 * m["steps_per_epoch"],
+                            "grasp": 0.5 * m["steps_per_epoch"]}

@@ -159,14 +159,14 @@ def measure_epochs(config: Path, data_root: Path, stages: list[str], steps: int 
     build_s = time.perf_counter() - t
     dm = cli.datamodule
     dm.setup("fit")
-    steps = len(dm.train_dataloader())
+    per_epoch = len(dm.train_dataloader())
     precision = cli.trainer.precision_choice
     clip = cli.trainer.gradient_clip_val
     step_s = {s: step_seconds(cli.model, dm, precision.precision, clip, s, steps)
               for s in stages}
     per_step = dm.hparams.batch_images * dm.hparams.queries_per_image  # at most
-    return {"epoch_s": {s: step_s[s] * steps for s in stages}, "step_s": step_s,
-            "steps_per_epoch": steps, "queries_per_step": per_step, "build_s": build_s,
+    return {"epoch_s": {s: step_s[s] * per_epoch for s in stages}, "step_s": step_s,
+            "steps_per_epoch": per_epoch, "queries_per_step": per_step, "build_s": build_s,
             "precision": precision, "module": cli.model}
 
 
@@ -197,12 +197,22 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
     # A neural trial: the simulated grasp plus one query.
     trial = trial_seconds() + per_query
     available = clock.left() * (1.0 - MARGIN)
-    if "teaching" not in args.skip:  # the teaching part runs after the trials
-        available -= teaching_reserve_s()
     # Each category's trial workers load the model as this process just did.
     category_s = worker_start_seconds(m["build_s"], args.workers)
-    schedule = plan_schedule(full, m["epoch_s"], ev, trial, args.trials, available,
+
+    def fit(seconds: float) -> Schedule:
+        return plan_schedule(full, m["epoch_s"], ev, trial, args.trials, seconds,
                              len(TRIAL_CATEGORIES), category_s=category_s)
+
+    # The teaching part runs after the trials: its time is kept aside unless even the
+    # smallest schedule would not fit beside it (then the part skips itself at the end).
+    reserve = 0.0 if "teaching" in args.skip else teaching_reserve_s()
+    schedule = fit(available - reserve) if available > reserve else None
+    if schedule is None or sum(schedule.estimate_s.values()) > available - reserve:
+        schedule = fit(available)
+        if reserve:
+            print(f"[demo] the budget leaves no {minutes(reserve)} for the teaching part: "
+                  "it runs only if time is left at the end", flush=True)
     precision = m["precision"]
     rates = ", ".join(f"{s} {m['queries_per_step'] / m['step_s'][s]:.1f}" for s in stages)
     print(f"[demo] this machine: {precision.cpu.model if precision.cpu else 'GPU'}, "
