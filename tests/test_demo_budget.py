@@ -96,8 +96,9 @@ def test_a_plan_without_trials_cuts_training_and_scoring_only():
 
 def test_measure_epochs_probes_a_few_steps_and_scales_them_to_an_epoch(tiny_synthetic,
                                                                         monkeypatch):
-    import vlgrasp.demo as demo
     from helpers import ROOT
+
+    import vlgrasp.demo as demo
 
     probed = []
 
