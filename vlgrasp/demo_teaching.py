@@ -43,7 +43,7 @@ SCRIPT = (
     ("polish the vint", None),
 )
 NEURAL_SENTENCE = "pick up the vint"
-ESTIMATE_S = 240.0  # s: network ~150 s, session and four executed steps ~60 s, rounded up
+ESTIMATE_S = 120.0  # s: 65 s measured on a quiet machine (the network 60 s), rounded up
 # No box among the objects: "the box" of the taught action is the tray.
 MANIPULATION_TYPES = ("cube", "cylinder")
 
