@@ -29,7 +29,6 @@ from pathlib import Path
 import numpy as np
 from machine import write_result
 
-from vlgrasp.data.synthetic.catalog import COLORS, primitive_spec
 from vlgrasp.data.synthetic.generate import _client
 from vlgrasp.data.synthetic.scene import TableScene
 from vlgrasp.teaching.appearance import load_embedder
@@ -186,15 +185,12 @@ MANIPULATION_TYPES = ("cube", "cylinder", "box")
 
 
 def manipulation(emb, scenes: int, seed: int) -> dict:
-    from sim_grasp.teaching_sim import TeachingSimulation
+    from sim_grasp.teaching_sim import TeachingSimulation, catalogue_specs
     sim = TeachingSimulation()
     tasks, steps = [], []
     for n in range(scenes):
         rng = np.random.default_rng([seed, 26, n])
-        colours = rng.choice(list(COLORS), size=3, replace=False)
-        specs = [primitive_spec(str(rng.choice(MANIPULATION_TYPES)), str(c),
-                                str(rng.choice(("small", "large")))) for c in colours]
-        rgb, depth, world = sim.build(specs, rng)
+        rgb, depth, world = sim.build(catalogue_specs(rng, MANIPULATION_TYPES), rng)
         s = build_teaching_session(None, None, embedder=emb, executor=sim.executor(n),
                                    resolver="dcg")
         s.set_scene(Scene(rgb, depth, world))

@@ -18,6 +18,7 @@ from sim_grasp.engine import Engine
 from sim_grasp.panda import PandaBody, PandaKinematics
 from sim_grasp.primitives import PrimitiveRunner, add_tray, observe
 from vlgrasp.data.synthetic.catalog import (
+    COLORS,
     MESH_ASSETS,
     PRIMITIVES,
     ObjectSpec,
@@ -113,6 +114,15 @@ class TeachingSimulation:
             return out
 
         return execute
+
+
+def catalogue_specs(rng: np.random.Generator, types: tuple[str, ...],
+                    n: int = 3) -> list[ObjectSpec]:
+    """`n` primitive objects of distinct colours, each of a type drawn from `types` and a
+    random size (the teaching study's and the demo's manipulation scenes)."""
+    colours = rng.choice(list(COLORS), size=n, replace=False)
+    return [primitive_spec(str(rng.choice(types)), str(c), str(rng.choice(("small", "large"))))
+            for c in colours]
 
 
 def spec_of(obj: WorldObject) -> ObjectSpec:

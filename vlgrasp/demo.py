@@ -50,7 +50,7 @@ from vlgrasp.demo_budget import (
     trial_seconds,
     worker_start_seconds,
 )
-from vlgrasp.demo_teaching import reserve_s as teaching_reserve_s
+from vlgrasp.demo_teaching import ESTIMATE_S as TEACHING_S
 from vlgrasp.demo_teaching import teaching_session
 from vlgrasp.demo_temporal import temporal_trials
 from vlgrasp.io import atomic_write_json, atomic_write_text, read_json
@@ -206,7 +206,7 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
 
     # The teaching part runs after the trials: its time is kept aside unless even the
     # smallest schedule would not fit beside it (then the part skips itself at the end).
-    reserve = 0.0 if "teaching" in args.skip else teaching_reserve_s()
+    reserve = 0.0 if "teaching" in args.skip else TEACHING_S
     schedule = fit(available - reserve) if available > reserve else None
     if schedule is None or sum(schedule.estimate_s.values()) > available - reserve:
         schedule = fit(available)

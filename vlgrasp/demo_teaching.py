@@ -15,8 +15,8 @@ the network's record and the part's seconds.
 
 Budget: with a budgeted `clock` the part runs only when the time left holds `ESTIMATE_S`
 (the network's rendering and training plus the session, measured on a 2-core AVX2 EPYC,
-rounded up); otherwise the summary says it was skipped and why.  `reserve_s()` is what the
-demo's plan keeps aside for it.
+rounded up); otherwise the summary says it was skipped and why.  The demo's plan keeps
+`ESTIMATE_S` aside for it.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ import numpy as np
 
 APPEARANCE = {"identities": 120, "views": 4, "steps": 300, "seed": 0}
 SEED = 0
-NAMES = ("glorp", "vint")
 # (what is said, the index of the object pointed at or None)
 SCRIPT = (
     ("what is this?", 0),
@@ -48,11 +47,6 @@ ESTIMATE_S = 120.0  # s: 65 s measured on a quiet machine (the network 60 s), ro
 MANIPULATION_TYPES = ("cube", "cylinder")
 
 
-def reserve_s() -> float:
-    """Seconds the demo's plan keeps for this part."""
-    return ESTIMATE_S
-
-
 def _embedder(path: Path):
     from vlgrasp.teaching.appearance import load_embedder
     from vlgrasp.teaching.appearance_train import build_embedder
@@ -65,16 +59,6 @@ def _embedder(path: Path):
     return emb
 
 
-def _scene(sim):
-    from vlgrasp.data.synthetic.catalog import COLORS, primitive_spec
-
-    rng = np.random.default_rng([SEED, 26])
-    colours = rng.choice(list(COLORS), size=3, replace=False)
-    specs = [primitive_spec(str(rng.choice(MANIPULATION_TYPES)), str(c),
-                            str(rng.choice(("small", "large")))) for c in colours]
-    return sim.build(specs, rng)
-
-
 def teaching_session(out: Path, clock=None, checkpoint: Path | None = None,
                      embedder=None) -> dict:
     """Run `SCRIPT` (see the module) with its network under `out` (or `embedder`, one
@@ -83,7 +67,7 @@ def teaching_session(out: Path, clock=None, checkpoint: Path | None = None,
     if left < ESTIMATE_S:
         return {"skipped": f"the budget was spent ({max(left, 0.0):.0f} s left, "
                            f"~{ESTIMATE_S:.0f} s needed)"}
-    from sim_grasp.teaching_sim import TeachingSimulation
+    from sim_grasp.teaching_sim import TeachingSimulation, catalogue_specs
     from vlgrasp.teaching.build import build_teaching_session
     from vlgrasp.teaching.recognition import Scene
 
@@ -92,19 +76,19 @@ def teaching_session(out: Path, clock=None, checkpoint: Path | None = None,
     emb = embedder or _embedder(out / "appearance.pt")
     network_s = time.perf_counter() - t0
     sim = TeachingSimulation()
-    rgb, depth, world = _scene(sim)
+    rng = np.random.default_rng([SEED, 26])
+    scene = Scene(*sim.build(catalogue_specs(rng, MANIPULATION_TYPES), rng))
     memory = out / "memory.json"
     memory.unlink(missing_ok=True)  # each demo teaches from nothing
     session = build_teaching_session(memory, None, embedder=emb, executor=sim.executor(SEED),
                                      resolver="dcg")
-    session.set_scene(Scene(rgb, depth, world))
-    objects = [o.id for o in world.objects if o.id != "tray"]
+    session.set_scene(scene)
+    objects = [o.id for o in scene.world.objects if o.id != "tray"]
     lines = []
     for text, k in SCRIPT:
-        t = time.perf_counter()
-        r = session.say(text, objects[k] if k is not None else None)
-        lines.append({"say": text, "point": objects[k] if k is not None else None,
-                      "reply": r["reply"], "learned": r["learned"],
+        t, point = time.perf_counter(), objects[k] if k is not None else None
+        r = session.say(text, point)
+        lines.append({"say": text, "point": point, "reply": r["reply"], "learned": r["learned"],
                       "steps": [{key: p.get(key) for key in ("primitive", "object_id",
                                                              "outcome")}
                                 for p in r["plan"]],
@@ -114,10 +98,9 @@ def teaching_session(out: Path, clock=None, checkpoint: Path | None = None,
             "task_success": bool(executed) and all(s["outcome"] == "success"
                                                    for s in executed),
             "steps_succeeded": sum(s["outcome"] == "success" for s in executed),
-            "steps": len(executed), "network": {**emb.info, "train_s": round(network_s, 1)}}
+            "steps": len(executed), "network": {**emb.info, "ready_s": round(network_s, 1)}}
     if checkpoint is not None:
-        part["neural"] = _neural_query(memory, emb, checkpoint, Scene(rgb, depth, world),
-                                       objects[1])
+        part["neural"] = _neural_query(memory, emb, checkpoint, scene, objects[1])
     part["seconds"] = round(time.perf_counter() - t0, 1)
     return part
 

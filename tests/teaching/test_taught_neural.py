@@ -91,3 +91,12 @@ def test_an_ambiguous_command_object_asks_which_one():
     with pytest.raises(GroundingError, match="'the green thing' fits 2 objects; which one"):
         ground("the green thing", scene, {o.id: None for o in world.objects})
     assert ground("the red cube", scene, {o.id: None for o in world.objects}) == "obj2"
+
+
+def test_the_neural_resolver_without_a_checkpoint_is_refused(tmp_path):
+    from vlgrasp.teaching.resolvers import build_taught_resolver, phrase_grounder
+
+    with pytest.raises(ValueError, match="needs a model checkpoint"):
+        build_taught_resolver("neural", tmp_path / "memory.json", None)
+    with pytest.raises(ValueError, match="needs a model checkpoint"):
+        phrase_grounder("neural")

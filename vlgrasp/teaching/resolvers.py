@@ -28,6 +28,8 @@ import time
 
 import numpy as np
 
+from vlgrasp.data.synthetic.catalog import SIZES
+from vlgrasp.data.synthetic.expressions import COLORS_WORDS
 from vlgrasp.teaching.dialogue import content_words
 from vlgrasp.teaching.memory import MemoryFile
 from vlgrasp.teaching.phrases import GroundingError, ground_phrase
@@ -37,8 +39,13 @@ from vlgrasp.world import World
 TAUGHT_RESOLVERS = ("dcg", "appearance", "neural")
 # Words that may stand between a determiner and a taught name ("the small red flurb"): the
 # sentence given to the model replaces them with the object's own description.
-_MODIFIERS = ("small", "large", "big", "little", "tiny", "huge", "red", "green", "blue",
-              "yellow", "orange", "purple", "white", "black")
+_MODIFIERS = (*SIZES, "big", "little", "tiny", "huge", *COLORS_WORDS)
+
+
+def no_grounding(reason: str | None = None) -> dict:
+    """The grounding dict of a sentence that picks out nothing (with the reason, if any)."""
+    out = {"object_ids": [], "kind": None, "confidence": 0.0, "action": "none"}
+    return {**out, "reason": reason} if reason is not None else out
 
 
 def taught_world(world: World, names: dict[str, str | None]) -> World:
@@ -99,9 +106,8 @@ def in_model_words(utterance: str, world: World, names: dict[str, str | None],
     replaced by `describe_object` of the one scene object recognised as it (`names`: object
     id → taught name or None).  `GroundingError` when a mentioned name is recognised on no
     object, or on several."""
-    out = utterance
+    out, mods = utterance, "|".join(_MODIFIERS)
     for name in sorted(taught, key=len, reverse=True):  # "red flurb" before "flurb"
-        mods = "|".join(_MODIFIERS)
         pattern = re.compile(rf"\b(?:(?:the|a|an|this|that)\s+)?(?:(?:{mods})\s+)*"
                              rf"{re.escape(name)}(?:s|es)?\b", re.IGNORECASE)
         if not pattern.search(out):
@@ -117,7 +123,9 @@ def in_model_words(utterance: str, world: World, names: dict[str, str | None],
 class TaughtNeural:
     """The neural resolver of a checkpoint with taught names put into its words."""
 
-    def __init__(self, checkpoint: str):
+    def __init__(self, checkpoint: str | None):
+        if not checkpoint:
+            raise ValueError("the neural taught resolver needs a model checkpoint")
         from vlgrasp.grounding.resolvers import neural_resolver
         self.base = neural_resolver(checkpoint)
 
@@ -126,8 +134,7 @@ class TaughtNeural:
         try:
             sentence = in_model_words(text, observation.world, names, taught)
         except GroundingError as e:
-            return {"object_ids": [], "kind": None, "confidence": 0.0, "action": "none",
-                    "reason": str(e)}
+            return no_grounding(str(e))
         out = self.base(sentence, observation)
         out["model_sentence"] = sentence
         return out
@@ -140,8 +147,6 @@ def build_taught_resolver(kind: str, memory_path, embedder, dcg_base=None,
     if kind not in TAUGHT_RESOLVERS:
         raise ValueError(f"unknown taught resolver {kind!r}; expected one of "
                          f"{', '.join(TAUGHT_RESOLVERS)}")
-    if kind == "neural" and not checkpoint:
-        raise ValueError("the neural taught resolver needs a model checkpoint")
     memory = MemoryFile(memory_path)
     dcg = TaughtDCG(dcg_base) if kind == "dcg" else None
     neural = TaughtNeural(checkpoint) if kind == "neural" else None
@@ -158,7 +163,7 @@ def build_taught_resolver(kind: str, memory_path, embedder, dcg_base=None,
         elif neural is not None:
             out = neural.ground(utterance, observation, names, list(m.names))
         else:
-            out = {"object_ids": [], "kind": None, "confidence": 0.0, "action": "none"}
+            out = no_grounding()
             try:
                 out["object_ids"] = [ground_phrase(_object_phrase(utterance),
                                                    observation.world, names)]
@@ -195,8 +200,6 @@ def phrase_grounder(kind: str, dcg_base=None, checkpoint: str | None = None):
         def answer(phrase, scene, names, taught):
             return dcg.ground(phrase, scene.world, names, taught)
     elif kind == "neural":
-        if not checkpoint:
-            raise ValueError("the neural resolver needs a model checkpoint")
         neural = TaughtNeural(checkpoint)
 
         def answer(phrase, scene, names, taught):
