@@ -59,6 +59,8 @@ def window_schedule(history_s: float, window0: float = WINDOW0, growth: float = 
         widths.append(width)
         width = width + min(width * (growth - 1.0), max(cap, window0))
     return [*widths, history_s]
+
+
 RESOLVERS = ("lgtap", "exhaustive", "exhaustive-ssp")
 
 
