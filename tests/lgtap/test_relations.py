@@ -54,3 +54,13 @@ def test_holds_counts_contents_and_orders_moves():
     assert rel.holds("moved_first", CUBE, [], [], group, None)
     assert not rel.holds("moved_first", STILL, [], [], group, None)  # never moved
     assert rel.holds("was_on", CUBE, [], ["right"], [], None)
+
+
+def test_carried_over_a_container_is_not_in_it():
+    """A carry that passes over the plate at hand height never put the object on it."""
+    over = hist("o", "cube", [[0, 0.5, 0.0, 0.02], [10, 0.5, 0.0, 0.02], [11, 0.5, 0.2, 0.15],
+                              [12, 0.5, 0.4, 0.15], [13, 0.5, 0.45, 0.02], [30, 0.5, 0.45, 0.02]])
+    assert not rel.on_at(over, PLATE, 11.0) and not rel.was_on(over, PLATE)
+    low = hist("l", "cube", [[0, 0.5, 0.2, 0.03], [10, 0.5, 0.2, 0.03], [11, 0.5, 0.3, 0.15],
+                             [30, 0.5, 0.45, 0.02]])
+    assert rel.on_at(low, PLATE, 5.0) and rel.was_on(low, PLATE)  # resting there, then moved

@@ -8,6 +8,7 @@ import shutil
 import numpy as np
 import pytest
 
+from sim_grasp.executor import REACH_XY
 from sim_grasp.planners import make_planner
 from sim_grasp.runner import RunOptions
 from sim_grasp.temporal import TEMPORAL, single_expressions
@@ -29,13 +30,18 @@ def test_final_scene_matches_the_recording_and_lgtap_grasps_the_answer(episode, 
                          progress=False, options=options)
     records = [json.loads(line) for line in open(summary["log"], encoding="utf-8")]
     assert summary["n"] == 2 and summary["episode"] == str(episode)
+    ends = {o["id"]: o["track"][-1][1:] for o in json.loads(
+        (episode / "truth.json").read_text())["objects"]}
     for r, e in zip(records, expressions, strict=False):
         assert r["text"] == e["text"] and r["target"]["id"] == e["answer"][0]
-        # the grasp lies on the expression's answer where the episode ended
-        end = {o["id"]: o["track"][-1][1:] for o in json.loads(
-            (episode / "truth.json").read_text())["objects"]}[e["answer"][0]]
+        end = ends[e["answer"][0]]  # where the episode left the expression's answer
+        if r["outcome"] == "unreachable":  # the grid reaches past the arm: only out there
+            assert np.hypot(*end[:2]) > REACH_XY[1], r["detail"]
+            continue
+        # the grasp lies on the answer, which was lifted by friction
         assert np.linalg.norm(np.subtract(r["grasp_world"]["position"][:2], end[:2])) < 0.04
-        assert r["success"], r["detail"]  # lifted the referred object by friction
+        assert r["success"], r["detail"]
+    assert sum(r["success"] for r in records) >= 1
 
 
 def test_a_scene_unlike_the_recording_fails_its_trial_by_name(episode, tmp_path):

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vlgrasp.lgtap.table import SUB_SLOTS, Item, block_xy, slot_xy
+from vlgrasp.lgtap.table import Item, block_xy, slot_xy, sub_slots
 
 EVENT_PERIOD = 11.0  # s between event starts
 HAND_SPEED = 0.25  # m/s along the carry path
@@ -45,16 +45,17 @@ class PlannedEvent:
 def resting_xy(item: Item, items_by_id: dict) -> np.ndarray:
     if item.container is not None:
         c = items_by_id[item.container]
-        return block_xy(c.slot) + np.asarray(SUB_SLOTS[item.sub_slot])
+        return block_xy(c.slot) + np.asarray(sub_slots(c.type)[item.sub_slot])
     return slot_xy(item.slot)
 
 
 def plan_events(items: list[Item], duration: float, rng: np.random.Generator,
-                footprints: dict[str, float], fits: float) -> list[PlannedEvent]:
+                footprints: dict[str, float], fits: dict[str, float]) -> list[PlannedEvent]:
     """The script for `duration` seconds (mutates the items' logical places to the end state).
 
-    `footprints`: each object's largest horizontal extent; objects under `fits` may go into
-    containers.  Positions' z are filled by the recorder (it knows the bodies' heights).
+    `footprints`: each object's largest horizontal extent; an object goes into a container of
+    type T only if its footprint is under `fits[T]`.  Positions' z are filled by the recorder
+    (it knows the bodies' heights).
     """
     by_id = {it.id: it for it in items}
     movable = [it for it in items if not it.is_container]
@@ -80,7 +81,7 @@ def plan_events(items: list[Item], duration: float, rng: np.random.Generator,
             target = free[int(rng.integers(len(free)))]
             xy_to = slot_xy(target)
         else:
-            xy_to = block_xy(container.slot) + np.asarray(SUB_SLOTS[sub])
+            xy_to = block_xy(container.slot) + np.asarray(sub_slots(container.type)[sub])
         dist = float(np.hypot(*(xy_to - p_from[:2]))) + 2 * LIFT_Z
         t1 = t0 + 2 * LIFT_S + dist / HAND_SPEED
         t1 = min(t1, (i + 1) * period - 0.2)
@@ -104,15 +105,28 @@ def _inside(c: Item, movable) -> list[Item]:
     return [m for m in movable if m.container == c.id]
 
 
+def _has_room(c: Item, movable) -> bool:
+    return len(_inside(c, movable)) < len(sub_slots(c.type))
+
+
+def _rooms(kind, movable, containers) -> list[Item]:
+    """The containers an event of `kind` (put_in / put_on) may fill: of its types, not full."""
+    want = ("box", "bowl") if kind == "put_in" else ("plate",)
+    return [c for c in containers if c.type in want and _has_room(c, movable)]
+
+
+def _fits(m: Item, c: Item, footprints, fits) -> bool:
+    return footprints[m.id] < fits[c.type]
+
+
 def _possible(kind, movable, containers, footprints, fits) -> bool:
     if kind == "take_out":
         return any(m.container for m in movable)
     if kind == "move":
         return any(m.container is None for m in movable)
-    want = ("box", "bowl") if kind == "put_in" else ("plate",)
-    has_room = any(c.type in want and len(_inside(c, movable)) < len(SUB_SLOTS)
-                   for c in containers)
-    return has_room and any(m.container is None and footprints[m.id] < fits for m in movable)
+    rooms = _rooms(kind, movable, containers)
+    return any(m.container is None and _fits(m, c, footprints, fits)
+               for m in movable for c in rooms)
 
 
 def _choose(kind, movable, containers, footprints, fits, moved, rng):
@@ -121,17 +135,17 @@ def _choose(kind, movable, containers, footprints, fits, moved, rng):
         pool = [m for m in movable if m.container]
         return pool[int(rng.integers(len(pool)))], None, None
     pool = [m for m in movable if m.container is None]
+    rooms = _rooms(kind, movable, containers) if kind != "move" else []
     if kind != "move":
-        pool = [m for m in pool if footprints[m.id] < fits]
+        pool = [m for m in pool if any(_fits(m, c, footprints, fits) for c in rooms)]
     fresh = [m for m in pool if m.id not in moved] or pool
     obj = fresh[int(rng.integers(len(fresh)))]
     if kind == "move":
         return obj, None, None
-    want = ("box", "bowl") if kind == "put_in" else ("plate",)
-    rooms = [c for c in containers if c.type in want and len(_inside(c, movable)) < len(SUB_SLOTS)]
+    rooms = [c for c in rooms if _fits(obj, c, footprints, fits)]
     c = rooms[int(rng.integers(len(rooms)))]
     taken = {m.sub_slot for m in _inside(c, movable)}
-    sub = min(set(range(len(SUB_SLOTS))) - taken)
+    sub = min(set(range(len(sub_slots(c.type)))) - taken)
     return obj, c, sub
 
 

@@ -26,12 +26,14 @@ from vlgrasp.lgtap.detector import DetectorModel, detect
 from vlgrasp.lgtap.expressions import write_expressions
 from vlgrasp.lgtap.person import carry_point, plan_events
 from vlgrasp.lgtap.table import (
+    CONTAINER_HALF,
     CONTAINER_TYPES,
     EPISODE_CAMERA,
     FITS_CONTAINER,
     MOVABLE_TYPES,
     EpisodeTable,
     Item,
+    block_xy,
     build_table,
 )
 
@@ -65,7 +67,8 @@ def record_episode(folder: str | os.PathLike, n_objects: int, duration: float, r
         tracks = {it.id: [] for it in items}
         holders = {it.id: [[0.0, None]] for it in items if not it.is_container}
         truth_events, pending = [], list(events)
-        active, penetration = None, 0.0
+        active = None
+        penetration = max(table.penetration(it.placed) for it in items)  # the built table
         depth_buf, rgb_buf, det_lines = [], [], []
         for k, t in enumerate(times):
             while pending and pending[0].t_start <= t:
@@ -169,8 +172,9 @@ def _finish(table, by_id, active, truth_events, holders) -> float:
     item = by_id[e.object]
     target = by_id[e.container] if e.kind in ("put_in", "put_on") else None
     floor = _FLOOR[target.type] if target is not None else 0.0
-    table.put(item.placed, e.xy_to, 0.0 if target is not None else float(np.pi / 2 * (
-        len(truth_events) % 2)), floor)
+    yaw = 0.0 if target is not None else float(np.pi / 2 * (len(truth_events) % 2))
+    within = (block_xy(target.slot), CONTAINER_HALF) if target is not None else None
+    table.put_clear(item.placed, e.xy_to, (yaw, yaw + np.pi / 2), floor, within)
     table.settle()
     to, _ = item.placed.pose(table.client)
     if target is not None:

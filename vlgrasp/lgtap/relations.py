@@ -24,6 +24,9 @@ REGION_MARGIN = 0.0
 REGIONS = ("left", "right", "front", "back")
 STEP_MOVE = 0.03  # m between two samples: the object was being carried
 NET_MOVE = 0.06  # m between a move's start and end: it went somewhere
+# m: a centre this far above a container's rim is carried over it, not in or on it (every
+# catalogue object's half height is under 5 cm; the person carries at 15 cm)
+ABOVE_RIM = 0.07
 RELATIONS = ("on", "was_on", "moved", "has", "moved_last", "moved_first")
 
 
@@ -62,11 +65,14 @@ def footprint_radius(h: History) -> float:
 
 def on_at(o: History, c: History, t: float, margin: float = 0.0) -> bool:
     """`o` is in or on container / support `c` at `t`: over its interior (by `margin` / 3
-    inside its rim), and not the thing itself."""
+    inside its rim), low enough to rest there (not carried over it: `ABOVE_RIM`), and not the
+    thing itself."""
     if o.id == c.id or c.type not in CONTAINERS:
         return False
-    d = np.hypot(*(o.at(t)[:2] - c.at(t)[:2]))
-    return bool(d < footprint_radius(c) - margin / 3.0)
+    p, q = o.at(t), c.at(t)
+    rim = q[2] + 0.5 * float(c.extent[2])
+    d = np.hypot(*(p[:2] - q[:2]))
+    return bool(d < footprint_radius(c) - margin / 3.0 and p[2] - rim < ABOVE_RIM)
 
 
 def in_region(p_world: np.ndarray, region: str, margin: float = REGION_MARGIN) -> bool:

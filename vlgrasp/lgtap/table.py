@@ -4,7 +4,8 @@ Built on the synthetic scene builder (`TableScene`: the same table, object bodie
 and camera conventions).  Objects stand on an 11 x 11 grid of slots 7.6 cm apart, each turned
 by 0 or 90 degrees, so that up to 80 objects fit the table without touching; containers and
 supports — an open `box`, a `bowl` and a flat `plate` — are static bodies that take a 2 x 2
-block of slots and hold up to four small objects on `SUB_SLOTS` inside them.
+block of slots and hold small objects on their `sub_slots` inside them (four in the square box
+and on the plate, two side by side in the round bowl).
 
 `build_table(n_objects, rng)` is a pure function of the count and the generator's state.
 """
@@ -32,9 +33,20 @@ MOVABLE_TYPES = ("cube", "cylinder", "mug", "duck", "teddy", "lego", "jenga", "d
 CONTAINER_TYPES = ("box", "bowl", "plate")
 CONTAINER_HALF = 0.068  # m: interior half-width of every container
 SUB_SLOTS = ((-0.031, -0.031), (-0.031, 0.031), (0.031, -0.031), (0.031, 0.031))
-FITS_CONTAINER = 0.058  # m: objects whose footprint is smaller go into containers
+# Four 5.8 cm objects cannot lie in the bowl's 6.8 cm radius without touching its wall (a 2 x 2
+# block of 5.8 cm squares reaches 8.5 cm); two 5 cm ones side by side reach 6.2 cm.
+BOWL_SUB_SLOTS = ((0.0, -0.031), (0.0, 0.031))
+# m: objects whose footprint is smaller go into a container of that type
+FITS_CONTAINER = {"box": 0.058, "plate": 0.058, "bowl": 0.050}
+CLEAR_TOL = 0.0005  # m: the deepest contact a put-down may start from (PyBullet's margins)
+NUDGE_STEP, NUDGE_MAX = 0.004, 0.024  # m: the grid of shifts `put_clear` tries around a spot
 EPISODE_CAMERA = CameraSpec(width=192, height=192, fov_y_deg=45.0, eye=(0.5, 0.0, 1.15),
                             target=(0.5, 0.0, 0.0), up=(1.0, 0.0, 0.0))
+
+
+def sub_slots(container_type: str) -> tuple[tuple[float, float], ...]:
+    """The places (xy from the container's centre, m) a container of this type holds."""
+    return BOWL_SUB_SLOTS if container_type == "bowl" else SUB_SLOTS
 
 
 @dataclass
@@ -95,8 +107,9 @@ class EpisodeTable(TableScene):
 
     def add_movable(self, spec: catalog.ObjectSpec, xy, yaw: float, z_base: float = 0.0
                     ) -> PlacedObject:
+        """Load `spec` and `put_clear` it at `xy` (`yaw` first, then turned a quarter)."""
         obj = self._load(spec)
-        self.put(obj, xy, yaw, z_base)
+        self.put_clear(obj, xy, (yaw, yaw + np.pi / 2), z_base)
         self.objects.append(obj)
         return obj
 
@@ -108,6 +121,38 @@ class EpisodeTable(TableScene):
         pb.resetBasePositionAndOrientation(obj.body, (centre + offset).tolist(), quat,
                                            physicsClientId=c)
         pb.resetBaseVelocity(obj.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+
+    def put_clear(self, obj: PlacedObject, xy, yaws, z_base: float,
+                  within: tuple[np.ndarray, float] | None = None) -> float:
+        """`put` `obj` at the pose nearest `xy` that touches nothing; its penetration (m).
+
+        A dense grid of slots (a domino is longer than the pitch) and objects that slid while
+        settling leave some spots too tight for the planned pose, so the candidates are each
+        of `yaws` at `xy`, then at shifts of `NUDGE_STEP` up to `NUDGE_MAX`, nearest first;
+        `within` = (world xy centre, half-width) keeps the object's box inside a container.
+        Where no candidate is clear, the least penetrating one is kept (and returned)."""
+        best, best_pen = None, np.inf
+        for dxy in _nudges():
+            for yaw in yaws:
+                spot = np.asarray(xy, dtype=float) + dxy
+                self.put(obj, spot, yaw, z_base)
+                if within is not None and not self._inside(obj, *within):
+                    continue
+                pen = self.penetration(obj)
+                if pen <= CLEAR_TOL:
+                    return pen
+                if pen < best_pen:
+                    best, best_pen = (spot, yaw), pen
+        if best is None:  # nothing fits `within`: the planned pose
+            self.put(obj, xy, yaws[0], z_base)
+            return self.penetration(obj)
+        self.put(obj, best[0], best[1], z_base)
+        return best_pen
+
+    def _inside(self, obj: PlacedObject, centre, half: float) -> bool:
+        lo, hi = pb.getAABB(obj.body, physicsClientId=self.client)
+        return bool(np.all(np.asarray(lo[:2]) >= np.asarray(centre) - half)
+                    and np.all(np.asarray(hi[:2]) <= np.asarray(centre) + half))
 
     def carry(self, obj: PlacedObject, p_world) -> None:
         """Hold `obj`'s box centre at `p_world` (the person's hand; no physics while carried)."""
@@ -127,14 +172,25 @@ class EpisodeTable(TableScene):
         return float(max(np.subtract(hi, lo)[:2]))
 
     def penetration(self, obj: PlacedObject) -> float:
-        """Deepest penetration (m, >= 0) of `obj` into any other object."""
+        """Deepest penetration (m, >= 0) of `obj` into any other object (the table aside)."""
+        c = self.client
+        lo, hi = pb.getAABB(obj.body, physicsClientId=c)
+        near = {b for b, _ in pb.getOverlappingObjects(lo, hi, physicsClientId=c) or ()}
         worst = 0.0
         for other in self.objects:
-            if other.body == obj.body:
+            if other.body == obj.body or other.body not in near:
                 continue
-            for p in pb.getClosestPoints(obj.body, other.body, 0.0, physicsClientId=self.client):
+            for p in pb.getClosestPoints(obj.body, other.body, 0.0, physicsClientId=c):
                 worst = max(worst, -p[8])
         return worst
+
+
+def _nudges() -> np.ndarray:
+    """(K, 2) xy shifts on a `NUDGE_STEP` grid within `NUDGE_MAX`, nearest first (0 first)."""
+    k = int(round(NUDGE_MAX / NUDGE_STEP))
+    g = np.arange(-k, k + 1) * NUDGE_STEP
+    grid = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    return grid[np.lexsort((grid[:, 1], grid[:, 0], np.hypot(grid[:, 0], grid[:, 1])))]
 
 
 def _container_parts(type_: str) -> list[tuple]:
