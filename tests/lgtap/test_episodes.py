@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import subprocess
+import sys
 
 import pytest
 
@@ -24,6 +27,20 @@ def test_same_seed_same_bytes(tmp_path):
     c = record_episode(tmp_path / "c", 5, 6.0, 1.0, seed=6, n_expressions=4)
     assert digest(a) == digest(b)
     assert digest(a)["detections.jsonl"] != digest(c)["detections.jsonl"]
+
+
+def test_same_seed_same_bytes_in_processes_with_other_string_hashes(tmp_path):
+    """Each process salts str hashes differently: nothing may iterate a set of words."""
+    script = ("import sys; from vlgrasp.lgtap.recorder import record_episode; "
+              "record_episode(sys.argv[1], 12, 60.0, 1.0, seed=0, n_expressions=12)")
+    folders = []
+    for hash_seed in ("1", "2"):
+        folder = tmp_path / f"h{hash_seed}"
+        env = {**os.environ, "PYTHONHASHSEED": hash_seed}
+        subprocess.run([sys.executable, "-c", script, str(folder)], check=True, env=env,
+                       capture_output=True)
+        folders.append(folder)
+    assert digest(folders[0]) == digest(folders[1])
 
 
 def test_episode_contents(tiny_episode):

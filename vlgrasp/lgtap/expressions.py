@@ -104,8 +104,7 @@ def candidate_meanings(histories) -> list[tuple[dict, float]]:
                         lag_t))
     for c in containers:
         inside = [by_id[i] for i in rel.contents(c, movables)]
-        types = {o.type for o in inside}
-        for type_ in types:
+        for type_ in sorted({o.type for o in inside}):  # sorted: str hashes vary by process
             k = sum(o.type == type_ for o in inside)
             t_last = max((rel.last_move_end(o) or 0.0) for o in inside if o.type == type_)
             for col in (False, True):
