@@ -7,7 +7,9 @@ fingers' closing axis) and the opening before closing.  Parts (003 §4.1.2: an o
 * top — straight down onto the top of the object's box, closing across its narrower horizontal
   side (for a mug, across the body, perpendicular to the handle);
 * side — on the face away from the robot, the approach tilted `SIDE_TILT` from vertical
-  towards the robot, closing horizontally;
+  towards the robot, closing horizontally; a mug's on the face opposite its handle (or up to
+  `MUG_SIDE_TURNS` from it), so that the fingers close across the body, not onto the handle
+  beside it (a face at 90° from the handle has the handle on its closing axis);
 * handle — a mug's handle, found in its collision mesh as the vertices outside the body's
   radius: straight down onto the handle's top, closing across it;
 * bottom — under an object resting on the table: no grasp (`PartError`).
@@ -32,10 +34,11 @@ TOP_DEPTH = (0.015, 0.03)  # m below the top: half the height, within these boun
 SIDE_TILT = np.deg2rad(40.0)
 SIDE_MIN_TILT = np.deg2rad(20.0)
 SIDE_INSET = 0.012  # m from the face inwards
-# turns (rad) about z of the far face, tried in order; a mug's face within SIDE_HANDLE_CLEAR
-# of its handle is skipped
+# turns (rad) about z of the far face, tried in order
 SIDE_TURNS = (0.0, np.pi / 4, -np.pi / 4, np.pi / 2, -np.pi / 2)
-SIDE_HANDLE_CLEAR = np.deg2rad(70.0)
+# a mug's: turns of the face opposite its handle, tried in order (the handle stays within 45°
+# of the hand's side of the body, so at least 45° off the closing axis)
+MUG_SIDE_TURNS = (0.0, np.pi / 8, -np.pi / 8, np.pi / 4, -np.pi / 4)
 HANDLE_DEPTH = 0.012  # m below the handle's top
 HANDLE_MARGIN = 0.004  # m beyond the body radius where the handle starts
 OPENING_MARGIN = 0.02  # m wider than the part before closing
@@ -110,15 +113,14 @@ def part_grasp(part: str, g: ObjectGeometry, client: int) -> list[tuple[np.ndarr
     if part == "side":
         radial = np.array([c_world[0], c_world[1], 0.0])
         radial /= np.linalg.norm(radial)
-        handle_dir = None
         if handle is not None:
             handle_dir = R @ np.array([handle[0][0], handle[0][1], 0.0])
             handle_dir /= np.linalg.norm(handle_dir)
+            hs = [_turned(handle_dir, turn) for turn in MUG_SIDE_TURNS]
+        else:
+            hs = [-_turned(radial, turn) for turn in SIDE_TURNS]
         out = []
-        for turn in SIDE_TURNS:  # the hand moves along h, onto the face at −h
-            h = -_turned(radial, turn)
-            if handle_dir is not None and float(-h @ handle_dir) > np.cos(SIDE_HANDLE_CLEAR):
-                continue  # that face carries the handle
+        for h in hs:  # the hand moves along h, onto the face at −h
             half = 0.5 * float(np.abs(h[:2]) @ (g.aabb_hi - g.aabb_lo)[:2])
             if handle is not None:
                 half = handle[2]

@@ -6,8 +6,12 @@ finite differences of the logged tool positions over the steps that move), the h
 largest tilt (deg, its resting up axis against world up, over the steps it is carried), the
 tool path's smallest clearance to each other object's box (m), and the side of each other
 object the path passed: `above` when the tool crossed over its footprint higher than its top,
-else the direction (world model words: left +y, right −y, front −x, back +x) from the object
-to the path's point nearest it in the horizontal plane.
+else the side (world model words: left +y, right −y, front −x, back +x) on which it went past
+the object — across the travel, where the path is level with the object along the direction
+it travels (from the path's first to its last point).  A path that never comes level with it
+(it turns back, or ends short of it) is given the direction to its point nearest the object.
+Going past, not the nearest point, decides: a carry that starts or ends beside the object is
+nearest it at that end, whichever side it passed on.
 """
 
 from __future__ import annotations
@@ -35,13 +39,25 @@ def side_passed(path: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> str:
     if np.any(over & (path[:, 2] > hi[2])):
         return "above"
     centre = 0.5 * (lo + hi)
+    travel = np.abs(path[-1, :2] - path[0, :2])
+    a = int(travel[1] > travel[0])  # the axis it travels along; `b` is across it
+    b = 1 - a
+    level = (path[:, a] >= lo[a]) & (path[:, a] <= hi[a])
+    if level.any():
+        offset = float(np.median(path[level, b] - centre[b]))
+        return _side(b, offset)
     k = int(np.argmin(np.linalg.norm(path[:, :2] - centre[:2], axis=1)))
-    # the offset beyond the box's half-size on each axis decides the side
     d = path[k, :2] - centre[:2]
+    # the offset beyond the box's half-size on each axis decides the side
     excess = np.abs(d) - 0.5 * (hi - lo)[:2]
-    if excess[0] >= excess[1]:
-        return "back" if d[0] > 0 else "front"
-    return "left" if d[1] > 0 else "right"
+    return _side(0, d[0]) if excess[0] >= excess[1] else _side(1, d[1])
+
+
+def _side(axis: int, offset: float) -> str:
+    """The side word for an offset (m) from an object's centre along world x (0) or y (1)."""
+    if axis == 0:
+        return "back" if offset > 0 else "front"
+    return "left" if offset > 0 else "right"
 
 
 def tilt_deg(object_pose: np.ndarray, R_world_obj_rest: np.ndarray) -> np.ndarray:

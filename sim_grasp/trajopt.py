@@ -13,9 +13,10 @@ Gauss–Newton steps on the stacked residuals, the sum of
   penalty continuation in place of RieMO's barrier / augmented-Lagrangian terms): joint limits,
   clearance of the tool point and of the held object's lowest point from the table and from the
   other objects (vertical capsules), the held object's tilt (`upright`);
-* the language's task-space costs: reward regions pull the path's nearest knot into a box
-  (weighted up with the constraints while the knot is still outside), penalty regions push
-  every knot out of a ball.
+* the language's task-space costs: reward regions pull the path's nearest knot into a box,
+  penalty regions push every knot out of a ball, both weighted up with the constraints while
+  a knot is still on the wrong side (a detour behind a box must not clip its top on the way
+  back).
 
 Task-space terms are the pure functions of `sim_grasp.cost_terms`, chained with Pinocchio's
 frame Jacobian.  `OptimisedMotion.feasible` is False when, after the last continuation round,
@@ -221,7 +222,7 @@ class _Residuals:
                                  @ Jw[3:])], w_ineq)
             for centre, radius in pb.penalties:
                 r, Jp = ct.inside_sphere(p, centre, radius)
-                add("penalty", r, [(k, Jp @ Jw[:3])], W_REGION)
+                add("penalty", r, [(k, Jp @ Jw[:3])], W_REGION * w_ineq / W_INEQ0)
             for (lo, hi), kr in zip(pb.rewards, self.reward_knots, strict=True):
                 if kr == k:
                     r, Jp = ct.outside_box(p, lo, hi)
@@ -289,8 +290,9 @@ def _optimise(kin: PandaKinematics, problem: MotionProblem) -> OptimisedMotion:
                 lam *= 5.0
                 if lam > 1e6:
                     break
-        # a reward region is a cost, never infeasible, but an unmet one is weighted up too
-        if _violations(parts, problem.max_tilt) == {} and parts.get("reward", 0.0) < REWARD_TOL:
+        # a region is a cost, never infeasible, but an unmet one is weighted up too
+        if (_violations(parts, problem.max_tilt) == {} and parts.get("reward", 0.0) < REWARD_TOL
+                and parts.get("penalty", 0.0) < REWARD_TOL):
             break
         w_ineq *= W_INEQ_GROWTH
     violations = _violations(parts, problem.max_tilt)

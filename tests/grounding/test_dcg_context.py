@@ -37,3 +37,21 @@ def test_symbols_with_and_without_a_field_sort():
     a = Symbol("goal", type="grasp", object="obj0")
     b = Symbol("goal", type="grasp", object="obj0", landmark="handle")
     assert sorted([b, a]) == [a, b]
+
+
+# the simulator's seed scene in the catalogue's words: a "mug" (003's corpus only has "cup"
+# objects, all white) beside a white box and a white cube
+CATALOGUE_SCENE = {"seed": [
+    ("obj0", "mug", "orange", (0.5, 0.16), (0.08, 0.11, 0.10)),
+    ("obj1", "box", "white", (0.5, 0.0), (0.12, 0.12, 0.10)),
+    ("obj2", "cube", "white", (0.42, -0.16), (0.05, 0.05, 0.05))]}
+
+
+def test_a_catalogue_mug_among_white_objects_is_the_prior_commands_object(corrections):
+    world = build_worlds(CATALOGUE_SCENE)["seed"]
+    goals = [s for s in corrections.context_symbols("pick up the mug", world)
+             if s.kind == "goal"]
+    assert [(s.type, s.object) for s in goals] == [("grasp", "obj0")]
+    for text, part in (("by the handle", "handle"), ("from the side", "side")):
+        c = corrections.correct("pick up the mug", text, world)
+        assert [(s.type, s.object, s.landmark) for s in c.symbols] == [("grasp", "obj0", part)]

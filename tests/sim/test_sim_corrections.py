@@ -41,7 +41,9 @@ def test_slower_mid_carry_replans_from_the_current_state(grounder, sim, tmp_path
     # velocity, so a late "slowly" cannot lower a peak already reached)
     rec = run_episode(spec("slowly", at=0.15), grounder, tmp_path, sim=sim)
     assert rec["replanned"] and rec["success"] and rec["baseline"]["success"]
-    assert rec["symbols"] == [{"symbol": "constraint", "type": "velocity", "value": "low"}]
+    # on the command's object: the seed scene lays out the mug, the box, then the cube
+    assert rec["symbols"] == [{"symbol": "constraint", "type": "velocity", "value": "low",
+                               "object": "obj2"}]
     data = np.load(tmp_path / "e" / "trajectory.npz")
     T = len(data["t"])
     assert data["q"].shape == (T, 7) and data["ee_pose"].shape == (T, 7)

@@ -111,11 +111,12 @@ def expected_symbols(short: tuple[str, ...], context_goal: sym.Symbol) -> tuple:
     return tuple(sorted(out))
 
 
-def build_worlds():
+def build_worlds(spec: dict | None = None):
+    """`vlgrasp.world/1` worlds of `spec` (name → objects; default `WORLDS`)."""
     camera = default_camera()
     return {name: table_world([place_object(i, t, c, None, xy, ext, camera)
                                for i, t, c, xy, ext in objs], camera)
-            for name, objs in WORLDS.items()}
+            for name, objs in (WORLDS if spec is None else spec).items()}
 
 
 def generate_corrections() -> Corpus:
@@ -127,14 +128,17 @@ def generate_corrections() -> Corpus:
     return build_corpus("corrections_003", SPECS, "cor", desc)
 
 
-def build_corpus(name: str, specs, prefix: str, desc: str) -> Corpus:
-    """A corrections corpus of `specs` in 003's worlds and prior commands (see the module)."""
-    worlds = build_worlds()
+def build_corpus(name: str, specs, prefix: str, desc: str, worlds_spec=None,
+                 contexts=None) -> Corpus:
+    """A corrections corpus of `specs` in 003's worlds and prior commands (see the module),
+    or in `worlds_spec` (name → objects, as `WORLDS`) with `contexts` (name → command)."""
+    contexts = CONTEXTS if contexts is None else contexts
+    worlds = build_worlds(WORLDS if worlds_spec is None else worlds_spec)
     examples = []
     for n, spec in enumerate(specs):
         world = worlds[spec.world]
         scene = build_scene(world)
-        ctree = parse(CONTEXTS[spec.world])
+        ctree = parse(contexts[spec.world])
         cgold = Annotator(LEXICON, scene).annotate(ctree)
         context = tuple(s for s in cgold[id(ctree)] if s.is_planner)
         tree = parse(spec.text)
@@ -147,6 +151,6 @@ def build_corpus(name: str, specs, prefix: str, desc: str) -> Corpus:
         examples.append(Example(
             f"{prefix}-{n:02d}", spec.text, spec.world, annotations_from_tree(tree, gold),
             {"symbols": [s.to_dict() for s in want]},
-            {"utterance": CONTEXTS[spec.world], "phrases": annotations_from_tree(ctree, cgold)},
+            {"utterance": contexts[spec.world], "phrases": annotations_from_tree(ctree, cgold)},
             {"dimension": spec.dimension}))
     return Corpus(name, worlds, examples, frozenset(), desc)

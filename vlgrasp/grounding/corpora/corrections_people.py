@@ -11,7 +11,23 @@ annotated by the same `Annotator` and checked against the symbols written here. 
 
 from __future__ import annotations
 
-from vlgrasp.grounding.corpora.corrections003 import _c, build_corpus
+from vlgrasp.grounding.corpora.corrections003 import _MIDDLE, CONTEXTS, WORLDS, _c, build_corpus
+
+# 003's grasp-point worlds hold the grasped object alone, so nothing teaches that "by the
+# handle" acts on the prior command's object rather than on a neighbour: these put it among
+# others (and not first, and not white as 003's cup), each with its own prior command.
+_LEFT, _RIGHT = (0.5, 0.16), (0.5, -0.16)
+PEOPLE_WORLDS = {
+    **WORLDS,
+    "cup_among": [("obj0", "box", "brown", _RIGHT, (0.12, 0.12, 0.10)),
+                  ("obj1", "cup", "red", _MIDDLE, (0.08, 0.11, 0.10)),
+                  ("obj2", "apple", "red", _LEFT, (0.07, 0.07, 0.07))],
+    "teabox_among": [("obj0", "cup", "blue", _LEFT, (0.08, 0.11, 0.10)),
+                     ("obj1", "teabox", "green", _MIDDLE, (0.06, 0.12, 0.08)),
+                     ("obj2", "baseball", "white", _RIGHT, (0.07, 0.07, 0.07))],
+}
+PEOPLE_CONTEXTS = {**CONTEXTS, "cup_among": "pick up the cup",
+                   "teabox_among": "pick up the teabox"}
 
 SPECS = (
     _c("banana", "speed_up", "velocity:high", "raise the speed", "boost your speed",
@@ -35,6 +51,9 @@ SPECS = (
     + _c("cup_grasp", "handle", "grasp:handle", "get it by the handle")
     + _c("teabox", "top", "grasp:top", "get it from the top")
     + _c("teabox", "side", "grasp:side", "get it from the side")
+    + _c("cup_among", "handle", "grasp:handle", "get it by the handle", "by the handle")
+    + _c("teabox_among", "side", "grasp:side", "get it from the side", "from the side")
+    + _c("teabox_among", "top", "grasp:top", "get it from the top")
 )
 
 
@@ -44,4 +63,5 @@ def generate_corrections_people():
         "corrections_people", SPECS, "corp",
         "Corrections as people phrase them (speed as a noun, other verbs), in 003's worlds "
         "with its prior commands; training only. Rebuild: "
-        "python -m vlgrasp.grounding.corpora --out data/corpora")
+        "python -m vlgrasp.grounding.corpora --out data/corpora",
+        PEOPLE_WORLDS, PEOPLE_CONTEXTS)

@@ -76,10 +76,14 @@ class CorrectionsGrounder:
         tree = self.dcg.parse(command)
         best = self.dcg.infer(tree, self.dcg.scene(world))[0]
         out = tuple(s for s in best.phrases[len(tree.phrases()) - 1].symbols if s.is_planner)
-        if any(s.kind == "goal" for s in out):
+        named = named_objects(tree, world, self.dcg.vocab)
+        goals = [s for s in out if s.kind == "goal"]
+        # a goal on an object of another type than the command names (the corpus' cups are
+        # white: "the mug" can ground to a white box) gives way to the named object's goal
+        if goals and (not named or all(s.object in named for s in goals)):
             return out
         goal = fallback_goal(tree, world, self.dcg.vocab)
-        return out + ((goal,) if goal is not None else ())
+        return tuple(s for s in out if s.kind != "goal") + ((goal,) if goal is not None else ())
 
     def correct(self, context: str | None, text: str, world: World) -> Correction:
         """Ground `text` after the prior command `context` (None: no context).
@@ -123,17 +127,28 @@ class CorrectionsGrounder:
                             observation.world).to_dict()
 
 
-def fallback_goal(tree, world: World, vocab) -> Symbol | None:
-    """grasp (a plain verb) or place (a verb of motion, `grammar`'s VBM) of the one object of
-    the type the command's words name, with the place word it ends on ("to the right"); None
-    when the words name no type or several objects have it."""
-    leaves = [(leaf.word, leaf.label) for leaf in tree.leaves()]
+def named_objects(tree, world: World, vocab) -> list[str]:
+    """Ids of the world's objects of a type the tree's words name: through the lexicon, or a
+    word that is itself the name of a type there (a catalogue's "mug", which the corpus only
+    knows as its worlds' "cup")."""
+    world_types = {o.type for o in world.objects}
     types = set()
-    for word, _ in leaves:
-        resolved = vocab.resolve(word)
+    for leaf in tree.leaves():
+        resolved = vocab.resolve(leaf.word)
         if resolved is not None:
             types |= {m for p, m in vocab.lexicon.get(resolved[0], {}).items() if p == "type"}
-    objs = [o.id for o in world.objects if o.type in types]
+        if leaf.word in world_types:
+            types.add(leaf.word)
+    return [o.id for o in world.objects if o.type in types]
+
+
+def fallback_goal(tree, world: World, vocab) -> Symbol | None:
+    """grasp (a plain verb) or place (a verb of motion, `grammar`'s VBM) of the one object of
+    the type the command's words name (through the lexicon, or a word that is itself a type
+    of the world), with the place word it ends on ("to the right"); None when the words name
+    no type or several objects have it."""
+    leaves = [(leaf.word, leaf.label) for leaf in tree.leaves()]
+    objs = named_objects(tree, world, vocab)
     if len(objs) != 1:
         return None
     if any(tag == "VBM" for _, tag in leaves):
