@@ -157,7 +157,9 @@ def main() -> None:
     todo = [] if args.summarise else [e for e in episodes(n, args.types)
                                       if e[2].id not in done]
     baselines: dict = {}  # speed and position episodes of a seed share their baseline
-    with tempfile.TemporaryDirectory() as tmp, open(partial, "a") as log:
+    # --fresh starts the file again: appending would leave the old run's rows beside the new
+    mode = "w" if args.fresh and not args.summarise else "a"
+    with tempfile.TemporaryDirectory() as tmp, open(partial, mode) as log:
         for kind, expected, spec in tqdm(todo, desc="episodes", file=sys.stderr):
             rec = run_episode(spec, grounder, Path(tmp), sim=sim, baselines=baselines)
             row = compact(kind, expected, rec)
