@@ -113,7 +113,7 @@ def main(argv=None) -> int:
                 return 1
         records.append(record)
     if args.batch is not None:
-        atomic_write_text(args.out, "".join(dumps_json(r) + "\n" for r in records))
+        atomic_write_text(args.out, "".join(dumps_json(r) for r in records))  # one a line
         print(f"{len(records)} episodes -> {args.out} (paths in {folder}/)", file=sys.stderr)
     else:
         print(json.dumps(records[0], indent=1))

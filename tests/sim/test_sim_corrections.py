@@ -130,6 +130,18 @@ def test_batch_lines_are_checked_with_file_and_line(tmp_path):
     assert only.scene_seed == 0 and math.isclose(only.at, 0.3)
 
 
+def test_batch_output_is_one_json_object_a_line(tmp_path):
+    batch = tmp_path / "in.jsonl"
+    lines = [{"id": i, "scene_seed": 0, "command": "pick up the mug", "correction": "from the top",
+              "at": 0.3} for i in ("a", "b")]
+    batch.write_text("".join(json.dumps(x) + "\n" for x in lines))
+    out = tmp_path / "out.jsonl"
+    assert corrections.main(["--batch", str(batch), "--out", str(out), "--no-baseline"]) == 0
+    rows = out.read_text().splitlines()
+    assert [json.loads(r)["id"] for r in rows] == ["a", "b"]  # no blank line between them
+    assert (tmp_path / "out" / "a" / "trajectory.npz").is_file()
+
+
 def test_a_world_file_rebuilds_its_objects_with_their_ids(sim, tmp_path):
     from sim_grasp.task_scene import build_seed_scene, build_world_scene
     from vlgrasp.world import World, save_world
