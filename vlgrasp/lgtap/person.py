@@ -135,8 +135,9 @@ def _choose(kind, movable, containers, footprints, fits, moved, rng):
         pool = [m for m in movable if m.container]
         return pool[int(rng.integers(len(pool)))], None, None
     pool = [m for m in movable if m.container is None]
-    rooms = _rooms(kind, movable, containers) if kind != "move" else []
+    rooms = []
     if kind != "move":
+        rooms = _rooms(kind, movable, containers)
         pool = [m for m in pool if any(_fits(m, c, footprints, fits) for c in rooms)]
     fresh = [m for m in pool if m.id not in moved] or pool
     obj = fresh[int(rng.integers(len(fresh)))]

@@ -133,7 +133,7 @@ def build_corpus(name: str, specs, prefix: str, desc: str, worlds_spec=None,
     """A corrections corpus of `specs` in 003's worlds and prior commands (see the module),
     or in `worlds_spec` (name → objects, as `WORLDS`) with `contexts` (name → command)."""
     contexts = CONTEXTS if contexts is None else contexts
-    worlds = build_worlds(WORLDS if worlds_spec is None else worlds_spec)
+    worlds = build_worlds(worlds_spec)
     examples = []
     for n, spec in enumerate(specs):
         world = worlds[spec.world]

@@ -82,7 +82,7 @@ class CorrectionsGrounder:
         # white: "the mug" can ground to a white box) gives way to the named object's goal
         if goals and (not named or all(s.object in named for s in goals)):
             return out
-        goal = fallback_goal(tree, world, self.dcg.vocab)
+        goal = fallback_goal(tree, named)
         return tuple(s for s in out if s.kind != "goal") + ((goal,) if goal is not None else ())
 
     def correct(self, context: str | None, text: str, world: World) -> Correction:
@@ -142,13 +142,11 @@ def named_objects(tree, world: World, vocab) -> list[str]:
     return [o.id for o in world.objects if o.type in types]
 
 
-def fallback_goal(tree, world: World, vocab) -> Symbol | None:
-    """grasp (a plain verb) or place (a verb of motion, `grammar`'s VBM) of the one object of
-    the type the command's words name (through the lexicon, or a word that is itself a type
-    of the world), with the place word it ends on ("to the right"); None when the words name
-    no type or several objects have it."""
+def fallback_goal(tree, objs: list[str]) -> Symbol | None:
+    """grasp (a plain verb) or place (a verb of motion, `grammar`'s VBM) of the one object the
+    command's words name (`objs`, from `named_objects`), with the place word it ends on ("to
+    the right"); None when they name no object or several."""
     leaves = [(leaf.word, leaf.label) for leaf in tree.leaves()]
-    objs = named_objects(tree, world, vocab)
     if len(objs) != 1:
         return None
     if any(tag == "VBM" for _, tag in leaves):
