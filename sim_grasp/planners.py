@@ -123,7 +123,7 @@ class NeuralPlanner:
 
     def __call__(self, rgb, depth, text, camera):
         out = self.load().predict(rgb, depth, text)
-        return out["grasp"]
+        return {**out["grasp"], "box": out["box"], "confidence": out["confidence"]}
 
 
 @register("dcg")

@@ -48,6 +48,9 @@ DIRECTIONS = {"left": (0.0, 1.0), "right": (0.0, -1.0), "front": (-1.0, 0.0),
               "back": (1.0, 0.0), "middle": (0.0, 0.0)}
 # the home posture turned about the base axis: the arm out of the camera's view while it looks
 Q_ASIDE = Q_HOME + np.array([-1.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+# R_world_ee of the tool pointing straight down, x = world −y, y = world −x: the dataset
+# camera's axes, and the home posture's wrist turn
+R_WORLD_TOP_DOWN = np.column_stack([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 TRAY_WALL = 0.006  # m thick
 TRAY_HEIGHT = 0.035  # m
 
@@ -251,11 +254,17 @@ class PrimitiveRunner:
             if got.outcome != SUCCESS:
                 return got
         d = np.asarray(DIRECTIONS.get(place, (0.0, 0.0)))
-        goal = np.asarray(WORKSPACE_CENTER) + PLACE_OFFSET * d
-        lo_o, _ = self._aabb(oid)
+        return self.place_at(oid, np.asarray(WORKSPACE_CENTER) + PLACE_OFFSET * d,
+                             f"the {place}")
+
+    def place_at(self, oid: str, goal, name: str) -> StepOutcome:
+        """Put the held `oid` down on the table with its centre at `goal` (x, y, world) and
+        let go; `name` words the detail."""
+        goal = np.asarray(goal, dtype=float)
+        lo_o, hi_o = self._aabb(oid)
         T = self.robot.T_world_ee()
-        release = T.copy()
-        release[:2, 3] = goal
+        release = T.copy()  # the object's centre, not the tool, over the goal
+        release[:2, 3] = goal + T[:2, 3] - (lo_o + hi_o)[:2] / 2.0
         release[2, 3] = TABLE_TOP_Z + 0.01 + (T[2, 3] - lo_o[2])
         self._move_to(release, "place")
         self._open()
@@ -263,7 +272,7 @@ class PrimitiveRunner:
         dist = float(np.hypot(*((lo + hi)[:2] / 2.0 - goal)))
         ok = dist < PLACE_TOL and lo[2] < TABLE_TOP_Z + 0.01
         return StepOutcome(SUCCESS if ok else "misplaced",
-                           f"{oid} is {dist * 100:.1f} cm from the {place}")
+                           f"{oid} is {dist * 100:.1f} cm from {name}")
 
     def push(self, oid: str, place: str) -> StepOutcome:
         """Closed fingers behind the object, a straight push of `PUSH_DISTANCE` towards
@@ -309,7 +318,7 @@ class PrimitiveRunner:
 def top_down_pose(robot: PandaBody) -> np.ndarray:
     """The tool pose of the home posture, top-down (a copy to move)."""
     T = robot.T_world_ee().copy()
-    T[:3, :3] = np.column_stack([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    T[:3, :3] = R_WORLD_TOP_DOWN
     return T
 
 

@@ -32,7 +32,9 @@ class RunOptions:
     """A run's settings beyond its trials: `noise` on the observations; under `out`, per task,
     `trajectories/<task>.npz` when `trajectories` and `videos/<task>.<video>` when `video` is
     mp4 or gif; `gui` opens PyBullet's window (one process only); `episode` is the LG-TAP
-    episode folder of `temporal` trials (`sim_grasp.temporal`)."""
+    episode folder of `temporal` trials (`sim_grasp.temporal`); `view` is the camera the
+    planner sees (``fixed``, the dataset's, or ``wrist`` at `wrist_height` m: `sim_grasp.wrist`);
+    `place` puts a grasped object down there after the hold (`sim_grasp.place_task`)."""
 
     noise: SensorNoise = field(default_factory=SensorNoise)
     out: Path | None = None
@@ -40,8 +42,17 @@ class RunOptions:
     video: str | None = None
     gui: bool = False
     episode: Path | None = None
+    view: str = "fixed"
+    wrist_height: float = 0.6  # m: sim_grasp.wrist.DEFAULT_HEIGHT
+    place: str | None = None
 
     def __post_init__(self):
+        from sim_grasp import place_task, wrist  # they import the trial machinery
+
+        if self.view not in wrist.VIEWS:
+            raise ValueError(f"view must be one of {wrist.VIEWS}, got {self.view!r}")
+        wrist.check_height(self.wrist_height)
+        place_task.check_place(self.place)
         if self.video is not None and self.video not in VIDEO_FORMATS:
             raise ValueError(f"video must be one of {VIDEO_FORMATS}, got {self.video!r}")
         if (self.trajectories or self.video) and self.out is None:

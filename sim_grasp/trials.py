@@ -30,6 +30,7 @@ from __future__ import annotations
 import sys
 import time
 import traceback
+from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 
@@ -39,13 +40,16 @@ from tqdm import tqdm
 from sim_grasp import report
 from sim_grasp.clutter import DEFAULT_PROMPT, SCENES, round_id, run_round, summarize_rounds
 from sim_grasp.executor import (
+    INPUT_FAILURES,
     SUCCESS,
     GraspExecutor,
     ImageGrasp,
     TrialFailure,
     grasp_pose,
 )
+from sim_grasp.motion import PlanningError
 from sim_grasp.panda import PandaBody
+from sim_grasp.place_task import add_place, place_held
 from sim_grasp.planners import Planner
 from sim_grasp.runner import AFTER_CAMERA, RunOptions, TrialContext, picklable, results
 from sim_grasp.scene import CATEGORIES, UnknownSceneError, load_scene, noisy_view, scene_id
@@ -57,9 +61,12 @@ from sim_grasp.temporal import (
     single_expressions,
     temporal_scene_id,
 )
+from sim_grasp.wrist import label_bbox, wrist_view
+from vlgrasp.evaluation.metrics import grounding_iou
 from vlgrasp.io import atomic_write_json
 
 DEFAULT_OUT = Path("runs/trials")
+GROUNDED_IOU = 0.5  # the planner's box against the referred object's: the field's threshold
 __all__ = ["AFTER_CAMERA", "TrialContext", "run_clutter_removal", "run_trial", "run_trials"]
 
 
@@ -82,7 +89,8 @@ def run_trial(ctx: TrialContext, planner: Planner, trial: int, sid: str,
     try:
         scene = (context_scene(ctx, sid, options.episode) if is_temporal(sid)
                  else load_scene(ctx.table, sid))
-        scene = noisy_view(ctx.table, scene, options.noise)
+        if options.view == "fixed":  # a wrist view is taken, and corrupted, by `_attempt`
+            scene = noisy_view(ctx.table, scene, options.noise)
     except UnknownSceneError as e:
         _failed(record, "unknown_scene", str(e))
     except Exception as e:  # e.g. no usable layout in MAX_TRIES draws
@@ -92,51 +100,73 @@ def run_trial(ctx: TrialContext, planner: Planner, trial: int, sid: str,
         record.update(category=scene.category, text=scene.text, n_objects=len(scene.bodies),
                       target={"id": target.id, "type": target.type, "color": target.color,
                               "size": target.size})
+        seen = scene
         try:
-            _attempt(ctx, planner, scene, record, options)
+            seen = _attempt(ctx, planner, scene, record, options)
         except Exception as e:  # a bug must not end the run: log it with where it happened
             _failed(record, "error", f"{type(e).__name__}: {e}")
             record["traceback"] = "".join(traceback.format_tb(e.__traceback__)[-3:])
-        before = report.before_frame(scene.rgb, record["grasp"], target.bbox)
+        box = target.bbox if seen is scene else label_bbox(seen.labels, seen.target)
+        before = report.before_frame(seen.rgb, record["grasp"], box)
         after = report.fit(ctx.table.render(ctx.after_camera)[0])
+    record["cause"] = cause(record)
     record["seconds"] = round(time.perf_counter() - start, 3)
     return record, before, after
 
 
-def _attempt(ctx: TrialContext, planner: Planner, scene, record: dict,
-             options: RunOptions) -> None:
-    """Plan, convert and execute; fills `record` (outcome, grasp, lift, …)."""
+def _attempt(ctx: TrialContext, planner: Planner, scene, record: dict, options: RunOptions):
+    """Observe (the wrist view, when asked), plan, convert, execute and place; fills `record`
+    (outcome, grasp, lift, …); returns the scene as the planner saw it."""
+    ctx.engine.configure()
+    ctx.engine.reset_clock()
+    robot = PandaBody(ctx.engine, ctx.kin)
+    if options.view == "wrist":
+        try:
+            scene = noisy_view(ctx.table, wrist_view(ctx, robot, scene, options.wrist_height),
+                               options.noise)
+        except PlanningError as e:
+            _failed(record, e.reason, f"wrist view: {e.detail}")
+            return scene
     if hasattr(planner, "set_truth"):
         planner.set_truth(scene)
     try:
         raw = planner(scene.rgb.copy(), scene.depth.copy(), scene.text, scene.camera)
     except Exception as e:
         _failed(record, "planner_error", f"{type(e).__name__}: {e}")
-        return
+        return scene
     try:
         grasp = ImageGrasp.parse(raw)
-        extras = raw if isinstance(raw, dict) else {}
+        extras = dict(raw) if isinstance(raw, dict) else {}
+        box = extras.pop("box", None)  # a planner's referred box: scored, not executed
         record["grasp"] = {k: _plain(v) for k, v in {**extras, **grasp.as_dict()}.items()}
+        if box is not None:
+            record.update(_grounding(box, scene, options))
         pose = grasp_pose(grasp, scene.depth, scene.camera)
     except TrialFailure as e:
         _failed(record, e.reason, e.detail)
-        return
+        return scene
     record["grasp_world"] = {"position": np.round(pose.T_world_grasp[:3, 3], 5).tolist(),
                              "axis": np.round(pose.T_world_grasp[:3, 1], 5).tolist(),
                              "opening_m": round(pose.opening, 5)}
-    ctx.engine.configure()
-    ctx.engine.reset_clock()
-    robot = PandaBody(ctx.engine, ctx.kin)
+    tray = add_place(ctx, options.place)
     bodies = scene.bodies
     others = [b for i, b in enumerate(bodies) if i != scene.target]
     names = {b: o.id for b, o in zip(bodies, scene.world.objects, strict=True)}
     with options.recorder(ctx, robot) as recorder:
         result = GraspExecutor(ctx.engine, robot, ctx.kin).execute(pose, bodies[scene.target],
                                                                    others, names)
+        record.update(outcome=result.outcome, success=result.outcome == SUCCESS,
+                      detail=result.detail, lift_m=round(result.lift_m, 4),
+                      grip_opening_m=round(result.grip_opening, 4))
+        if options.place is not None:
+            record["grasped"] = record["success"]
+            if record["success"]:
+                placed = place_held(ctx, robot, scene, options.place, tray)
+                record.update(outcome=placed.outcome, success=placed.outcome == SUCCESS,
+                              detail=f"{result.detail}; {placed.detail}")
     record.update(options.save(recorder, f"{record['trial']:04d}"))
-    record.update(outcome=result.outcome, success=result.outcome == SUCCESS,
-                  detail=result.detail, lift_m=round(result.lift_m, 4),
-                  sim_s=round(result.sim_s, 3), grip_opening_m=round(result.grip_opening, 4))
+    record["sim_s"] = round(ctx.engine.t, 3)
+    return scene
 
 
 def _plain(v):
@@ -217,12 +247,56 @@ def run_trials(planner_fn: Planner, category: str, trials: int = 20, seed: int =
                                 "success")
     summary = {"planner": name, "category": category,
                "description": known[category].description, "seed": seed,
-               **report.summarize(ordered), "workers": workers,
+               **report.summarize(ordered), **_view_and_place(ordered, options),
+               "workers": workers,
                "wall_s": round(time.perf_counter() - start, 2),
                "paper_table_i": known[category].paper}
     if category == TEMPORAL:
         summary["episode"] = str(options.episode)
     return _finish(summary, out, "trials.jsonl", tiles, options, provenance)
+
+
+def _grounding(box, scene, options: RunOptions) -> dict:
+    """The planner's box [x, y, w, h] px and its IoU with the referred object's box in the
+    view the planner saw (`GROUNDED_IOU` or more: the grounding was right)."""
+    truth = (scene.world.objects[scene.target].bbox if options.view == "fixed"
+             else label_bbox(scene.labels, scene.target))
+    try:
+        values = [float(v) for v in box]
+        iou = float(grounding_iou(values, truth)) if truth is not None else 0.0
+    except (TypeError, ValueError) as e:
+        raise TrialFailure("invalid_grasp", f"the planner's box {box!r:.60} is not "
+                           "[x, y, w, h]") from e
+    return {"box": [round(v, 2) for v in values], "grounding_iou": round(iou, 4)}
+
+
+def cause(record: dict) -> str | None:
+    """Why a failed trial failed, by stage: ``grounding`` (the planner's box missed the
+    referred object), ``approach`` (no motion, or a collision on the way down), ``grasp``
+    (the fingers closed on the right object's box but did not lift and hold it), ``place``
+    (held, then not put down there), ``input`` (nothing executed); None for a success."""
+    if record["success"]:
+        return None
+    if record.get("grounding_iou") is not None and record["grounding_iou"] < GROUNDED_IOU:
+        return "grounding"
+    outcome = record["outcome"]
+    if record.get("grasped"):
+        return "place"
+    if outcome in ("ik_failed", "unreachable", "collision_on_approach"):
+        return "approach"
+    return "input" if outcome in INPUT_FAILURES else "grasp"
+
+
+def _view_and_place(records: list[dict], options: RunOptions) -> dict:
+    """The summary's `view` and, with a place, the place and how many grasps held."""
+    extra: dict = {"view": options.view if options.view == "fixed"
+                   else f"wrist at {options.wrist_height:g} m"}
+    causes = Counter(cause(r) for r in records if not r["success"])
+    extra["causes"] = dict(sorted(causes.items()))
+    if options.place is not None:
+        extra.update(place=options.place,
+                     grasped=sum(1 for r in records if r.get("grasped")))
+    return extra
 
 
 def _scene_ids(category: str, seed: int, trials: int, options: RunOptions | None) -> list:

@@ -2,7 +2,8 @@
 
 Bad input is refused in one line (exit 2) before any trial runs: counts below 1, a negative
 seed, a `--ckpt` that is not a file or that the planner would not use, a noise setting out of
-range, a `--scene-id` that names no scene, an output folder that cannot be written.  A
+range, a `--scene-id` that names no scene, an output folder that cannot be written, a wrist
+camera height the arm cannot reach, `--place` or `--view wrist` with clutter removal.  A
 checkpoint that does not load exits 1, once.  The summary's `provenance` names the checkpoint
 (path, SHA-256), the package version and git commit, the seed and every flag; the default
 output folder names the planner, the checkpoint, the category (or scene) and the seed.
@@ -14,6 +15,7 @@ import argparse
 from pathlib import Path
 
 from sim_grasp.clutter import DEFAULT_PROMPT, SCENES, parse_round_id, round_id
+from sim_grasp.place_task import PLACES
 from sim_grasp.planners import CHECKPOINT_PLANNERS, PLANNERS, make_planner
 from sim_grasp.provenance import check_out_dir, default_out, provenance
 from sim_grasp.recording import VIDEO_FORMATS
@@ -22,6 +24,7 @@ from sim_grasp.scene import CATEGORIES, UnknownSceneError, parse_scene_id, scene
 from sim_grasp.sensors import SensorNoise
 from sim_grasp.temporal import TEMPORAL, parse_temporal_id, single_expressions, temporal_scene_id
 from sim_grasp.trials import DEFAULT_OUT, run_clutter_removal, run_trials
+from sim_grasp.wrist import DEFAULT_HEIGHT, HEIGHT_RANGE, VIEWS, check_height
 from vlgrasp.cli import OneLineParser
 from vlgrasp.io import dumps_json
 
@@ -52,6 +55,16 @@ def build_parser() -> OneLineParser:
                    "expressions of --episode, on its final scene (sim_grasp.temporal)")
     g.add_argument("--episode", type=Path,
                    help=f"{TEMPORAL}: an LG-TAP episode folder (python -m vlgrasp.lgtap.episodes)")
+    g.add_argument("--view", default="fixed", choices=list(VIEWS),
+                   help="the planner's camera: fixed (the dataset's, above the table) or wrist "
+                   "(on the hand, at a pre-grasp observation pose: sim_grasp.wrist)")
+    g.add_argument("--wrist-height", type=float, default=DEFAULT_HEIGHT, metavar="M",
+                   help=f"--view wrist: the camera's height above the table, within "
+                   f"[{HEIGHT_RANGE[0]}, {HEIGHT_RANGE[1]}] m")
+    g.add_argument("--place", choices=list(PLACES),
+                   help="after the hold, put the object down there (tray: an open tray left "
+                   "of the workspace; left / right: the table beside it); success = it rests "
+                   "there (sim_grasp.place_task)")
     g = p.add_argument_group("clutter removal")
     g.add_argument("--scene", default="pile", choices=list(SCENES),
                    help="pile: dropped, touching, stacked; packed: upright, close together")
@@ -92,6 +105,10 @@ def _check_numbers(parser: OneLineParser, args) -> None:
             parser.error(f"{flag} must be at least {low}, got {value}")
     if args.budget is not None and args.budget < 1:
         parser.error(f"--budget must be at least 1, got {args.budget}")
+    try:
+        check_height(args.wrist_height)
+    except ValueError as e:
+        parser.error(f"--wrist-height: {e}")
 
 
 def _check_planner(parser: OneLineParser, args) -> None:
@@ -104,6 +121,8 @@ def _check_planner(parser: OneLineParser, args) -> None:
         parser.error(f"--ckpt {args.ckpt}: no such file")
     if args.task == "clutter-removal" and args.planner not in CLUTTER_PLANNERS:
         parser.error(f"--task clutter-removal takes --planner {', '.join(CLUTTER_PLANNERS)}")
+    if args.task == "clutter-removal" and (args.place or args.view != "fixed"):
+        parser.error("--place and --view wrist go with --task grasp")
     _check_temporal(parser, args)
 
 
@@ -170,7 +189,8 @@ def _options(parser: OneLineParser, args, out: Path) -> RunOptions:
     except ValueError as e:
         parser.error(f"sensor noise: {e}")
     return RunOptions(noise=noise, out=out, trajectories=args.trajectories, video=args.video,
-                      gui=args.gui, episode=args.episode)
+                      gui=args.gui, episode=args.episode, view=args.view,
+                      wrist_height=args.wrist_height, place=args.place)
 
 
 def _out(parser: OneLineParser, args, sids: list[str] | None) -> Path:
@@ -181,6 +201,8 @@ def _out(parser: OneLineParser, args, sids: list[str] | None) -> Path:
         noisy = any((args.depth_noise, args.edge_dropout, args.pose_jitter, args.rot_jitter,
                      args.intrinsics_error))
         what += "_noisy" if noisy else ""
+        what += "_wrist" if args.view == "wrist" else ""
+        what += f"_place-{args.place}" if args.place else ""
         what += f"_id{sids[0].replace('/', '-')}" if sids else ""
         out = default_out(DEFAULT_OUT, args.planner, what, args.seed, args.ckpt)
     try:

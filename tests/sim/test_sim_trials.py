@@ -144,7 +144,7 @@ class FakePredictor:
 
     def predict(self, rgb, depth, text):
         assert rgb.shape == (224, 224, 3) and depth.shape == (224, 224) and text
-        return {"box": [0, 0, 10, 10],
+        return {"box": [0, 0, 10, 10], "confidence": 0.9,
                 "grasp": {"x": 111.5, "y": 111.5, "theta": 0.0, "width": 30.0, "quality": 0.7}}
 
 
@@ -161,6 +161,10 @@ def test_the_neural_planner_loads_its_predictor_lazily(tmp_path, monkeypatch):
     (record,) = read_log(tmp_path / "run" / "trials.jsonl")
     assert loaded == [str(ckpt)]
     assert record["grasp"]["quality"] == 0.7 and record["outcome"] != "planner_error"
+    # the planner's box is scored against the referred object's: a corner box misses it
+    assert record["box"] == [0, 0, 10, 10] and record["grounding_iou"] == 0.0
+    assert record["grasp"]["confidence"] == 0.9
+    assert record["cause"] == ("grounding" if not record["success"] else None)
 
 
 def test_cli_reports_a_checkpoint_that_does_not_load(tmp_path, monkeypatch, capsys):

@@ -49,6 +49,9 @@ def test_an_unusable_out_is_refused_before_any_trial(tmp_path, capsys):
     (["--task", "clutter-removal", "--rounds", "0"], "--rounds"),
     (["--task", "clutter-removal", "--budget", "0"], "--budget"),
     (["--task", "clutter-removal", "--scene-id", "heap/5/0/0"], "--scene-id"),
+    (["--view", "wrist", "--wrist-height", "1.2"], "--wrist-height"),
+    (["--task", "clutter-removal", "--place", "tray"], "--place"),
+    (["--task", "clutter-removal", "--view", "wrist"], "--view wrist"),
 ])
 def test_bad_arguments_are_refused_by_name(tmp_path, capsys, argv, says):
     assert says in refused([*ORACLE, "--out", str(tmp_path / "o"), *argv], capsys)

@@ -1,0 +1,125 @@
+"""vgn's clutter removal with the oracle, the neural model and random grasps, side by side in
+one run: grasp success rate and percent cleared per planner and scene (pile, packed).
+
+    python benchmarks/clutter_removal.py --ckpt C [--rounds 100] [--objects 5]
+        [--scenes pile,packed] [--planners oracle,neural,random] [--workers 2] [--seed 0]
+        [--run runs/clutter_removal] [--out FILE]
+
+Every planner sees the same rounds (`<scene>/<objects>/<seed>/<i>`, a pure function of the
+id).  The neural planner is asked `sim_grasp.clutter.DEFAULT_PROMPT` ("Pick up the object.",
+the training grammar's generic noun) for every grasp: its grounding picks one object of the
+table and its grasp decoder grasps inside that box.  Without `--ckpt` the neural row is left
+out (and the result says so).  Each planner's run folder (rounds log, contact sheets,
+summary with provenance) is `<run>/<planner>_<scene>`.  Writes
+benchmarks/results/clutter_removal.json and a Markdown table beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from machine import RESULTS, write_result
+
+from sim_grasp.clutter import DEFAULT_PROMPT, SCENES
+from sim_grasp.planners import make_planner
+from sim_grasp.provenance import check_out_dir, provenance
+from sim_grasp.trials import run_clutter_removal
+
+PLANNERS = ("oracle", "neural", "random")
+KEYS = ("rounds", "attempts", "successes", "success_rate", "ci95", "objects", "removed",
+        "percent_cleared", "ends", "failures", "seconds_per_round", "wall_s")
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--ckpt", type=Path, help="the neural planner's checkpoint")
+    p.add_argument("--rounds", type=int, default=100, help="rounds per planner and scene")
+    p.add_argument("--objects", type=int, default=5, help="objects a round")
+    p.add_argument("--scenes", default=",".join(SCENES), help="comma-separated: pile, packed")
+    p.add_argument("--planners", default=",".join(PLANNERS),
+                   help=f"comma-separated, of {', '.join(PLANNERS)}")
+    p.add_argument("--workers", type=int, default=2, help="round processes")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--run", type=Path, default=Path("runs/clutter_removal"),
+                   help="folder of the per-planner runs")
+    p.add_argument("--out", type=Path, help="result file (default results/clutter_removal.json)")
+    args = p.parse_args(argv)
+    args.scenes = _pick(p, "--scenes", args.scenes, SCENES)
+    args.planners = _pick(p, "--planners", args.planners, PLANNERS)
+    if args.rounds < 1 or args.objects < 1 or args.workers < 1 or args.seed < 0:
+        p.error("--rounds, --objects and --workers must be at least 1, --seed at least 0")
+    if args.ckpt is not None and not args.ckpt.is_file():
+        p.error(f"--ckpt {args.ckpt}: no such file")
+    if "neural" in args.planners and args.ckpt is None:
+        print("clutter_removal: no --ckpt, so no neural row", file=sys.stderr)
+        args.planners = [n for n in args.planners if n != "neural"]
+    try:
+        check_out_dir(args.run, "--run")
+        check_out_dir((args.out or RESULTS / "clutter_removal.json").parent, "--out")
+    except ValueError as e:
+        p.error(str(e))
+    return args
+
+
+def _pick(parser, flag: str, text: str, known: tuple[str, ...]) -> list[str]:
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [n for n in names if n not in known]
+    if bad or not names:
+        parser.error(f"{flag} {text!r}: choose from {', '.join(known)}")
+    return names
+
+
+def table(rows: list[dict]) -> str:
+    """The side-by-side Markdown table of `rows` (one per planner and scene)."""
+    lines = ["| scene | planner | rounds | grasp success rate [95 % CI] | percent cleared | "
+             "failures |", "| --- | --- | ---: | --- | ---: | --- |"]
+    for r in sorted(rows, key=lambda r: (r["scene"], PLANNERS.index(r["planner"]))):
+        lo, hi = r["ci95"]
+        fails = ", ".join(f"{k} {v}" for k, v in sorted(r["failures"].items(),
+                                                         key=lambda kv: -kv[1])) or "—"
+        lines.append(f"| {r['scene']} | {r['planner']} | {r['rounds']} | {r['successes']} / "
+                     f"{r['attempts']} = {r['success_rate']:.3f} [{lo:.3f}, {hi:.3f}] | "
+                     f"{r['removed']} / {r['objects']} = {r['percent_cleared']:.1f} % | "
+                     f"{fails} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    rows = []
+    for scene in args.scenes:
+        for name in args.planners:
+            kwargs = {"ckpt": str(args.ckpt)} if name == "neural" else {}
+            planner = make_planner(name, **kwargs)
+            if hasattr(planner, "load"):
+                planner.load()  # a broken checkpoint fails once, before any round
+            origin = provenance(seed=args.seed, flags={**vars(args), "planner": name,
+                                                       "scene": scene},
+                                ckpt=args.ckpt if name == "neural" else None)
+            summary = run_clutter_removal(planner, scene, args.objects, args.rounds, args.seed,
+                                          args.workers, args.run / f"{name}_{scene}",
+                                          name=name, provenance=origin)
+            rows.append({"planner": name, "scene": scene,
+                         **{k: summary[k] for k in KEYS}})
+            print(f"{scene:7s} {name:7s} success {summary['success_rate']:.3f} cleared "
+                  f"{summary['percent_cleared']:.1f} % ({summary['wall_s']:.0f} s)", flush=True)
+    result = {"protocol": {"objects_per_round": args.objects, "budget": 2 * args.objects,
+                           "end": "table clear, two failed grasps in a row, or the budget",
+                           "prompt": DEFAULT_PROMPT, "seed": args.seed,
+                           "workers": args.workers},
+              "checkpoint": provenance(seed=args.seed, flags={},
+                                       ckpt=args.ckpt)["checkpoint"],
+              "git": provenance(seed=args.seed, flags={})["git"],
+              "rows": rows, "table": table(rows)}
+    path = write_result("clutter_removal", result, args.out)
+    path.with_suffix(".md").write_text(table(rows))
+    print(table(rows), end="")
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
