@@ -3,6 +3,8 @@ seconds per clutter-removal round (pile and packed) beside them in the same run.
 
     python benchmarks/sim_speed.py [--trials 5] [--rounds 2] [--planner oracle] [--seed 0]
 
+Beside the categories, `seen` trials are timed with the wrist camera's view (the arm moves to
+its observation pose first) and with the put-down in the tray after the lift.
 A trial is everything the runner does for one scene id: build and settle the scene, render it,
 choose the referred object and its command, plan, convert, execute (pre-grasp, approach, close,
 lift, hold 1 s) and render the after frame.  A round builds a pile or a packed scene of 5
@@ -23,17 +25,21 @@ from pathlib import Path
 from machine import write_result
 
 from sim_grasp.planners import make_planner
+from sim_grasp.runner import RunOptions
 from sim_grasp.scene import CATEGORIES
 from sim_grasp.trials import run_clutter_removal, run_trials
 
 TARGET_S = 5.0
+# the single-grasp trial with the wrist camera's view, and with the put-down after the lift
+VARIANTS = {"wrist view": RunOptions(view="wrist"), "place in tray": RunOptions(place="tray")}
 
 
-def timed(planner: str, category: str, trials: int, seed: int, workers: int) -> dict:
+def timed(planner: str, category: str, trials: int, seed: int, workers: int,
+          options: RunOptions | None = None) -> dict:
     """One run's throughput and the per-trial wall times of its log."""
     with tempfile.TemporaryDirectory() as tmp:
-        summary = run_trials(make_planner(planner), category, trials, seed, workers, tmp,
-                             name=planner, progress=False)
+        summary = run_trials(planner_of(planner), category, trials, seed, workers, tmp,
+                             name=planner, progress=False, options=options)
         lines = (Path(tmp) / "trials.jsonl").read_text().splitlines()
         seconds = [json.loads(line)["seconds"] for line in lines]
     return {"category": category, "workers": workers, "trials": trials,
@@ -42,10 +48,16 @@ def timed(planner: str, category: str, trials: int, seed: int, workers: int) -> 
             "trials_per_s": round(trials / summary["wall_s"], 3)}
 
 
+def planner_of(spec: str):
+    """A planner from `name` or `neural:<checkpoint>`."""
+    name, _, ckpt = spec.partition(":")
+    return make_planner(name, ckpt=ckpt) if ckpt else make_planner(name)
+
+
 def timed_rounds(planner: str, scene: str, rounds: int, seed: int) -> dict:
     """One clutter-removal run's seconds per round and per grasp attempt."""
     with tempfile.TemporaryDirectory() as tmp:
-        s = run_clutter_removal(make_planner(planner), scene, 5, rounds, seed, 1, tmp,
+        s = run_clutter_removal(planner_of(planner), scene, 5, rounds, seed, 1, tmp,
                                 name=planner, progress=False)
     return {"scene": scene, "rounds": rounds, "attempts": s["attempts"],
             "percent_cleared": s["percent_cleared"], "wall_s": s["wall_s"],
@@ -59,7 +71,8 @@ def main() -> None:
     p.add_argument("--trials", type=int, default=5, help="trials per category (default 5)")
     p.add_argument("--rounds", type=int, default=2,
                    help="clutter-removal rounds per scene (default 2)")
-    p.add_argument("--planner", default="oracle")
+    p.add_argument("--planner", default="oracle",
+                   help="oracle, random, or neural:<checkpoint> (default oracle)")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
     load_before = os.getloadavg()  # a shared machine's other work slows every figure alike
@@ -74,7 +87,12 @@ def main() -> None:
     ratio = round(parallel["trials_per_s"] / serial["trials_per_s"], 2)
     print(f"{slowest:12s} 2 workers: {parallel['trials_per_s']:.2f} trials/s, "
           f"{ratio}x one worker (includes starting the workers)")
-    worst = max(r["max_trial_s"] for r in runs)
+    variants = [{"variant": name, **timed(args.planner, "seen", args.trials, args.seed, 1,
+                                          options)} for name, options in VARIANTS.items()]
+    for r in variants:
+        print(f"seen, {r['variant']:13s}: {r['seconds_per_trial']:.2f} s/trial "
+              f"(max {r['max_trial_s']:.2f} s)")
+    worst = max(r["max_trial_s"] for r in runs + variants)
     rounds = [timed_rounds(args.planner, scene, args.rounds, args.seed)
               for scene in ("pile", "packed")]
     mean_trial = sum(r["seconds_per_trial"] for r in runs) / len(runs)
@@ -82,7 +100,8 @@ def main() -> None:
         r["round_over_trial"] = round(r["seconds_per_round"] / mean_trial, 2)
         print(f"{r['scene']:12s} round    : {r['seconds_per_round']:.2f} s/round, "
               f"{r['seconds_per_attempt']:.2f} s/attempt ({r['round_over_trial']}x a trial)")
-    result = {"planner": args.planner, "runs": runs, "two_workers": parallel,
+    result = {"planner": args.planner, "runs": runs, "variants": variants,
+              "two_workers": parallel,
               "throughput_2_over_1": ratio, "max_trial_s": worst,
               "clutter_removal": rounds, "mean_trial_s": round(mean_trial, 3),
               "load_average_1min": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],

@@ -1,7 +1,7 @@
 """Which text branch generalises to phrasings the generator never wrote: the grounding stages
 of the demo config trained three ways on one dataset, side by side in one run.
 
-    python benchmarks/text_branch.py --data data/generated/demo [--epochs 12,8]
+    python benchmarks/text_branch.py --data data/generated/demo [--eval-data D] [--epochs 12,8]
         [--train-fraction 1.0] [--eval-fraction 1.0] [--variants frozen,top2,augment]
         [--run runs/text_branch] [--out FILE]
 
@@ -22,6 +22,7 @@ to fit a budget, and say so beside the numbers.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -46,6 +47,10 @@ def parse_args(argv=None) -> argparse.Namespace:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", type=Path, default=ROOT / "data/generated/demo",
                    help="a synthetic dataset root (holds refcoco/)")
+    p.add_argument("--eval-data", type=Path,
+                   help="the template-phrased dataset whose test splits are scored, in their "
+                   "own sentences and in the held-out grammar (default --data; give it when "
+                   "--data was generated with --phrasing rich)")
     p.add_argument("--config", type=Path, default=ROOT / "configs/demo.yaml")
     p.add_argument("--epochs", default=None,
                    help="attributes,grounding epochs (default: the config's)")
@@ -64,9 +69,15 @@ def parse_args(argv=None) -> argparse.Namespace:
     if unknown or not names:
         p.error(f"--variants: unknown {unknown}; choose from {', '.join(VARIANTS)}")
     args.variants = names
-    if not (args.data / "refcoco").is_dir():
-        p.error(f"--data {args.data}: no refcoco/ folder (make one with python -m "
-                "vlgrasp.data.synthetic, or run make demo)")
+    args.eval_data = args.eval_data or args.data
+    for flag, root in (("--data", args.data), ("--eval-data", args.eval_data)):
+        if not (root / "refcoco").is_dir():
+            p.error(f"{flag} {root}: no refcoco/ folder (make one with python -m "
+                    "vlgrasp.data.synthetic, or run make demo)")
+    phrasing = _phrasing(args.eval_data)
+    if phrasing != "template":
+        p.error(f"--eval-data {args.eval_data}: its sentences are in the {phrasing!r} grammar; "
+                "the scored test splits must be template-phrased (give --eval-data)")
     if args.epochs is not None:
         try:
             args.epochs = [int(x) for x in args.epochs.split(",")]
@@ -78,6 +89,14 @@ def parse_args(argv=None) -> argparse.Namespace:
         if not 0.0 < getattr(args, name) <= 1.0:
             p.error(f"--{name.replace('_', '-')} must lie in (0, 1]")
     return args
+
+
+def _phrasing(root: Path) -> str:
+    """The grammar a generated dataset was written in (its manifest; template when absent)."""
+    manifest = root / "manifest.json"
+    if not manifest.is_file():
+        return "template"
+    return json.loads(manifest.read_text()).get("phrasing") or "template"
 
 
 def fit_arguments(args, variant: str) -> list[str]:
@@ -131,10 +150,10 @@ def main(argv=None) -> int:
     roots = {}
     for phrasing, name in (("template", None), ("heldout", "heldout")):
         view = args.run / f"test_{phrasing}"
-        rephrase_dataset(args.data, view, name, linked=GROUNDING_ONLY)
+        rephrase_dataset(args.eval_data, view, name, linked=GROUNDING_ONLY)
         roots[phrasing] = view / "refcoco"
     results = {}
-    for variant in args.variants:
+    for variant in args.variants:  # the result is rewritten after each: a long run keeps it
         print(f"[text_branch] {variant}: training ...", flush=True)
         module, timing = train(args, variant)
         results[variant] = {**timing, **score(module, roots, args.eval_fraction)}
@@ -142,23 +161,28 @@ def main(argv=None) -> int:
         print(f"[text_branch] {variant}: " + "  ".join(
             f"{ph} " + "/".join(f"{r[ph][s]['acc']:.3f}" for s in EVAL_SPLITS)
             for ph in roots) + f"  ({timing['train_s']} s)", flush=True)
+        path = write(args, results)
+    print(f"wrote {path}")
+    return 0
+
+
+def write(args, results: dict) -> Path:
+    """The result file of the variants so far, with each one's held-out gain over frozen."""
     if "frozen" in results:
         base = results["frozen"]["heldout"]
         for r in results.values():
             r["heldout_gain_over_frozen"] = {
                 s: round(r["heldout"][s]["acc"] - base[s]["acc"], 4) for s in EVAL_SPLITS}
-    payload = {"settings": {"data": str(args.data), "config": str(args.config),
+    payload = {"settings": {"data": str(args.data), "training_phrasing": _phrasing(args.data),
+                            "eval_data": str(args.eval_data), "config": str(args.config),
                             "epochs": args.epochs, "train_fraction": args.train_fraction,
                             "eval_fraction": args.eval_fraction,
                             "threads": torch.get_num_threads()},
                "variants": results}
     if args.out:
-        path = atomic_write_json(args.out, {"benchmark": "text_branch", "machine": describe(),
+        return atomic_write_json(args.out, {"benchmark": "text_branch", "machine": describe(),
                                             **payload}, indent=2)
-    else:
-        path = write_result("text_branch", payload)
-    print(f"wrote {path}")
-    return 0
+    return write_result("text_branch", payload)
 
 
 if __name__ == "__main__":

@@ -42,6 +42,18 @@ def test_missing_dataset_is_named(text_branch, tmp_path, capsys):
     assert "no refcoco/ folder" in capsys.readouterr().err
 
 
+def test_a_rich_phrased_eval_dataset_is_refused(text_branch, eval_synthetic, tmp_path,
+                                                capsys):
+    rich = tmp_path / "rich"
+    (rich / "refcoco").mkdir(parents=True)
+    (rich / "manifest.json").write_text(json.dumps({"phrasing": "rich"}))
+    args = text_branch.parse_args(["--data", str(rich), "--eval-data", str(eval_synthetic)])
+    assert args.eval_data == eval_synthetic  # trained on rich, scored on template splits
+    with pytest.raises(SystemExit):
+        text_branch.parse_args(["--data", str(rich)])
+    assert "'rich' grammar" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_tiny_run_scores_each_variant_on_both_phrasings(eval_synthetic, tmp_path):
     out = tmp_path / "text_branch.json"
