@@ -106,8 +106,7 @@ def run_trial(ctx: TrialContext, planner: Planner, trial: int, sid: str,
         except Exception as e:  # a bug must not end the run: log it with where it happened
             _failed(record, "error", f"{type(e).__name__}: {e}")
             record["traceback"] = "".join(traceback.format_tb(e.__traceback__)[-3:])
-        box = target.bbox if seen is scene else label_bbox(seen.labels, seen.target)
-        before = report.before_frame(seen.rgb, record["grasp"], box)
+        before = report.before_frame(seen.rgb, record["grasp"], _target_box(seen, options))
         after = report.fit(ctx.table.render(ctx.after_camera)[0])
     record["cause"] = cause(record)
     record["seconds"] = round(time.perf_counter() - start, 3)
@@ -256,11 +255,18 @@ def run_trials(planner_fn: Planner, category: str, trials: int = 20, seed: int =
     return _finish(summary, out, "trials.jsonl", tiles, options, provenance)
 
 
+def _target_box(scene, options: RunOptions):
+    """The referred object's [x, y, w, h] px in the view the planner saw: the world's box for
+    the fixed camera, its labelled pixels' box for the wrist view (None when unseen)."""
+    if options.view == "fixed":
+        return scene.world.objects[scene.target].bbox
+    return label_bbox(scene.labels, scene.target)
+
+
 def _grounding(box, scene, options: RunOptions) -> dict:
     """The planner's box [x, y, w, h] px and its IoU with the referred object's box in the
     view the planner saw (`GROUNDED_IOU` or more: the grounding was right)."""
-    truth = (scene.world.objects[scene.target].bbox if options.view == "fixed"
-             else label_bbox(scene.labels, scene.target))
+    truth = _target_box(scene, options)
     try:
         values = [float(v) for v in box]
         iou = float(grounding_iou(values, truth)) if truth is not None else 0.0
