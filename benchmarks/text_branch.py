@@ -15,8 +15,8 @@ read the sentence), then is scored on the test splits' own sentences (`template`
 same images and referents in the held-out grammar (`heldout`, `--rephrase`), grounding only.
 Reports accuracy per split and phrasing, training seconds and samples/s per variant, and each
 variant's held-out gain over `frozen`.  Writes benchmarks/results/text_branch.json (or --out).
-On a 2-core CPU the full demo schedule takes hours per variant: use --train-fraction / --epochs
-to fit a budget, and say so beside the numbers.
+On a 2-core AVX2 CPU the full demo schedule takes ~35 min of training per variant (top2 ~25 %
+more): use --train-fraction / --epochs to fit a budget, and say so beside the numbers.
 """
 
 from __future__ import annotations
