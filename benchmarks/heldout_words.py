@@ -86,6 +86,11 @@ def paired(template: list, heldout: list, split: str) -> list[tuple[str, bool, b
     return [(h[1], t[2], h[2]) for t, h in zip(template, heldout, strict=True)]
 
 
+def _accuracies(n: int, template_hits: int, heldout_hits: int) -> dict:
+    return {"n": n, "template_acc": round(template_hits / n, 3),
+            "heldout_acc": round(heldout_hits / n, 3)}
+
+
 def by_word(pairs: list, min_count: int) -> list[dict]:
     """Per held-out word in ≥ `min_count` queries: n, accuracies, `gap` (template − held-out
     accuracy) and lost; the largest gap first (a frequent function word loses many queries
@@ -98,8 +103,7 @@ def by_word(pairs: list, min_count: int) -> list[dict]:
             c[1] += t_hit
             c[2] += h_hit
             c[3] += t_hit and not h_hit
-    rows = [{"word": w, "n": n, "template_acc": round(t / n, 3), "heldout_acc": round(h / n, 3),
-             "gap": round((t - h) / n, 3), "lost": lost}
+    rows = [{"word": w, **_accuracies(n, t, h), "gap": round((t - h) / n, 3), "lost": lost}
             for w, (n, t, h, lost) in tally.items() if n >= min_count]
     return sorted(rows, key=lambda r: (-r["gap"], -r["n"], r["word"]))
 
@@ -114,8 +118,7 @@ def by_unknown(pairs: list, vocabulary) -> dict:
         k = sum(w not in vocabulary for w in words_of(sentence))
         g = groups["5+" if k >= 5 else str(k)]
         g[0], g[1], g[2] = g[0] + 1, g[1] + t_hit, g[2] + h_hit
-    return {k: {"n": n, "template_acc": round(t / n, 3), "heldout_acc": round(h / n, 3)}
-            for k, (n, t, h) in sorted(groups.items())}
+    return {k: _accuracies(*g) for k, g in sorted(groups.items())}
 
 
 def main(argv=None) -> int:
@@ -127,11 +130,9 @@ def main(argv=None) -> int:
     for split in EVAL_SPLITS:
         p = paired(query_hits(module, args.data / "refcoco", split),
                    query_hits(module, view / "refcoco", split), split)
-        n = len(p)
-        splits[split] = {"n": n, "template_acc": round(sum(t for _, t, _ in p) / n, 3),
-                         "heldout_acc": round(sum(h for _, _, h in p) / n, 3)}
-        print(f"[heldout_words] {split}: template {splits[split]['template_acc']:.3f}  "
-              f"held-out {splits[split]['heldout_acc']:.3f}  ({n} queries)", flush=True)
+        s = splits[split] = _accuracies(len(p), sum(t for _, t, _ in p), sum(h for *_, h in p))
+        print(f"[heldout_words] {split}: template {s['template_acc']:.3f}  "
+              f"held-out {s['heldout_acc']:.3f}  ({s['n']} queries)", flush=True)
         pairs += p
     words = by_word(pairs, args.min_count)
     for r in words[:15]:
