@@ -11,7 +11,7 @@ PYTEST_ARGS ?=
 # training schedule to fit (0: the config's full schedule, unmeasured).
 DEMO_BUDGET_MIN ?= 30
 
-.PHONY: demo test test-fast lint install clean-demo
+.PHONY: demo test test-fast lint layout install clean-demo
 
 install: $(STAMP)
 
@@ -29,7 +29,7 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) -m vlgrasp.demo --budget-min $(DEMO_BUDGET_MIN)
+	$(PY) -m demo --budget-min $(DEMO_BUDGET_MIN)
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)
@@ -38,7 +38,11 @@ test-fast: $(STAMP)
 	$(PY) -m pytest -m "not slow" $(PYTEST_ARGS)
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check vlgrasp sim_grasp tests benchmarks
+	$(VENV)/bin/ruff check vlgrasp sim_grasp demo tests benchmarks docs train.py evaluate.py
+
+# docs/design.md's Layout section, regenerated from the tree (tests/test_layout.py checks it).
+layout:
+	python3 docs/layout.py --write
 
 clean-demo:
 	rm -rf data/generated/demo runs/demo

@@ -5,7 +5,7 @@
     python train.py fit --help
 """
 
-from vlgrasp.lit.cli import main
+from vlgrasp.cli.train import build_cli
 
 if __name__ == "__main__":
-    main()
+    build_cli()

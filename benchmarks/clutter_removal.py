@@ -6,7 +6,7 @@ one run: grasp success rate and percent cleared per planner and scene (pile, pac
         [--run runs/clutter_removal] [--out FILE]
 
 Every planner sees the same rounds (`<scene>/<objects>/<seed>/<i>`, a pure function of the
-id).  The neural planner is asked `sim_grasp.clutter.DEFAULT_PROMPT` ("Pick up the object.",
+id).  The neural planner is asked `sim_grasp.trials.clutter.DEFAULT_PROMPT` ("Pick up the object.",
 the training grammar's generic noun) for every grasp: its grounding picks one object of the
 table and its grasp decoder grasps inside that box.  Without `--ckpt` the neural row is left
 out (and the result says so).  Each planner's run folder (rounds log, contact sheets,
@@ -22,10 +22,10 @@ from pathlib import Path
 
 from machine import RESULTS, write_result
 
-from sim_grasp.clutter import DEFAULT_PROMPT, SCENES
-from sim_grasp.planners import make_planner
-from sim_grasp.provenance import check_out_dir, provenance
-from sim_grasp.trials import run_clutter_removal
+from sim_grasp.trials.clutter import DEFAULT_PROMPT, SCENES
+from sim_grasp.trials.planners import make_planner
+from sim_grasp.trials.provenance import check_out_dir, provenance
+from sim_grasp.trials.run import run_clutter_removal
 
 PLANNERS = ("oracle", "neural", "random")
 KEYS = ("rounds", "attempts", "successes", "success_rate", "ci95", "objects", "removed",

@@ -1,18 +1,18 @@
-"""The corrections study (003 §6): corrections spoken during execution on the simulated Panda.
+"""The corrections study (Broad et al. §6): corrections spoken mid-motion on the simulated Panda.
 
     python benchmarks/corrections_study.py [--episodes 40] [--quick] [--skip-loo]
 
-For each correction type — speed, orientation, position, grasp point — `--episodes` seeded
-scenes (`sim_grasp.task_scene.build_seed_scene`), each run with the correction and without it
-(`sim_grasp.episodes.run_episode`).  A correction is *grounded right* when the corrections DCG's
-symbols contain the type's expected symbol; it is *satisfied* when the measured property moved
-as asked (`sim_grasp.path_measures.satisfied`) and the task still succeeded.  Reported per type:
-grounded right, satisfied among those, task success overall, the median grounding and
-re-planning ms and the median planned carry (or reach) duration; plus 003's leave-one-out of
-the corrections DCG over its corpus (`benchmarks/dcg_accuracy.corrections_report`; 003: 16 of
-28).  `--quick` runs 10 episodes per type.  Episodes are written as they finish to
-benchmarks/results/corrections_study_episodes.jsonl (a rerun resumes); the summary goes to
-benchmarks/results/corrections_study.json.
+For each correction type — speed, orientation, position, grasp point — `--episodes` seeded scenes
+(`sim_grasp.scenes.task_scene.build_seed_scene`), each run with the correction and without it
+(`sim_grasp.corrections.episode.run_episode`).  A correction is *grounded right* when the
+corrections DCG's symbols contain the type's expected symbol; it is *satisfied* when the measured
+property moved as asked (`sim_grasp.corrections.path_measures.satisfied`) and the task still
+succeeded.  Reported per type: grounded right, satisfied among those, task success overall, the
+median grounding and re-planning ms and the median planned carry (or reach) duration; plus the
+corrections paper's leave-one-out of the corrections DCG over its corpus
+(`benchmarks/dcg_accuracy.corrections_report`; the paper: 16 of 28).  `--quick` runs 10 episodes per
+type.  Episodes are written as they finish to benchmarks/results/corrections_study_episodes.jsonl (a
+rerun resumes); the summary goes to benchmarks/results/corrections_study.json.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from pathlib import Path
 from machine import RESULTS, write_result
 from tqdm import tqdm
 
-from sim_grasp.episodes import EpisodeSpec, Simulation, run_episode
+from sim_grasp.corrections.episode import EpisodeSpec, Simulation, run_episode
 
 # type → (command, at_phase, at, [(correction, expected (kind, type, value|landmark),
 #                                    baseline correction)])
@@ -142,7 +142,7 @@ def main() -> None:
                    help="correction types to run (default: all)")
     args = p.parse_args()
     n = 10 if args.quick else args.episodes
-    from vlgrasp.grounding.dcg.build import build_corrections_grounder
+    from vlgrasp.dcg.build import build_corrections_grounder
 
     RESULTS.mkdir(parents=True, exist_ok=True)
     partial = RESULTS / f"{args.name}_episodes.jsonl"

@@ -2,19 +2,19 @@
 
     python benchmarks/dcg_accuracy.py [--loo-referring 20] [--loo-upup 10] [--lexical]
 
-(--lexical: 001's lexical features alone, as before the generalising ones; by default the
+(--lexical: DCG-UPUP's lexical features alone, as before the generalising ones; by default the
 shipped settings: similarity, lemmas and spelling for referring and corrections, lemmas and
-spelling for the 001 design.)
+spelling for the UPUP corpus design.)
 
 * referring: trained on the train split; accuracy on it (training) and on the test split
   (held-out); leave-one-out over a seeded sample of examples (each: train on all the others);
-* corrections (003): training accuracy and full leave-one-out (003 §6.1 reports 16 of 28);
-* 001 design (DCG-UPUP-Away, trained on the referring + 001 train splits): accuracy on the
+* corrections: training accuracy and full leave-one-out (Broad et al. §6.1 report 16 of 28);
+* UPUP design (DCG-UPUP-Away, trained on the referring + UPUP train splits): accuracy on the
   train split and on the trial pool (held out), by grounding kind; sampled leave-one-out.
 
 An answer is right when it is confident (p ≥ 0.75) and its objects — or, for corrections, its
 planner symbols — are exactly the annotated ones; `best_guess` also counts unconfident answers;
-`unambiguous` leaves out the 001 commands whose target the robot's percepts cannot tell from
+`unambiguous` leaves out the UPUP commands whose target the robot's percepts cannot tell from
 another unknown object (same colour, or no colour word).
 Writes benchmarks/results/dcg_accuracy.json.
 """
@@ -28,8 +28,7 @@ from collections import Counter
 import numpy as np
 from machine import write_result
 
-from vlgrasp.data.synthetic.catalog import TYPES
-from vlgrasp.grounding.dcg.build import (
+from vlgrasp.dcg.build import (
     CORRECTIONS,
     CORRECTIONS_L2,
     DCG_L2,
@@ -39,11 +38,12 @@ from vlgrasp.grounding.dcg.build import (
     load_corpora,
     trained,
 )
-from vlgrasp.grounding.dcg.corrections import CORRECTION_SPACE, CorrectionsGrounder
-from vlgrasp.grounding.dcg.grounder import DCGGrounder
-from vlgrasp.grounding.dcg.space import SymbolSpace
-from vlgrasp.grounding.dcg.symbols import Symbol
-from vlgrasp.grounding.dcg.upup import UPUP_SPACE
+from vlgrasp.dcg.core.space import SymbolSpace
+from vlgrasp.dcg.core.symbols import Symbol
+from vlgrasp.dcg.corrections import CORRECTION_SPACE, CorrectionsGrounder
+from vlgrasp.dcg.grounder import DCGGrounder
+from vlgrasp.dcg.upup import UPUP_SPACE
+from vlgrasp.tabletop.catalog import TYPES
 
 GENERALISE = {"dcg": "similar", "upup": "forms"}
 
@@ -130,7 +130,7 @@ def main() -> None:
     p.add_argument("--loo-referring", type=int, default=20)
     p.add_argument("--loo-upup", type=int, default=10)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--lexical", action="store_true", help="001's lexical features alone")
+    p.add_argument("--lexical", action="store_true", help="DCG-UPUP's lexical features alone")
     args = p.parse_args()
     if args.lexical:
         GENERALISE.update(dcg="off", upup="off")
@@ -143,8 +143,8 @@ def main() -> None:
         "loo": loo_sample(load_corpora([REFERRING]), 0, args.loo_referring, args.seed,
                           referring_grounder)}}
     print("referring:", result["referring"])
-    result["corrections_003"] = corrections_report()
-    print("corrections:", result["corrections_003"])
+    result["corrections_dimensions"] = corrections_report()
+    print("corrections:", result["corrections_dimensions"])
     upup_corpora = load_corpora([REFERRING, UPUP], ("train",))
 
     def upup_grounder(corpora):
@@ -152,12 +152,12 @@ def main() -> None:
 
     upup, uinfo = upup_grounder(upup_corpora)
     trial = load_corpora([UPUP], ("trial",))[0]
-    result["upup_001"] = {"training": score(upup, upup_corpora[1]),
-                          "held_out_trial_pool": score(upup, trial),
-                          "train_seconds": round(uinfo["report"]["train_seconds"], 3),
-                          "loo": loo_sample(upup_corpora, 1, args.loo_upup, args.seed,
-                                            upup_grounder)}
-    print("upup_001:", result["upup_001"])
+    result["upup"] = {"training": score(upup, upup_corpora[1]),
+                      "held_out_trial_pool": score(upup, trial),
+                      "train_seconds": round(uinfo["report"]["train_seconds"], 3),
+                      "loo": loo_sample(upup_corpora, 1, args.loo_upup, args.seed,
+                                        upup_grounder)}
+    print("upup:", result["upup"])
     result["features"] = dict(GENERALISE)
     name = "dcg_accuracy_lexical" if args.lexical else "dcg_accuracy"
     print(f"wrote {write_result(name, result)}")

@@ -1,16 +1,16 @@
-"""001 Fig. 4a: grounding symbols acquired per iteration, DCG-UPUP-Away against no learning.
+"""DCG-UPUP Fig. 4a: grounding symbols acquired per iteration, DCG-UPUP-Away against no learning.
 
     python benchmarks/dcg_acquisition.py [--trials 30] [--iterations 10] [--seed 0]
 
 Each trial starts from the trained base model (which knows the cube, sphere and cylinder of
-the 001 design) with an empty memory, and receives `iterations` commands drawn from the 001
-corpus' trial pool, each in its initial, partial view.  A hypothetical answer (`explore`)
+the UPUP corpus design) with an empty memory, and receives `iterations` commands drawn from the
+UPUP corpus' trial pool, each in its initial, partial view.  A hypothetical answer (`explore`)
 reveals the whole scene (the explored view) and the command is grounded again; an unknown
 phrase grounded to an unknown perceived object (`learn`) acquires a symbol, which counts as
 correctly acquired when that object is the command's true target.  Reported per iteration,
 averaged over trials: symbols known (3 + correctly acquired types), the best case (3 + the
-distinct unknown types commanded so far: 001's analytic red line), the no-learning baseline,
-and the grounding accuracy (the final answer is the true target; 001 Fig. 4b).
+distinct unknown types commanded so far: DCG-UPUP's analytic red line), the no-learning baseline,
+and the grounding accuracy (the final answer is the true target; DCG-UPUP Fig. 4b).
 Writes benchmarks/results/dcg_acquisition.json.
 """
 
@@ -22,9 +22,9 @@ import time
 import numpy as np
 from machine import write_result
 
-from vlgrasp.grounding.corpora.upup001 import KNOWN
-from vlgrasp.grounding.dcg.build import UPUP, build_upup_grounder, load_corpora
-from vlgrasp.grounding.dcg.upup import Memory, UpupGrounder
+from vlgrasp.dcg.build import UPUP, build_upup_grounder, load_corpora
+from vlgrasp.dcg.corpora.upup import KNOWN
+from vlgrasp.dcg.upup import Memory, UpupGrounder
 
 
 def run_trial(base: UpupGrounder, corpus, commands, learning: bool) -> list[dict]:

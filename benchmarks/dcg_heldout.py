@@ -3,17 +3,16 @@
     python benchmarks/dcg_heldout.py [--lexical] [--folder data/corpora/heldout ...]
                                      [--failures FILE.jsonl]
 
-Held-out: split A `data/corpora/heldout/` (written by `vlgrasp.grounding.corpora.paraphrase`)
-and split B `data/corpora/heldout_b/` (`vlgrasp.grounding.corpora.heldout_b`: other
-constructions and words), both from lists that share no template with training, reported side
-by side.  In-corpus: the referring test split, the 003
-corrections corpus (training accuracy), the 001 design's trial pool through the UPUP grounder.
-A referring answer is right when confident with exactly the expected objects; a correction when
-its planner symbols are exactly the expected ones; a UPUP sequence when every step has the
-expected kind, objects and action (one grounder and one memory file per sequence).
-`--failures` writes every wrong answer (split, set, id, text, expected, got) for analysis.
-`--lexical` measures 001's lexical features alone.  Writes benchmarks/results/dcg_heldout.json
-(or dcg_heldout_lexical.json).
+Held-out: split A `data/corpora/heldout/` (written by `vlgrasp.dcg.corpora.paraphrase`) and split B
+`data/corpora/heldout_b/` (`vlgrasp.dcg.corpora.heldout_b`: other constructions and words), both
+from lists that share no template with training, reported side by side.  In-corpus: the referring
+test split, the corrections paper's corpus (training accuracy), the UPUP corpus design's trial pool
+through the UPUP grounder.  A referring answer is right when confident with exactly the expected
+objects; a correction when its planner symbols are exactly the expected ones; a UPUP sequence when
+every step has the expected kind, objects and action (one grounder and one memory file per
+sequence).  `--failures` writes every wrong answer (split, set, id, text, expected, got) for
+analysis.  `--lexical` measures DCG-UPUP's lexical features alone.  Writes
+benchmarks/results/dcg_heldout.json (or dcg_heldout_lexical.json).
 """
 
 from __future__ import annotations
@@ -26,7 +25,8 @@ from pathlib import Path
 
 from machine import write_result
 
-from vlgrasp.grounding.dcg.build import (
+from vlgrasp.core.world import World
+from vlgrasp.dcg.build import (
     CORRECTIONS,
     REFERRING,
     build_corrections_grounder,
@@ -34,8 +34,7 @@ from vlgrasp.grounding.dcg.build import (
     build_upup_grounder,
     load_corpora,
 )
-from vlgrasp.grounding.dcg.symbols import Symbol
-from vlgrasp.world import World
+from vlgrasp.dcg.core.symbols import Symbol
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -109,9 +108,9 @@ def in_corpus(dcg, cg) -> dict:
                  for e in cor.examples)
     return {"referring_test_split": {"n": len(test.examples),
                                      "accuracy": round(ref / len(test.examples), 4)},
-            "corrections_003_training": {"n": len(cor.examples),
-                                         "accuracy": round(cright / len(cor.examples), 4)},
-            "upup_001_trial_pool": "see dcg_accuracy.json (held_out_trial_pool)"}
+            "corrections_dimensions_training": {
+                "n": len(cor.examples), "accuracy": round(cright / len(cor.examples), 4)},
+            "upup_trial_pool": "see dcg_accuracy.json (held_out_trial_pool)"}
 
 
 def main() -> None:
@@ -119,7 +118,7 @@ def main() -> None:
     p.add_argument("--folder", type=Path, action="append",
                    help="held-out folder(s) with referring / corrections / upup .jsonl "
                         "(default: data/corpora/heldout and data/corpora/heldout_b)")
-    p.add_argument("--lexical", action="store_true", help="001's lexical features alone")
+    p.add_argument("--lexical", action="store_true", help="DCG-UPUP's lexical features alone")
     p.add_argument("--failures", type=Path, help="write the wrong answers here (JSON Lines)")
     args = p.parse_args()
     folders = args.folder or [ROOT / "data" / "corpora" / "heldout",

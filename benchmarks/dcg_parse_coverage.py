@@ -15,8 +15,8 @@ from pathlib import Path
 
 from machine import write_result
 
-from vlgrasp.grounding import parser
-from vlgrasp.grounding.utterance import normalise, sentences
+from vlgrasp.language import parser
+from vlgrasp.language.utterance import normalise, sentences
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -45,7 +45,7 @@ def rate(texts: list[str]) -> dict:
 def main() -> None:
     corpora = ROOT / "data" / "corpora"
     out = {}
-    for name in ("referring", "corrections_003", "upup_001"):
+    for name in ("referring", "corrections_dimensions", "upup"):
         doc = json.loads((corpora / f"{name}.json").read_text(encoding="utf-8"))
         out[name] = rate([e["utterance"] for e in doc["examples"]])
     for name in ("referring", "corrections"):

@@ -2,18 +2,18 @@
 
     python benchmarks/dcg_speed.py [--sizes 10 20 30 40 50 60 70 80] [--utterances 40]
 
-The same utterances (from the referring corpus) are grounded in random table-top worlds of
-10…80 objects (jittered grid, catalog types / colours / sizes, boxes in a 224² image); the
-median ms per utterance at each size and its ratio to the 10-object median are reported
-beside the linear reference (size / 10).  Also: the corrections DCG's ms per correction (003
-reports 23.6 ms), the DCG-UPUP ms (001 reports 3.32 s), and each model's training time
-(cache off).  `dcg` is the shipped grounder (lemmas, spelling, MiniLM similarity, operators),
-`dcg_lexical` the same with 001's lexical features alone, both on the same utterances and
-worlds in one run; `dcg_people` times the shipped grounder on the held-out paraphrases
-(`data/corpora/heldout/referring.jsonl`: unseen words, typos, several sentences) after one
-warm-up pass, so MiniLM encodings come from the similarity cache as they would in use.
-Writes benchmarks/results/dcg_speed.json, with the 1-minute load average at the start and
-the end (timings on a busy machine are not the grounder's).
+The same utterances (from the referring corpus) are grounded in random table-top worlds of 10…80
+objects (jittered grid, catalog types / colours / sizes, boxes in a 224² image); the median ms per
+utterance at each size and its ratio to the 10-object median are reported beside the linear
+reference (size / 10).  Also: the corrections DCG's ms per correction (the corrections paper reports
+23.6 ms), the DCG-UPUP ms (its paper reports 3.32 s), and each model's training time (cache off).
+`dcg` is the shipped grounder (lemmas, spelling, MiniLM similarity, operators), `dcg_lexical` the
+same with DCG-UPUP's lexical features alone, both on the same utterances and worlds in one run;
+`dcg_people` times the shipped grounder on the held-out paraphrases
+(`data/corpora/heldout/referring.jsonl`: unseen words, typos, several sentences) after one warm-up
+pass, so MiniLM encodings come from the similarity cache as they would in use.  Writes
+benchmarks/results/dcg_speed.json, with the 1-minute load average at the start and the end (timings
+on a busy machine are not the grounder's).
 """
 
 from __future__ import annotations
@@ -28,16 +28,16 @@ from pathlib import Path
 import numpy as np
 from machine import write_result
 
-from vlgrasp.data.synthetic.catalog import COLORS, SIZES, TYPES
-from vlgrasp.grounding.corpora.corrections003 import CONTEXTS, SPECS, build_worlds
-from vlgrasp.grounding.dcg.build import (
+from vlgrasp.core.world import Camera, World, WorldObject
+from vlgrasp.dcg.build import (
     REFERRING,
     build_corrections_grounder,
     build_dcg_grounder,
     build_upup_grounder,
     load_corpora,
 )
-from vlgrasp.world import Camera, World, WorldObject
+from vlgrasp.dcg.corpora.corrections import CONTEXTS, SPECS, build_worlds
+from vlgrasp.tabletop.catalog import COLORS, SIZES, TYPES
 
 IMAGE = 224
 ROOT = Path(__file__).resolve().parents[1]
@@ -99,7 +99,7 @@ def main() -> None:
     p.add_argument("--utterances", type=int, default=40)
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
-    load_start = os.getloadavg()[0]  # the 2-core machine is shared: say how busy it was
+    load_start = os.getloadavg()[0]  # the machine may be shared: say how busy it was
     corpus = load_corpora([REFERRING], ("test",))[0]
     texts = [e.utterance for e in corpus.examples[: args.utterances]]
     dcg, upup = build_dcg_grounder(), build_upup_grounder()

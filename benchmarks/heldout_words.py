@@ -5,14 +5,14 @@ referent, and the loss broken down by the held-out sentence's words.
     python benchmarks/heldout_words.py --ckpt runs/demo/train/checkpoints/last.ckpt
         [--data data/generated/demo] [--run runs/heldout_words] [--min-count 15] [--out FILE]
 
-For every word of the held-out sentences (lower-cased, as `vlgrasp.inference.confidence`
+For every word of the held-out sentences (lower-cased, as `vlgrasp.langgrasp.confidence`
 compares words) seen in at least `--min-count` queries: how many queries hold it, their
 held-out accuracy, the template accuracy of the same referents, and `lost` = queries right in
 the template sentence and wrong in the held-out one.  Words sorted by the accuracy gap
 between the two: the first rows say what to fix first.  Queries are also grouped by how many
 of their words the checkpoint's training vocabulary lacks (0 … 5+).  Writes
-benchmarks/results/heldout_words.json (or --out).  Grounding only (no depth is linked); about
-2 minutes for the demo's test splits on a 2-core CPU.
+benchmarks/results/heldout_words.json (or --out).  Grounding only (no depth is linked); a run's
+time on the demo's test splits is in docs/experiments.md.
 """
 
 from __future__ import annotations
@@ -22,17 +22,18 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
+import checkout  # noqa: F401  (puts the checkout on sys.path for `demo`)
 import torch
 from machine import write_result
 from text_branch import GROUNDING_ONLY, _phrasing
 
+from demo.__main__ import EVAL_SPLITS
 from vlgrasp.data.datamodules import SceneQueryDataset
 from vlgrasp.data.synthetic.rephrase import rephrase_dataset
-from vlgrasp.demo import EVAL_SPLITS
-from vlgrasp.evaluation.metrics import grounding_hit
-from vlgrasp.evaluation.refer import _batches
-from vlgrasp.inference.confidence import words_of
-from vlgrasp.inference.predictor import load_module
+from vlgrasp.langgrasp.confidence import words_of
+from vlgrasp.langgrasp.evaluate.metrics import grounding_hit
+from vlgrasp.langgrasp.evaluate.refer import _batches
+from vlgrasp.langgrasp.predictor import load_module
 
 ROOT = Path(__file__).resolve().parents[1]
 

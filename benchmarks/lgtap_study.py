@@ -1,4 +1,4 @@
-"""000 Fig. 5 on the recorded episodes: compactness, perception rate, response time (with the
+"""LG-TAP Fig. 5 on the recorded episodes: compactness, perception rate, response time (with the
 LGP / EGU ablation and by event lag) and accuracy, LG-TAP against Exhaustive (+ SSP).
 
     python benchmarks/lgtap_study.py [--episodes DIR] [--out benchmarks/results]
@@ -23,11 +23,12 @@ import numpy as np
 from machine import RESULTS, describe, write_result
 from tqdm import tqdm
 
-from vlgrasp.io import atomic_write_json
-from vlgrasp.lgtap.episode import load_episode
-from vlgrasp.lgtap.loop import LGTAP, EpisodeObservation, Exhaustive
-from vlgrasp.lgtap.models import build_models
-from vlgrasp.lgtap.scoring import answer_from_output
+from vlgrasp.core.io import atomic_write_json
+from vlgrasp.lgtap.episodes.reader import load_episode
+from vlgrasp.lgtap.episodes.scoring import answer_from_output
+from vlgrasp.lgtap.language.models import build_models
+from vlgrasp.lgtap.loop import EpisodeObservation
+from vlgrasp.resolvers import build_resolver
 
 CONFIGS = ("lgtap", "lgtap_doubling", "lgtap_no_egu", "lgtap_no_lgp", "lgtap_no_lgp_no_egu",
            "exhaustive", "exhaustive_ssp")
@@ -38,15 +39,18 @@ LAG_BOUND = ("event", "past")  # expression kinds whose needed window grows with
 
 
 def resolvers(models):
-    exhaustive = Exhaustive(models, reuse_perception=True)
-    ssp = Exhaustive(models, ssp=True, reuse_perception=True)
+    def lgtap(**ablation):
+        return build_resolver("lgtap", models=models, **ablation)
+
+    exhaustive = build_resolver("exhaustive", models=models, reuse_perception=True)
+    ssp = build_resolver("exhaustive-ssp", models=models, reuse_perception=True)
     ssp.share_perception(exhaustive)  # one exhaustive tracking run per episode for both
     # lgtap_doubling: the window doubling all the way (`loop.window_schedule(steps=None)`), the
     # schedule before steps of a sixth of the history: their lag panels side by side.
-    return {"lgtap": LGTAP(models), "lgtap_doubling": LGTAP(models, steps=None),
-            "lgtap_no_egu": LGTAP(models, use_egu=False),
-            "lgtap_no_lgp": LGTAP(models, use_lgp=False),
-            "lgtap_no_lgp_no_egu": LGTAP(models, use_lgp=False, use_egu=False),
+    return {"lgtap": lgtap(), "lgtap_doubling": lgtap(steps=None),
+            "lgtap_no_egu": lgtap(use_egu=False),
+            "lgtap_no_lgp": lgtap(use_lgp=False),
+            "lgtap_no_lgp_no_egu": lgtap(use_lgp=False, use_egu=False),
             "exhaustive": exhaustive, "exhaustive_ssp": ssp}
 
 

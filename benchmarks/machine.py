@@ -12,9 +12,9 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def describe() -> dict:
-    """CPU (model, torch's vector capability, native bf16 flags: `vlgrasp.precision.cpu_info`),
+    """CPU (model, torch's vector capability, native bf16 flags: `vlgrasp.core.precision.cpu_info`),
     cores, memory, Python and key package versions."""
-    from vlgrasp.precision import cpu_info
+    from vlgrasp.core.precision import cpu_info
 
     cpu = cpu_info()
     info = {"python": sys.version.split()[0], "platform": platform.platform(),
@@ -43,7 +43,7 @@ def _memory_gb() -> float | None:
 def write_result(name: str, result: dict, path: Path | None = None) -> Path:
     """Write `results/<name>.json` (or `path`; atomic) with the machine and a timestamp;
     return it."""
-    from vlgrasp.io import atomic_write_json
+    from vlgrasp.core.io import atomic_write_json
 
     payload = {"benchmark": name, "when": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                "machine": describe(), **result}

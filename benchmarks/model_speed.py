@@ -1,9 +1,9 @@
 """Language-Grasp on CPU, demo config beside paper-size config: ms per query, queries/s,
-training samples/s, parameters and GFLOPs per encoder / decoder depth (002 Tables IV-V).
+training samples/s, parameters and GFLOPs per encoder / decoder depth (Language-Grasp Tables IV-V).
 
     python benchmarks/model_speed.py [--quick] [--threads N] [--paper-image 640] [--out FILE]
 
-A query is the package's one query path, `vlgrasp.inference.predictor.answer`, on a
+A query is the package's one query path, `vlgrasp.langgrasp.predictor.answer`, on a
 `LanguageGraspModule` built from the config: tokenisation and text branch, visual branch, fusion,
 box head, box refiner, the grasp decoder (in its window) on the predicted box, the peak search and
 the grasp verifier's angles (image decoding and depth inpainting are not included).  Each query
@@ -21,12 +21,12 @@ queries per image.  GFLOPs come from `torch.utils.flop_counter.FlopCounterMode` 
 multiply-add; CPU attention counted by the formula registered here), at batch 1, text included.
 
 Configs: configs/demo.yaml's `model.model` at the synthetic camera's 224² and
-configs/paper_r50.yaml's at `--paper-image` (002 gives no input size: 640² is TransVG's and
-gives 20×20 visual tokens).  The paper text branch is bert-base-uncased's architecture
-(`transformers.BertConfig()`, random weights: no bert-base checkpoint here) unless
-`--bert-path` names a local one; weights do not change the time.  The target: the
-demo config answers a query in under 50 ms (fp32, the Predictor's default).
-Writes benchmarks/results/model_speed.json (`--quick`: model_speed_quick.json; or `--out`).
+configs/paper_r50.yaml's at `--paper-image` (the Language-Grasp paper gives no input size: 640² is
+TransVG's and gives 20×20 visual tokens).  The paper text branch is bert-base-uncased's architecture
+(`transformers.BertConfig()`, random weights: no bert-base checkpoint here) unless `--bert-path`
+names a local one; weights do not change the time.  The target: the demo config answers a query in
+under 50 ms (fp32, the Predictor's default).  Writes benchmarks/results/model_speed.json (`--quick`:
+model_speed_quick.json; or `--out`).
 """
 
 from __future__ import annotations
@@ -46,18 +46,18 @@ import yaml
 from machine import describe, write_result
 from torch.utils.flop_counter import FlopCounterMode
 
-from vlgrasp.inference.predictor import answer
-from vlgrasp.io import atomic_write_json
-from vlgrasp.lit.criterion import DEFAULT_WEIGHTS
-from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.models.text_encoder import TextEncoder
-from vlgrasp.precision import cpu_info, probe_bf16, resolve_precision
+from vlgrasp.core.io import atomic_write_json
+from vlgrasp.core.precision import cpu_info, probe_bf16, resolve_precision
+from vlgrasp.langgrasp.lit.criterion import DEFAULT_WEIGHTS
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.model.text_encoder import TextEncoder
+from vlgrasp.langgrasp.predictor import answer
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_MS = 50.0
-DEMO_IMAGE = 224  # the synthetic dataset's camera (vlgrasp/data/synthetic/scene.py CameraSpec)
-TABLE_IV = {1: 1.13, 2: 2.26, 3: 3.39, 4: 4.52, 6: 6.78}  # 002: GFLOPs per encoder depth
-TABLE_V = {1: 2.34, 2: 4.68, 4: 9.36, 6: 14.04, 8: 18.72}  # 002: GFLOPs per decoder depth
+DEMO_IMAGE = 224  # the synthetic dataset's camera (vlgrasp/tabletop/scene.py CameraSpec)
+TABLE_IV = {1: 1.13, 2: 2.26, 3: 3.39, 4: 4.52, 6: 6.78}  # the paper's GFLOPs per encoder depth
+TABLE_V = {1: 2.34, 2: 4.68, 4: 9.36, 6: 14.04, 8: 18.72}  # the paper's GFLOPs per decoder depth
 SENTENCES = ["pick up the red mug on the left", "grasp the small blue bowl next to the banana",
              "give me the green block in front of the yellow cup", "the apple at the back"]
 # The parts the query path calls itself (the grasp window calls the decoder inside it).  The
@@ -128,7 +128,7 @@ def paper_text(model_cfg: dict, kind: str, bert_path: str | None) -> tuple:
         return None, "shipped MiniLM-L6-H384 (pretrained), in place of BERT-base"
     from transformers import BertConfig, BertModel, BertTokenizerFast
 
-    from vlgrasp.models.text_encoder import default_bert_path
+    from vlgrasp.langgrasp.model.text_encoder import default_bert_path
 
     tokenizer = BertTokenizerFast.from_pretrained(str(default_bert_path()), local_files_only=True)
     bert = BertModel(BertConfig(vocab_size=tokenizer.vocab_size), add_pooling_layer=False)
@@ -426,7 +426,7 @@ def query_path(demo: dict) -> dict:
     inference = demo["fp32"]["inference"]
     rate = gemm_gflop_per_s()
     bound_ms = demo["gflops_per_query"]["total"] / rate * 1e3
-    return {"path": "vlgrasp.inference.predictor.answer", "batch1_ms": inference["batch1_ms"],
+    return {"path": "vlgrasp.langgrasp.predictor.answer", "batch1_ms": inference["batch1_ms"],
             "batch1_cached_text_ms": inference["batch1_cached_text_ms"],
             "batch": inference["batch"], "queries_per_s": inference["queries_per_s"],
             "parts_ms": demo["parts_ms"], "gemm_gflop_per_s": round(rate, 1),
@@ -478,7 +478,7 @@ def print_table(result: dict) -> None:
         print(f"{key} (fp32 / bf16 time): {result['ratios'][key]}")
     for table in ("encoder", "decoder"):
         print(f"\n{table} depth at {p['image_size'][0]}² (paper config): layers | layers GFLOPs "
-              f"(002) | part GFLOPs | total GFLOPs | part params M")
+              f"(Language-Grasp) | part GFLOPs | total GFLOPs | part params M")
         for r in result["depth_sweep"][table]:
             ref = "-" if r["paper_gflops"] is None else f"{r['paper_gflops']:.2f}"
             print(f"  {r['layers']:2d} | {r['layers_gflops']:8.2f} ({ref:>5s}) | "
@@ -566,20 +566,21 @@ def main(argv=None) -> None:
     result = {"settings": settings, "precision_auto": {**auto.to_dict(), "probe": probe},
               "demo_query_ms_batch1": demo_ms, "query_path": path,
               "target": {"ms": TARGET_MS, "precision": "fp32 (the Predictor's default)",
-                         "path": "vlgrasp.inference.predictor.answer",
+                         "path": "vlgrasp.langgrasp.predictor.answer",
                          "meets_target": demo_ms < TARGET_MS, "bf16_ms": bf16_ms,
                          "bf16_meets_target": bf16_ms < TARGET_MS},
               "ratios": ratios(configs["demo"], configs["paper_r50"]), "configs": configs,
               "depth_sweep": sweep,
-              "notes": ["a query: vlgrasp.inference.predictor.answer with depth (new sentences: "
+              "notes": ["a query: vlgrasp.langgrasp.predictor.answer with depth (new sentences: "
                         "text encoded; box refiner, grasp window on the predicted box, peaks, "
                         "verifier); batch N = N distinct images and sentences",
                         "training step: joint stage (the module's grounding step, the decoder "
                         "on the true boxes), backward, clipping, AdamW; the demo's frozen "
                         "MiniLM is cached as in real training",
                         "GFLOPs: FlopCounterMode, 2 FLOPs per multiply-add, batch 1; "
-                        "002 Tables IV-V do not say how they count",
-                        "paper image size: 002 gives none; 640² is TransVG's convention"]}
+                        "Language-Grasp Tables IV-V do not say how they count",
+                        "paper image size: the Language-Grasp paper gives none; 640² is "
+                        "TransVG's convention"]}
     print_table(result)
     if args.out:
         payload = {"benchmark": "model_speed",

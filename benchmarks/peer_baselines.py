@@ -10,21 +10,21 @@ Variants (configs/*.yaml, each the demo config with one part swapped): `demo`, `
 verifier, so that what those two add is measured against GR-ConvNet on the same true boxes.
 
 The budget: a few real training steps of every stage of every variant are timed (as `make demo`
-does, `vlgrasp.demo.measure_epochs`), and `vlgrasp.demo_budget.plan_schedule` cuts ONE schedule
+does, `demo.__main__.measure_epochs`), and `demo.budget.plan_schedule` cuts ONE schedule
 (epochs evenly, then the share of train scenes per epoch, then the share of test images scored)
 so that all variants' training and evaluation fit the budget less a quarter kept aside; the
 result says what was cut.  Every variant then trains with that schedule from scratch.
 
-Reported per variant: grounding accuracy on testA / testB / novel; the grasp network's J@1 /
-J@5 in the true boxes and referring-grasp accuracy (grasps in the predicted box) on the same
-splits (`vlgrasp.evaluation.refer.evaluate_refer`, the one query path); whole-image J@1 / J@5
-on the synthetic Jacquard and Cornell exports, image-wise and object-wise
-(`vlgrasp.evaluation.grasp_benchmark`, label-free 224² input, test fold 0); parameters,
-GFLOPs and ms per query at batch 1 through `answer` (`benchmarks/model_speed.py`'s counters),
-and training samples/s per stage.  The demo's lead or deficit against each baseline is the
-ratio demo / baseline of each metric.  JSON: benchmarks/results/<name>.json with the machine
-description (`--out` elsewhere; `--quick`: peer_baselines_quick.json, never the full run's
-file); a markdown table beside it.
+Reported per variant: grounding accuracy on testA / testB / novel; the grasp network's J@1 / J@5 in
+the true boxes and referring-grasp accuracy (grasps in the predicted box) on the same splits
+(`vlgrasp.langgrasp.evaluate.refer.evaluate_refer`, the one query path); whole-image J@1 / J@5 on
+the synthetic Jacquard and Cornell exports, image-wise and object-wise
+(`vlgrasp.langgrasp.evaluate.grasp_benchmark`, label-free 224² input, test fold 0); parameters,
+GFLOPs and ms per query at batch 1 through `answer` (`benchmarks/model_speed.py`'s counters), and
+training samples/s per stage.  The demo's lead or deficit against each baseline is the ratio demo /
+baseline of each metric.  JSON: benchmarks/results/<name>.json with the machine description (`--out`
+elsewhere; `--quick`: peer_baselines_quick.json, never the full run's file); a markdown table beside
+it.
 """
 
 from __future__ import annotations
@@ -35,13 +35,13 @@ import sys
 import time
 from pathlib import Path
 
+import checkout  # noqa: F401  (puts the checkout on sys.path for `demo`)
 import torch
 import yaml
 from machine import RESULTS, write_result
 from model_speed import Queries, gflops, param_counts, timed
 
-from vlgrasp.data.grasp_splits import fold_keys, make_split, sample_key
-from vlgrasp.demo import (
+from demo.__main__ import (
     DEMO_DATA,
     EVAL_SPLITS,
     _first_images,
@@ -49,19 +49,20 @@ from vlgrasp.demo import (
     measure_epochs,
     train,
 )
-from vlgrasp.demo_budget import MARGIN, DemoClock, eval_seconds, minutes, plan_schedule
-from vlgrasp.evaluation.grasp_benchmark import evaluate_grasp_benchmark
-from vlgrasp.evaluation.grasp_cli import _dataset
-from vlgrasp.evaluation.refer import evaluate_refer
-from vlgrasp.evaluation.tables import (
+from demo.budget import MARGIN, DemoClock, eval_seconds, minutes, plan_schedule
+from vlgrasp.core.io import atomic_write_text
+from vlgrasp.data.grasp.splits import fold_keys, make_split, sample_key
+from vlgrasp.langgrasp.evaluate.grasp_benchmark import evaluate_grasp_benchmark
+from vlgrasp.langgrasp.evaluate.grasp_cli import _dataset
+from vlgrasp.langgrasp.evaluate.refer import evaluate_refer
+from vlgrasp.langgrasp.evaluate.tables import (
     CORNELL_002,
     GRCONVNET_PAPER,
     JACQUARD_002,
     TABLE_II_PUBLISHED,
 )
-from vlgrasp.inference.predictor import load_module
-from vlgrasp.io import atomic_write_text
-from vlgrasp.models.postprocess import VerifierPostProcessor
+from vlgrasp.langgrasp.postprocess import VerifierPostProcessor
+from vlgrasp.langgrasp.predictor import load_module
 
 ROOT = Path(__file__).resolve().parents[1]
 NO_WINDOW = ["--model.model.grasp_window", "null", "--model.model.verifier", "null"]
@@ -80,23 +81,24 @@ SIDE = 224
 TRANSVG_R101 = next(r for r in TABLE_II_PUBLISHED if r[0].startswith("TransVG"))[3]
 LG_R101 = [r for r in TABLE_II_PUBLISHED if r[0] == "Language-Grasp"][-1][3]
 PUBLISHED = [
-    {"method": "Language-Grasp (002)", "data": "Cornell (002, split not stated)",
-     "metric": "grasp accuracy", "value": next(r[2] for r in CORNELL_002 if "002" in r[0])},
+    {"method": "Language-Grasp (Table VI)", "data": "Cornell (split not stated)",
+     "metric": "grasp accuracy",
+     "value": next(r[2] for r in CORNELL_002 if r[1] == "GraspDecoder")},
     {"method": "GR-ConvNet RGB-D (Kumra 2020)", "data": "Cornell image-wise",
      "metric": "grasp accuracy", "value": GRCONVNET_PAPER["cornell_image"]},
     {"method": "GR-ConvNet RGB-D (Kumra 2020)", "data": "Cornell object-wise",
      "metric": "grasp accuracy", "value": GRCONVNET_PAPER["cornell_object"]},
-    {"method": "GG-CNN (Morrison 2018, 002 Table VI)", "data": "Cornell",
+    {"method": "GG-CNN (Morrison 2018, Language-Grasp Table VI)", "data": "Cornell",
      "metric": "grasp accuracy", "value": next(r[2] for r in CORNELL_002 if r[1] == "GG-CNN")},
-    {"method": "Language-Grasp (002 Table VII)", "data": "Jacquard", "metric": "grasp accuracy",
-     "value": next(r[3] for r in JACQUARD_002 if "002" in r[0])},
+    {"method": "Language-Grasp (Table VII)", "data": "Jacquard", "metric": "grasp accuracy",
+     "value": next(r[3] for r in JACQUARD_002 if r[1] == "GraspDecoder")},
     {"method": "GR-ConvNet RGB-D (Kumra 2020)", "data": "Jacquard", "metric": "grasp accuracy",
      "value": GRCONVNET_PAPER["jacquard"]},
-    {"method": "GG-CNN2 D (002 Table VII)", "data": "Jacquard", "metric": "grasp accuracy",
-     "value": next(r[3] for r in JACQUARD_002 if r[1] == "GG-CNN2")},
-    {"method": "Language-Grasp R-101 (002 Table II)", "data": "RefCOCO testA / testB",
+    {"method": "GG-CNN2 D (Language-Grasp Table VII)", "data": "Jacquard",
+     "metric": "grasp accuracy", "value": next(r[3] for r in JACQUARD_002 if r[1] == "GG-CNN2")},
+    {"method": "Language-Grasp R-101 (Table II)", "data": "RefCOCO testA / testB",
      "metric": "grounding accuracy", "value": f"{LG_R101[1]} / {LG_R101[2]}"},
-    {"method": "TransVG R-101 (002 Table II)", "data": "RefCOCO testA / testB",
+    {"method": "TransVG R-101 (Language-Grasp Table II)", "data": "RefCOCO testA / testB",
      "metric": "grounding accuracy", "value": f"{TRANSVG_R101[1]} / {TRANSVG_R101[2]}"},
 ]
 
@@ -341,7 +343,7 @@ NOTES = [
     "split of --data; the Jacquard / Cornell exports are scored zero-shot (whole image, "
     "label-free, test fold 0 of image-wise and object-wise splits), not trained on",
     "GR-ConvNet and GG-CNN read depth + the referred box's region mask, not the papers' "
-    "RGB-D / depth alone (see vlgrasp/models/grconvnet.py)",
+    "RGB-D / depth alone (see vlgrasp/langgrasp/baselines/grconvnet.py)",
     "grasp_testA_verifier_off: testA's true-box grasps of the same checkpoint with the "
     "verifier's re-angling off; grconvnet_plain: GR-ConvNet trained without the grasp "
     "window and the verifier — together, what the window and the verifier add",

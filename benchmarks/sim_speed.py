@@ -9,8 +9,8 @@ A trial is everything the runner does for one scene id: build and settle the sce
 choose the referred object and its command, plan, convert, execute (pre-grasp, approach, close,
 lift, hold 1 s) and render the after frame.  A round builds a pile or a packed scene of 5
 objects and grasps until it is clear, two grasps fail in a row or the budget is spent
-(`sim_grasp.clutter`); its seconds are also given per grasp attempt, the unit comparable with a
-trial.  The target is under 5 s of wall time per trial on this machine.  Writes
+(`sim_grasp.trials.clutter`); its seconds are also given per grasp attempt, the unit
+comparable with a trial.  The target is under 5 s of wall time per trial on this machine.  Writes
 benchmarks/results/sim_speed.json.
 """
 
@@ -24,10 +24,10 @@ from pathlib import Path
 
 from machine import write_result
 
-from sim_grasp.planners import make_planner
-from sim_grasp.runner import RunOptions
-from sim_grasp.scene import CATEGORIES
-from sim_grasp.trials import run_clutter_removal, run_trials
+from sim_grasp.scenes.trial_scene import CATEGORIES
+from sim_grasp.trials.planners import make_planner
+from sim_grasp.trials.run import run_clutter_removal, run_trials
+from sim_grasp.trials.runner import RunOptions
 
 TARGET_S = 5.0
 # the single-grasp trial with the wrist camera's view, and with the put-down after the lift

@@ -1,5 +1,6 @@
-"""004 Table 1 at run time: teach novel objects, then ask ~750 held-out phrases of tasks 1–3;
-recognition against the number of taught views; taught composites executed on the Panda.
+"""The teaching paper's Table 1 at run time: teach novel objects, then ask ~750 held-out
+phrases of tasks 1–3; recognition against the number of taught views; taught composites
+executed on the Panda.
 
     python benchmarks/teaching_study.py [--appearance runs/appearance/appearance.pt]
                                         [--sets 2] [--scenes 20] [--quick]
@@ -30,11 +31,11 @@ import numpy as np
 from machine import write_result
 
 from vlgrasp.data.synthetic.generate import _client
-from vlgrasp.data.synthetic.scene import TableScene
-from vlgrasp.teaching.appearance import load_embedder
-from vlgrasp.teaching.appearance_views import novel_specs, render_group, render_views
+from vlgrasp.tabletop.scene import TableScene
+from vlgrasp.teaching.appearance.network import load_embedder
+from vlgrasp.teaching.appearance.recognition import Scene
+from vlgrasp.teaching.appearance.views import novel_specs, render_group, render_views
 from vlgrasp.teaching.build import build_teaching_session
-from vlgrasp.teaching.recognition import Scene
 
 NAMES = ("glorp", "vint", "mosk", "trabe", "quell", "zib", "frannel", "pock", "yemble",
          "dravit", "slune", "ombra", "kesh", "tullo", "brisk", "wendle", "carro", "fipp",
@@ -185,7 +186,7 @@ MANIPULATION_TYPES = ("cube", "cylinder", "box")
 
 
 def manipulation(emb, scenes: int, seed: int) -> dict:
-    from sim_grasp.teaching_sim import TeachingSimulation, catalogue_specs
+    from sim_grasp.teaching.execute import TeachingSimulation, catalogue_specs
     sim = TeachingSimulation()
     tasks, steps = [], []
     for n in range(scenes):

@@ -15,8 +15,9 @@ read the sentence), then is scored on the test splits' own sentences (`template`
 same images and referents in the held-out grammar (`heldout`, `--rephrase`), grounding only.
 Reports accuracy per split and phrasing, training seconds and samples/s per variant, and each
 variant's held-out gain over `frozen`.  Writes benchmarks/results/text_branch.json (or --out).
-On a 2-core AVX2 CPU the full demo schedule takes ~35 min of training per variant (top2 ~25 %
-more): use --train-fraction / --epochs to fit a budget, and say so beside the numbers.
+The full demo schedule is long on a small CPU for each variant, top2 longer than the others
+(measured runs: docs/experiments.md): use --train-fraction / --epochs to fit a budget, and say
+so beside the numbers.
 """
 
 from __future__ import annotations
@@ -27,13 +28,14 @@ import sys
 import time
 from pathlib import Path
 
+import checkout  # noqa: F401  (puts the checkout on sys.path for `demo`)
 import torch
 from machine import describe, write_result
 
+from demo.__main__ import EVAL_SPLITS, _first_images, rebased_config
+from vlgrasp.core.io import atomic_write_json
 from vlgrasp.data.synthetic.rephrase import rephrase_dataset
-from vlgrasp.demo import EVAL_SPLITS, _first_images, rebased_config
-from vlgrasp.evaluation.refer import evaluate_refer
-from vlgrasp.io import atomic_write_json
+from vlgrasp.langgrasp.evaluate.refer import evaluate_refer
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = {"frozen": [],
@@ -118,7 +120,7 @@ def fit_arguments(args, variant: str) -> list[str]:
 
 def train(args, variant: str):
     """The variant's module after training, with seconds and samples/s."""
-    from vlgrasp.lit.cli import main as cli_main
+    from vlgrasp.cli.train import build_cli as cli_main
 
     torch.manual_seed(0)
     cli = cli_main(fit_arguments(args, variant), run=False)

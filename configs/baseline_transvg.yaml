@@ -1,13 +1,13 @@
-# Peer baseline: the demo config (configs/demo.yaml) with a TransVG-style grounding
-# (Deng et al., 2021; vlgrasp.models.transvg) in place of 002's stacked dual cross-attention:
-# visual, text and a learnt [REG] token through one joint encoder of 4 layers (the demo's
-# fusion depth), the box regressed from [REG]. Same backbones, text branch, box refiner,
+# Peer baseline: the demo config (configs/demo.yaml) with a TransVG-style grounding (Deng et al.,
+# 2021; vlgrasp.langgrasp.baselines.transvg) in place of Language-Grasp's stacked dual
+# cross-attention: visual, text and a learnt [REG] token through one joint encoder of 4 layers (the
+# demo's fusion depth), the box regressed from [REG]. Same backbones, text branch, box refiner,
 # grasp decoder and training schedule as the demo.
 seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  precision: auto           # bf16-mixed only where native and faster (vlgrasp.precision)
+  precision: auto           # bf16-mixed only where native and faster (vlgrasp.core.precision)
   gradient_clip_val: 0.5
   default_root_dir: runs/baseline_transvg/train
   log_every_n_steps: 10
@@ -21,7 +21,7 @@ trainer:
     - class_path: lightning.pytorch.loggers.TensorBoardLogger
       init_args: {save_dir: runs/baseline_transvg/train, name: tb}
   callbacks:
-    - class_path: vlgrasp.lit.callbacks.EpochSummary
+    - class_path: vlgrasp.langgrasp.lit.callbacks.EpochSummary
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint  # the best epoch by val/score
       init_args: {dirpath: runs/baseline_transvg/train/checkpoints, monitor: val/score, mode: max,
                   save_top_k: 1, filename: "best-{epoch:02d}"}
@@ -40,22 +40,22 @@ model:
     decoder: {widths: [16, 32, 48], d_model: 64, num_layers: 4, nhead: 4, dim_feedforward: 256}
     box_hidden: 128
     # Auxiliary per-token category / colour / size labels from every object of the image
-    # (stands in for the detection pre-training of 002's DETR branch; training only):
+    # (stands in for the detection pre-training of Language-Grasp's DETR branch; training only):
     # 11 synthetic categories + background, the 8 colours and 2 sizes of the world schema.
     attributes: {category: 12, color: 8, size: 2}
     # Re-frame the box from a full-resolution RGB-D crop around it (ours; see
-    # vlgrasp.models.box_refiner): the stride-16 tokens choose the object, the crop frames it.
+    # vlgrasp.langgrasp.refinement.box_refiner): the stride-16 tokens choose the object, the crop frames it.
     refiner: {crop: 48, scale: 2.5, min_px: 40.0, width: 32, hidden: 256}
     # The grasp decoder on a 128² window twice the box's size, zoomed, pasted back (ours; see
-    # vlgrasp.models.grasp_window); turned, scaled and moved at random in training, and in
+    # vlgrasp.langgrasp.refinement.grasp_window); turned, scaled and moved at random in training, and in
     # evaluation the maps of 4 quarter-turned windows averaged.
     grasp_window: {size: 128, scale: 2.0, min_px: 48.0, test_turns: 4}
-    # A grasp verifier (ours; see vlgrasp.models.grasp_verifier): a small CNN on a patch
+    # A grasp verifier (ours; see vlgrasp.langgrasp.refinement.grasp_verifier): a small CNN on a patch
     # turned to each candidate's axis says whether it is a grasp; post-processing tries 24
     # angles at the decoder's top Q peak and keeps the best (with the decoder's opening).
     verifier: {patch: 32, scale: 1.5, widths: [16, 32, 64, 64], hidden: 128, angles: 24, peaks: 1}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
-  # and mirrored images, ~18 s an epoch; then 002's two stages (epochs of 852 train scenes).
+  # and mirrored images; then Language-Grasp's two stages (epochs of 852 train scenes).
   attribute_epochs: 12
   grounding_epochs: 8
   grasp_epochs: 4

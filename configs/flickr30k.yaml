@@ -1,6 +1,6 @@
-# Flickr30K Entities phrase grounding (train / val / test; 002 Table III).
-# 002's grounding model at paper size (the model section of paper_r50.yaml), trained for
-# grounding only (these images have no depth or grasp labels: 002's encoder analysis).
+# Flickr30K Entities phrase grounding (train / val / test; Language-Grasp Table III).
+# Language-Grasp's grounding model at paper size (the model section of paper_r50.yaml), trained for
+# grounding only (these images have no depth or grasp labels: the paper's encoder analysis).
 # Pretrained parts come from local files as there: text.bert_path, visual.detr_path (null:
 # start the visual branch from visual.weights_path or from scratch).
 # data.data_root holds Annotations/<id>.xml, Sentences/<id>.txt, flickr30k-images/<id>.jpg
@@ -13,7 +13,7 @@ seed_everything: 0
 trainer:
   accelerator: auto
   devices: 1
-  precision: auto           # bf16-mixed only where native and faster (vlgrasp.precision)
+  precision: auto           # bf16-mixed only where native and faster (vlgrasp.core.precision)
   gradient_clip_val: 0.1
   default_root_dir: runs/flickr30k
   log_every_n_steps: 50
@@ -23,7 +23,7 @@ trainer:
     - class_path: lightning.pytorch.loggers.TensorBoardLogger
       init_args: {save_dir: runs/flickr30k, name: tb}
   callbacks:
-    - class_path: vlgrasp.lit.callbacks.EpochSummary
+    - class_path: vlgrasp.langgrasp.lit.callbacks.EpochSummary
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint  # the best epoch by val/score
       init_args: {dirpath: runs/flickr30k/checkpoints, monitor: val/score, mode: max,
                   save_top_k: 1, filename: "best-{epoch:02d}"}

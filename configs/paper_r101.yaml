@@ -1,4 +1,4 @@
-# 002's model at paper size (§5.3): BERT-base (768-d) text branch, DETR-style ResNet-101 visual
+# Language-Grasp at paper size (§5.3): BERT-base (768-d) text branch, DETR-style ResNet-101 visual
 # branch (frozen batch norm, stride 32, 4 encoder layers — Table IV), 6 dual cross-attention
 # fusion blocks with 512 / 2048-wide feed-forward layers, a 6-layer grasp decoder (Table V),
 # batch 64 queries, sentences of 40 tokens.  Pretrained parts come from local files (nothing
@@ -13,7 +13,7 @@ seed_everything: 0
 trainer:
   accelerator: auto
   devices: 1
-  precision: auto           # bf16-mixed only where native and faster (vlgrasp.precision)
+  precision: auto           # bf16-mixed only where native and faster (vlgrasp.core.precision)
   gradient_clip_val: 0.1
   default_root_dir: runs/paper_r101
   log_every_n_steps: 50
@@ -23,7 +23,7 @@ trainer:
     - class_path: lightning.pytorch.loggers.TensorBoardLogger
       init_args: {save_dir: runs/paper_r101, name: tb}
   callbacks:
-    - class_path: vlgrasp.lit.callbacks.EpochSummary
+    - class_path: vlgrasp.langgrasp.lit.callbacks.EpochSummary
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint  # the best epoch by val/score
       init_args: {dirpath: runs/paper_r101/checkpoints, monitor: val/score, mode: max,
                   save_top_k: 1, filename: "best-{epoch:02d}"}

@@ -1,10 +1,10 @@
-# paper_r50.yaml on several GPUs, as 002 trained it (§5.3: 4 GPUs): Lightning's DDP, one process
-# per GPU.  The global batch stays the paper's 64 queries: 4 images × 4 queries per GPU × 4 GPUs
-# (× num_nodes — with more nodes lower data.batch_images to keep 64, or scale the learning
-# rates).  Training shards come from Lightning's DistributedSampler; validation shards are
-# disjoint and unpadded and the meters sum raw counts over ranks (vlgrasp.distributed), so
-# val/* equals a one-GPU evaluation.  Unused parameters must be allowed: each stage trains only
-# part of the model (the grasp stage leaves the grounding branches untouched).
+# paper_r50.yaml on several GPUs, as Language-Grasp was trained (§5.3: 4 GPUs): Lightning's DDP, one
+# process per GPU.  The global batch stays the paper's 64 queries: 4 images × 4 queries per GPU × 4
+# GPUs (× num_nodes — with more nodes lower data.batch_images to keep 64, or scale the learning
+# rates).  Training shards come from Lightning's DistributedSampler; validation shards are disjoint
+# and unpadded and the meters sum raw counts over ranks (vlgrasp.core.distributed), so val/* equals
+# a one-GPU evaluation.  Unused parameters must be allowed: each stage trains only part of the model
+# (the grasp stage leaves the grounding branches untouched).
 # Several nodes: set trainer.num_nodes to the node count and launch this same command on every
 # node under a cluster launcher (SLURM srun, or torchrun with MASTER_ADDR / MASTER_PORT /
 # NODE_RANK set); Lightning reads the environment.
@@ -14,7 +14,7 @@ trainer:
   devices: 4
   num_nodes: 1
   strategy: ddp_find_unused_parameters_true
-  precision: auto           # bf16-mixed only where native and faster (vlgrasp.precision)
+  precision: auto           # bf16-mixed only where native and faster (vlgrasp.core.precision)
   gradient_clip_val: 0.1
   default_root_dir: runs/paper_r50_ddp
   log_every_n_steps: 50
@@ -24,7 +24,7 @@ trainer:
     - class_path: lightning.pytorch.loggers.TensorBoardLogger
       init_args: {save_dir: runs/paper_r50_ddp, name: tb}
   callbacks:
-    - class_path: vlgrasp.lit.callbacks.EpochSummary
+    - class_path: vlgrasp.langgrasp.lit.callbacks.EpochSummary
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint  # the best epoch by val/score
       init_args: {dirpath: runs/paper_r50_ddp/checkpoints, monitor: val/score, mode: max,
                   save_top_k: 1, filename: "best-{epoch:02d}"}

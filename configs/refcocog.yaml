@@ -1,7 +1,7 @@
 # RefCOCOg (split by umd: train / val / test; data.split_by google gives the google split,
-# train / val, 002's val-g column).
-# 002's grounding model at paper size (the model section of paper_r50.yaml), trained for
-# grounding only (these images have no depth or grasp labels: 002's encoder analysis).
+# train / val, the Language-Grasp paper's val-g column).
+# Language-Grasp's grounding model at paper size (the model section of paper_r50.yaml), trained for
+# grounding only (these images have no depth or grasp labels: the paper's encoder analysis).
 # Pretrained parts come from local files as there: text.bert_path, visual.detr_path (null:
 # start the visual branch from visual.weights_path or from scratch).
 # data.data_root holds refcocog/refs(umd).p, refcocog/instances.json and
@@ -15,7 +15,7 @@ seed_everything: 0
 trainer:
   accelerator: auto
   devices: 1
-  precision: auto           # bf16-mixed only where native and faster (vlgrasp.precision)
+  precision: auto           # bf16-mixed only where native and faster (vlgrasp.core.precision)
   gradient_clip_val: 0.1
   default_root_dir: runs/refcocog
   log_every_n_steps: 50
@@ -25,7 +25,7 @@ trainer:
     - class_path: lightning.pytorch.loggers.TensorBoardLogger
       init_args: {save_dir: runs/refcocog, name: tb}
   callbacks:
-    - class_path: vlgrasp.lit.callbacks.EpochSummary
+    - class_path: vlgrasp.langgrasp.lit.callbacks.EpochSummary
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint  # the best epoch by val/score
       init_args: {dirpath: runs/refcocog/checkpoints, monitor: val/score, mode: max,
                   save_top_k: 1, filename: "best-{epoch:02d}"}

@@ -65,7 +65,7 @@ def trained(tiny_synthetic, tmp_path_factory) -> Path:
     """last.ckpt of one short fit of the demo config (depths reduced) on `tiny_synthetic`: two
     epochs of the visual pre-training stage, a checkpoint after each (`epoch=0-*.ckpt` beside
     last.ckpt); made once per session."""
-    from vlgrasp.lit.cli import main as cli_main
+    from vlgrasp.cli.train import build_cli as cli_main
 
     out = tmp_path_factory.mktemp("fit")
     args = fit_args(ROOT / "configs/demo.yaml", tiny_synthetic, out,

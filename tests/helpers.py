@@ -7,7 +7,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
-from vlgrasp.models.config import (
+from vlgrasp.langgrasp.model.config import (
     DecoderConfig,
     FusionConfig,
     ModelConfig,
@@ -83,7 +83,7 @@ def overfit_boxes(module, batch: dict, steps: int = 400, lr: float = 2e-3):
     import numpy as np
     import torch
 
-    from vlgrasp.geometry import box_iou, xywh_to_xyxy
+    from vlgrasp.core.geometry import box_iou, xywh_to_xyxy
 
     params = [p for p in module.parameters() if p.requires_grad]
     opt = torch.optim.AdamW(params, lr=lr, weight_decay=0.0)
@@ -108,7 +108,7 @@ def overfit_grasps(module, batch: dict, steps: int = 300, lr: float = 6e-3) -> d
     the query path."""
     import torch
 
-    from vlgrasp.evaluation.metrics import GraspMeter
+    from vlgrasp.langgrasp.evaluate.metrics import GraspMeter
 
     depth = batch["depth"][batch["image_index"]]
     targets = module.grasp_targets(batch, list(range(len(batch["sentences"]))))

@@ -1,11 +1,11 @@
-"""vlgrasp.box_ops against the numpy reference in vlgrasp.geometry."""
+"""vlgrasp.core.box_ops against the numpy reference in vlgrasp.core.geometry."""
 
 import numpy as np
 import pytest
 import torch
 
-from vlgrasp import box_ops
-from vlgrasp import geometry as g
+from vlgrasp.core import box_ops
+from vlgrasp.core import geometry as g
 
 
 def _random_xyxy(rng, n):

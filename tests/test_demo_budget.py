@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.demo_budget import MIN_EVAL_FRACTION, MIN_TRAIN_FRACTION, plan_schedule
+from demo.budget import MIN_EVAL_FRACTION, MIN_TRAIN_FRACTION, plan_schedule
 
 FULL = {"attributes": 12, "grounding": 8, "grasp": 4, "joint": 0}
 EPOCH_S = {"attributes": 20.0, "grounding": 60.0, "grasp": 40.0}
@@ -63,9 +63,9 @@ def test_describe_names_the_cut():
 def test_stage_module_starts_in_its_stage_and_times_real_steps(tiny_synthetic, stage):
     from helpers import tiny_config
 
+    from demo.budget import stage_module, step_seconds
     from vlgrasp.data.datamodules import ReferDataModule
-    from vlgrasp.demo_budget import stage_module, step_seconds
-    from vlgrasp.lit.module import LanguageGraspModule
+    from vlgrasp.langgrasp.lit.module import LanguageGraspModule
 
     module = LanguageGraspModule(model=tiny_config(), attribute_epochs=0, grounding_epochs=3,
                                  grasp_epochs=2)
@@ -98,7 +98,7 @@ def test_measure_epochs_probes_a_few_steps_and_scales_them_to_an_epoch(tiny_synt
                                                                         monkeypatch):
     from helpers import ROOT
 
-    import vlgrasp.demo as demo
+    import demo.__main__ as demo
 
     probed = []
 

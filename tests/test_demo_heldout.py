@@ -6,9 +6,9 @@ from __future__ import annotations
 import torch
 from helpers import tiny_config
 
-from vlgrasp.data.refcoco import load_refer
-from vlgrasp.demo import EVAL_SPLITS, evaluate_heldout
-from vlgrasp.lit.module import LanguageGraspModule
+from demo.__main__ import EVAL_SPLITS, evaluate_heldout
+from vlgrasp.data.datasets.refcoco import load_refer
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
 
 
 def test_heldout_phrasing_scores_the_same_images_in_other_words(eval_synthetic, tmp_path):

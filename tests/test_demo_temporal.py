@@ -6,7 +6,7 @@ import json
 
 from helpers import FixedClock
 
-from vlgrasp.demo_temporal import MAX_TRIALS, RECORD_S, TRIAL_S, planned_trials, temporal_trials
+from demo.temporal import MAX_TRIALS, RECORD_S, TRIAL_S, planned_trials, temporal_trials
 
 
 def test_planned_trials_fit_the_time_left():

@@ -1,11 +1,11 @@
-"""Round trips and hand-computed cases for vlgrasp.geometry."""
+"""Round trips and hand-computed cases for vlgrasp.core.geometry."""
 
 import math
 
 import numpy as np
 import pytest
 
-from vlgrasp import geometry as g
+from vlgrasp.core import geometry as g
 
 
 def test_box_conversions_round_trip():

@@ -7,14 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vlgrasp.data import image_io
-from vlgrasp.io import (
+from vlgrasp.core.io import (
     atomic_write_bytes,
     atomic_write_json,
     atomic_write_text,
     read_json,
     safe_join,
 )
+from vlgrasp.data.datasets import image_io
 
 
 def test_atomic_writes_create_parents_and_replace(tmp_path):

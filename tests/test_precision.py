@@ -6,7 +6,7 @@ import warnings
 
 import pytest
 
-from vlgrasp import precision as P
+from vlgrasp.core import precision as P
 
 
 def test_choose_fp32_without_native_bf16_even_if_probe_is_fast():
@@ -92,7 +92,7 @@ def test_this_machine_resolves_consistently_with_its_flags():
 
 
 def test_trainer_accepts_auto():
-    from vlgrasp.lit.trainer import Trainer
+    from vlgrasp.langgrasp.lit.trainer import Trainer
 
     trainer = Trainer(accelerator="cpu", devices=1, logger=False, enable_checkpointing=False,
                       enable_progress_bar=False, max_steps=1)

@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from vlgrasp.io import dumps_json
-from vlgrasp.world import (
+from vlgrasp.core.io import dumps_json
+from vlgrasp.core.world import (
     Detection,
     Frame,
     World,

@@ -46,7 +46,7 @@ def test_tiny_run_writes_every_measurement(tmp_path):
             assert c[prec]["training"]["samples_per_s"] > 0
             assert c[prec]["training"]["queries"] == 2
     path = res["query_path"]
-    assert path["path"] == "vlgrasp.inference.predictor.answer"
+    assert path["path"] == "vlgrasp.langgrasp.predictor.answer"
     assert path["batch1_ms"] == res["demo_query_ms_batch1"] and path["gflops_bound_ms"] > 0
     spent = path["parts_ms"]
     assert {"visual_encoder", "fusion", "box_head", "grasp_verifier", "other"} <= set(spent)

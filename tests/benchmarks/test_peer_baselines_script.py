@@ -72,4 +72,4 @@ def test_ratios_are_the_demo_over_each_baseline(peers):
     table = peers.markdown({"variants": results, "costs": {
         n: {"train_samples_per_s": {"grasp": 3.5}} for n in results}})
     assert "| ggcnn | GG-CNN as the grasp network | 80.0 | 80.0 | 80.0 | 45.0 |" in table
-    assert "| TransVG R-101 (002 Table II) | RefCOCO testA / testB |" in table
+    assert "| TransVG R-101 (Language-Grasp Table II) | RefCOCO testA / testB |" in table

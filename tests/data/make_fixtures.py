@@ -13,14 +13,14 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from vlgrasp.data.cornell import write_cornell_sample
-from vlgrasp.data.cornell_frames import SYNTHETIC_T_ROBOT_CAM
-from vlgrasp.data.image_io import write_depth, write_rgb
-from vlgrasp.data.jacquard import write_jacquard_sample
-from vlgrasp.data.pth_index import write_index
-from vlgrasp.data.refcoco import REAL_IMAGE_DIR, write_refer_dataset
-from vlgrasp.geometry import transform_points
-from vlgrasp.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from vlgrasp.core.geometry import transform_points
+from vlgrasp.core.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from vlgrasp.data.datasets.cornell import write_cornell_sample
+from vlgrasp.data.datasets.cornell_frames import SYNTHETIC_T_ROBOT_CAM
+from vlgrasp.data.datasets.image_io import write_depth, write_rgb
+from vlgrasp.data.datasets.jacquard import write_jacquard_sample
+from vlgrasp.data.datasets.pth_index import write_index
+from vlgrasp.data.datasets.refcoco import REAL_IMAGE_DIR, write_refer_dataset
 
 IMAGE_SIZE = (24, 32)  # (height, width) of the RefCOCO fixture images
 
@@ -224,7 +224,7 @@ def write_pth_indices(root, refs_by_dataset: dict, instances: dict,
     """``<root>/<ds>/<ds>_<split>.pth`` from refer refs (one entry per sentence,
     ``(img_file, None, bbox_xywh, phrase, [])``) and Flickr samples (``(img_file, x1y1x2y2,
     phrase)``). Returns ``{path: entries}``."""
-    from vlgrasp.data.pth_index import index_name, index_path
+    from vlgrasp.data.datasets.pth_index import index_name, index_path
 
     images = {i["id"]: i["file_name"] for i in instances["images"]}
     boxes = {a["id"]: a["bbox"] for a in instances["annotations"]}
@@ -356,7 +356,7 @@ def write_cornell_objects_fixture(root, objects: int = 3, views: int = 2) -> dic
     """Write a Cornell root of ``objects * views`` samples (j = 0, 1, ...; view v of object o is
     j = o * views + v) and its ``processedData/z.txt`` (object ids ``10 + o``, every line
     written twice, as the real file repeats lines). Returns ``{number NNNN: object id}``."""
-    from vlgrasp.data.grasp_splits import write_cornell_object_map
+    from vlgrasp.data.grasp.splits import write_cornell_object_map
 
     rng = np.random.default_rng(11)
     objects_of, rows = {}, []

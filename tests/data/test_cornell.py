@@ -5,18 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vlgrasp.data import cornell
-from vlgrasp.data.cornell import (
+from vlgrasp.core.geometry import angle_diff
+from vlgrasp.data.datasets import __main__ as datasets_command
+from vlgrasp.data.datasets import cornell
+from vlgrasp.data.datasets.cornell import (
     CornellDataset,
     read_cornell_rects,
     read_pcd_depth,
     sample_paths,
     write_cornell_sample,
 )
-from vlgrasp.data.cornell_frames import SYNTHETIC_T_ROBOT_CAM
-from vlgrasp.data.cornell_pcd import pcd_header, unpack_rgb
-from vlgrasp.data.image_io import read_depth
-from vlgrasp.geometry import angle_diff
+from vlgrasp.data.datasets.cornell_frames import SYNTHETIC_T_ROBOT_CAM
+from vlgrasp.data.datasets.cornell_pcd import pcd_header, unpack_rgb
+from vlgrasp.data.datasets.image_io import read_depth
 
 TOL = 0.5 * 10.0**-cornell.DECIMALS + 1e-9
 
@@ -207,7 +208,7 @@ def test_depth_argument_is_checked(tmp_path):
 
 def test_cli_prints_counts(cornell_root, capsys):
     root, _ = cornell_root
-    assert cornell.main(["--root", str(root)]) == 0
+    assert datasets_command.main(["cornell", "--root", str(root)]) == 0
     out = capsys.readouterr().out
     assert "2 samples in 2 folders, 4 positive and 2 negative" in out
     assert "1 NaN rectangles skipped" in out

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from helpers import make_fixtures
 
-from vlgrasp.data.cornell import CornellDataset, read_cornell_rects, write_cornell_sample
-from vlgrasp.data.image_io import read_depth
-from vlgrasp.geometry import angle_diff
+from vlgrasp.core.geometry import angle_diff
+from vlgrasp.data.datasets.cornell import CornellDataset, read_cornell_rects, write_cornell_sample
+from vlgrasp.data.datasets.image_io import read_depth
 
 SHAPE = (480, 640)
 
@@ -188,9 +188,9 @@ def test_synthetic_export_reads_as_grconvnet_reads_it(synthetic_cornell):
 
 
 def test_synthetic_camera_pose_is_the_documented_one(synthetic_cornell):
-    from vlgrasp.data.cornell_frames import SYNTHETIC_T_ROBOT_CAM, points_in_camera
+    from vlgrasp.data.datasets.cornell_frames import SYNTHETIC_T_ROBOT_CAM, points_in_camera
     from vlgrasp.data.synthetic.generate import cornell_T_robot_cam
-    from vlgrasp.data.synthetic.scene import WORKSPACE_CENTER, CameraSpec
+    from vlgrasp.tabletop.scene import WORKSPACE_CENTER, CameraSpec
 
     camera = CameraSpec(width=640, height=480, fov_y_deg=40.0,
                         eye=(*WORKSPACE_CENTER, 0.55)).camera()
@@ -204,7 +204,7 @@ def test_synthetic_camera_pose_is_the_documented_one(synthetic_cornell):
 
 
 def test_module_text_says_holes_are_inpainted():
-    import vlgrasp.data.cornell as cornell
+    import vlgrasp.data.datasets.cornell as cornell
 
     doc = " ".join(cornell.__doc__.split())
     assert "robot-base frame" in doc and "inpainted" in doc

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from vlgrasp.data.datamodules import QueryCollator, SceneQueryDataset
-from vlgrasp.data.flickr30k import (
+from vlgrasp.data.datasets.flickr30k import (
     Flickr30kDataset,
     parse_sentence,
     read_annotation,

@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from vlgrasp.data import grasp_augment as ga
-from vlgrasp.geometry import angle_diff, rects_to_corners
+from vlgrasp.core.geometry import angle_diff, rects_to_corners
+from vlgrasp.data.grasp import augment as ga
 
 RECTS = np.array([[60.0, 50.0, 0.5, 40.0, 16.0], [100.0, 70.0, -1.2, 30.0, 12.0]])
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from vlgrasp.core.geometry import angle_diff
 from vlgrasp.data.synthetic.grasps import GripperSpec, sample_grasps
-from vlgrasp.data.synthetic.scene import CameraSpec
-from vlgrasp.geometry import angle_diff
+from vlgrasp.tabletop.scene import CameraSpec
 
 CAMERA = CameraSpec().camera()  # top-down: image θ = world yaw of the axis + 90°
 PITCH = 0.001  # 1 mm grid

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vlgrasp.data.grasp_maps import MAP_KEYS, draw_grasp_maps, resize_rects
+from vlgrasp.data.grasp.maps import MAP_KEYS, draw_grasp_maps, resize_rects
 
 
 def _fit_region(mask: np.ndarray):

@@ -9,8 +9,9 @@ import sys
 import pytest
 from helpers import make_fixtures
 
-from vlgrasp.data import grasp_splits as gs
-from vlgrasp.data.cornell import sample_paths
+from vlgrasp.data.datasets.cornell import sample_paths
+from vlgrasp.data.grasp import __main__ as command
+from vlgrasp.data.grasp import splits as gs
 
 
 @pytest.fixture
@@ -197,16 +198,16 @@ def test_command_writes_an_index_file_and_reports_errors(cornell_objects, tmp_pa
     out = tmp_path / "idx.json"
     args = ["--dataset", "cornell", "--root", str(root), "--mode", "object", "--folds", "3",
             "--seed", "0", "--out", str(out)]
-    assert gs.main(args) == 0
+    assert command.main(args) == 0
     assert "3 groups, test fold sizes 2/2/2" in capsys.readouterr().out
     assert gs.load_split(out) == gs.make_split("cornell", root, "object", k=3, seed=0)
-    assert gs.main(args[:-2] + ["--folds", "5", "--out", str(tmp_path / "x.json")]) == 1
+    assert command.main(args[:-2] + ["--folds", "5", "--out", str(tmp_path / "x.json")]) == 1
     assert "3 groups cannot fill 5 folds" in capsys.readouterr().err
     assert not (tmp_path / "x.json").exists()
 
 
 def test_command_help_runs_as_a_module():
-    r = subprocess.run([sys.executable, "-m", "vlgrasp.data.grasp_splits", "--help"],
+    r = subprocess.run([sys.executable, "-m", "vlgrasp.data.grasp", "--help"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0
     assert "--mode {image,object}" in r.stdout and "processedData/z.txt" in r.stdout

@@ -5,9 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vlgrasp.data import jacquard
-from vlgrasp.data.jacquard import JacquardDataset, read_jacquard_grasps, write_jacquard_sample
-from vlgrasp.geometry import wrap_half_pi
+from vlgrasp.core.geometry import wrap_half_pi
+from vlgrasp.data.datasets import __main__ as datasets_command
+from vlgrasp.data.datasets import jacquard
+from vlgrasp.data.datasets.jacquard import (
+    JacquardDataset,
+    read_jacquard_grasps,
+    write_jacquard_sample,
+)
 
 TOL = 0.5 * 10.0**-jacquard.DECIMALS  # half a unit of the written precision
 
@@ -89,6 +94,6 @@ def test_missing_root(tmp_path):
 
 def test_cli_prints_counts(jacquard_root, capsys):
     root, written = jacquard_root
-    assert jacquard.main(["--root", str(root)]) == 0
+    assert datasets_command.main(["jacquard", "--root", str(root)]) == 0
     n_grasps = sum(len(g) for g in written.values())
     assert f"2 objects, 3 samples, {n_grasps} grasps" in capsys.readouterr().out

@@ -8,7 +8,8 @@ import re
 import numpy as np
 import pytest
 
-from vlgrasp.data.refcoco import load_refer
+from vlgrasp.core.world import Camera, World, WorldObject
+from vlgrasp.data.datasets.refcoco import load_refer
 from vlgrasp.data.synthetic.dataset import generate_dataset
 from vlgrasp.data.synthetic.expressions import choose_expressions, command_text, realize
 from vlgrasp.data.synthetic.generate import GeneratorConfig
@@ -23,8 +24,7 @@ from vlgrasp.data.synthetic.phrasing import (
 )
 from vlgrasp.data.synthetic.phrasing import realize as grammar_realize
 from vlgrasp.data.synthetic.rephrase import RephraseError, rephrase_dataset
-from vlgrasp.grounding.semantics import Ref, clear_referent
-from vlgrasp.world import Camera, World, WorldObject
+from vlgrasp.language.semantics import Ref, clear_referent
 
 CAM = Camera(100, 100, np.eye(3).tolist(), np.eye(4).tolist())
 

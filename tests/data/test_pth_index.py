@@ -12,9 +12,9 @@ import torch
 from helpers import make_fixtures
 
 from vlgrasp.data.datamodules import SceneQueryDataset, load_queries
-from vlgrasp.data.flickr30k import Flickr30kDataset
-from vlgrasp.data.pth_index import PthIndexDataset, index_name, index_path, write_index
-from vlgrasp.data.refcoco import REAL_IMAGE_DIR
+from vlgrasp.data.datasets.flickr30k import Flickr30kDataset
+from vlgrasp.data.datasets.pth_index import PthIndexDataset, index_name, index_path, write_index
+from vlgrasp.data.datasets.refcoco import REAL_IMAGE_DIR
 
 COMBOS = [(d, s, split) for (d, s), splits in make_fixtures.BENCHMARK_SPLITS.items()
           for split in splits]

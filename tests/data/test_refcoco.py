@@ -9,9 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vlgrasp.data import refcoco
-from vlgrasp.data.pickle_safe import RestrictedUnpickler, load_pickle
-from vlgrasp.data.refcoco import ReferDataset, load_refer, valid_splits, write_refer_dataset
+from vlgrasp.core.pickle_safe import RestrictedUnpickler, load_pickle
+from vlgrasp.data.datasets import __main__ as datasets_command
+from vlgrasp.data.datasets import refcoco
+from vlgrasp.data.datasets.refcoco import (
+    ReferDataset,
+    load_refer,
+    valid_splits,
+    write_refer_dataset,
+)
 
 
 def _refs_path(fx) -> Path:
@@ -205,14 +211,14 @@ def test_file_name_escaping_root_is_refused(refcoco_synthetic, tmp_path):
 
 def test_cli_prints_counts(refcoco_synthetic, capsys):
     root = str(refcoco_synthetic["root"])
-    code = refcoco.main(["--data-root", root, "--dataset", "synthetic", "--split", "train",
-                         "--show", "1"])
+    args = ["refcoco", "--data-root", root, "--dataset", "synthetic"]
+    code = datasets_command.main([*args, "--split", "train", "--show", "1"])
     out = capsys.readouterr().out
     assert code == 0 and "2 refs, 3 sentences, 2 images" in out and "the red cube" in out
-    assert refcoco.main(["--data-root", root, "--dataset", "synthetic", "--split", "x"]) == 1
+    assert datasets_command.main([*args, "--split", "x"]) == 1
     assert "unknown split" in capsys.readouterr().err
     with pytest.raises(SystemExit) as exit_info:
-        refcoco.main(["--help"])
+        datasets_command.main(["refcoco", "--help"])
     assert exit_info.value.code == 0 and "refs(<split-by>).p" in capsys.readouterr().out
 
 

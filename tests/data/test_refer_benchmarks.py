@@ -18,7 +18,12 @@ from vlgrasp.data.datamodules import (
     load_queries,
     pad_stack,
 )
-from vlgrasp.data.refcoco import ReferDataset, refer_paths, valid_splits, write_refer_dataset
+from vlgrasp.data.datasets.refcoco import (
+    ReferDataset,
+    refer_paths,
+    valid_splits,
+    write_refer_dataset,
+)
 from vlgrasp.data.transforms import rgb_to_tensor
 
 COMBOS = [(d, s, split) for (d, s), splits in make_fixtures.BENCHMARK_SPLITS.items()

@@ -9,8 +9,8 @@ import pytest
 import torch
 from helpers import make_fixtures
 
-from vlgrasp.data.pickle_safe import load_pickle
-from vlgrasp.data.pth_index import PthIndexDataset, write_index
+from vlgrasp.core.pickle_safe import load_pickle
+from vlgrasp.data.datasets.pth_index import PthIndexDataset, write_index
 
 # A Python-2 protocol-2 pickle, opcode by opcode, of what Python 2's pickle.dumps wrote for
 #   [{'sent': 'caf\xc3\xa9', 'raw': 'Caf\xe9 .', 'sent_id': 7, 'tokens': ['caf\xc3\xa9']}]

@@ -10,8 +10,8 @@ import torch
 
 from vlgrasp.data.datamodules import SceneQueryDataset
 from vlgrasp.data.scene_objects import COLORS, IGNORE, SIZES, token_labels
-from vlgrasp.lit.criterion import LanguageGraspCriterion
-from vlgrasp.models.attribute_head import TokenAttributeHead
+from vlgrasp.langgrasp.lit.criterion import LanguageGraspCriterion
+from vlgrasp.langgrasp.model.attribute_head import TokenAttributeHead
 
 
 def test_token_labels_cover_boxes_and_small_objects():

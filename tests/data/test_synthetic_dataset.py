@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vlgrasp.data.cornell import CornellDataset, read_pcd_depth
-from vlgrasp.data.cornell_frames import SYNTHETIC_T_ROBOT_CAM
-from vlgrasp.data.image_io import read_depth
-from vlgrasp.data.jacquard import JacquardDataset
-from vlgrasp.data.refcoco import ReferDataset, load_refer
-from vlgrasp.data.synthetic.catalog import SEEN_SHAPES, TYPES, UNKNOWN
+from vlgrasp.core.world import load_world
+from vlgrasp.data.datasets.cornell import CornellDataset, read_pcd_depth
+from vlgrasp.data.datasets.cornell_frames import SYNTHETIC_T_ROBOT_CAM
+from vlgrasp.data.datasets.image_io import read_depth
+from vlgrasp.data.datasets.jacquard import JacquardDataset
+from vlgrasp.data.datasets.refcoco import ReferDataset, load_refer
 from vlgrasp.data.synthetic.dataset import DatasetError, generate_dataset
 from vlgrasp.data.synthetic.expressions import (
     STRATEGIES,
@@ -31,8 +31,8 @@ from vlgrasp.data.synthetic.generate import (
     split_of,
     stem_of,
 )
-from vlgrasp.grounding.semantics import Ref, denote
-from vlgrasp.world import load_world
+from vlgrasp.language.semantics import Ref, denote
+from vlgrasp.tabletop.catalog import SEEN_SHAPES, TYPES, UNKNOWN
 
 CFG = GeneratorConfig(seed=3, scenes=10, jacquard_every=4, jacquard_size=256, cornell_every=5)
 

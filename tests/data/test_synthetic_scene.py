@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.catalog import primitive_spec, sample_spec
+from vlgrasp.core.geometry import backproject_pixels, project_points, quat_to_matrix
 from vlgrasp.data.synthetic.generate import points_world, world_from_scene
-from vlgrasp.data.synthetic.scene import WORKSPACE_CENTER, CameraSpec, TableScene
-from vlgrasp.geometry import backproject_pixels, project_points, quat_to_matrix
+from vlgrasp.tabletop.bullet import pb
+from vlgrasp.tabletop.catalog import primitive_spec, sample_spec
+from vlgrasp.tabletop.scene import WORKSPACE_CENTER, CameraSpec, TableScene
 
 
 @pytest.fixture(scope="module")

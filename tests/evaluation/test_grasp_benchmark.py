@@ -7,17 +7,17 @@ import numpy as np
 import pytest
 import torch
 
-from vlgrasp.data.grasp_augment import map_pixels, transform_rects
-from vlgrasp.data.grasp_maps import draw_grasp_maps, resize_rects
-from vlgrasp.evaluation.grasp_benchmark import (
+from vlgrasp.core.geometry import angle_diff
+from vlgrasp.data.grasp.augment import map_pixels, transform_rects
+from vlgrasp.data.grasp.maps import draw_grasp_maps, resize_rects
+from vlgrasp.langgrasp.evaluate.grasp_benchmark import (
     INPUT_MODES,
     USES_LABELS,
     input_transform,
     predict_image_grasps,
 )
-from vlgrasp.evaluation.metrics import grasp_hits
-from vlgrasp.geometry import angle_diff
-from vlgrasp.models.postprocess import GraspPostProcessor, VerifierPostProcessor
+from vlgrasp.langgrasp.evaluate.metrics import grasp_hits
+from vlgrasp.langgrasp.postprocess import GraspPostProcessor, VerifierPostProcessor
 
 HW = (480, 640)
 # h = w / 2, the jaw size the post-processor reports, so a perfect prediction is the rectangle.

@@ -1,5 +1,5 @@
-"""`evaluate.py grasp` on Cornell / Jacquard layouts end to end: test folds, input modes, 002's
-tables, and the errors of bad folds and index files (a real tiny checkpoint)."""
+"""`evaluate.py grasp` on Cornell / Jacquard layouts end to end: test folds, input modes,
+Language-Grasp's tables, and the errors of bad folds and index files (a real tiny checkpoint)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from helpers import make_fixtures
 
-from vlgrasp.data.grasp_splits import load_split
+from vlgrasp.data.grasp.splits import load_split
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from vlgrasp.evaluation.metrics import rectangle_match
-from vlgrasp.evaluation.tables import cornell_table, jacquard_table
+from vlgrasp.langgrasp.evaluate.metrics import rectangle_match
+from vlgrasp.langgrasp.evaluate.tables import cornell_table, jacquard_table
 
 OURS = {"j1": 0.75, "j5": 0.875, "n": 8, "ms_per_image": 10.0, "mode": "label-free",
         "uses_labels_at_test_time": False}

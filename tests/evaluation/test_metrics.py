@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from vlgrasp.evaluation.metrics import (
+from vlgrasp.langgrasp.evaluate.metrics import (
     GraspMeter,
     GroundingMeter,
     grasp_hits,
@@ -96,7 +96,7 @@ def test_grounding_hit_edge_and_iou():
     gt = [0.0, 0.0, 10.0, 10.0]
     half = [0.0, 0.0, 10.0, 5.0]  # IoU exactly 0.5
     assert grounding_hit(half, gt)  # default IoU ≥ 0.5
-    assert not grounding_hit(half, gt, strict=True)  # 002's "exceeds"
+    assert not grounding_hit(half, gt, strict=True)  # the Language-Grasp paper's "exceeds"
     assert not grounding_hit([0.0, 0.0, 10.0, 4.9], gt)
     assert grounding_iou(half, gt) == pytest.approx(0.5)
     np.testing.assert_allclose(grounding_iou([half, gt], [gt, gt]), [0.5, 1.0])

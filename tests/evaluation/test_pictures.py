@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vlgrasp.evaluation.pictures import where_graspable
+from vlgrasp.langgrasp.evaluate.pictures import where_graspable
 
 
 def test_maps_are_masked_below_a_fraction_of_the_best_quality():

@@ -1,4 +1,4 @@
-"""`evaluate_refer` and the module's `evaluate_batch` on a real tiny checkpoint: each true box
+"""`evaluate_refer` and the loaded model's `evaluate_batch` on a real tiny checkpoint: each true box
 decoded once for all its sentences, and the metrics broken down by category and expression."""
 
 from __future__ import annotations
@@ -8,15 +8,15 @@ from collections import Counter
 import pytest
 import torch
 
-from vlgrasp.inference.predictor import answer
+from vlgrasp.langgrasp.predictor import answer
 
 
 @pytest.mark.slow
 def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, tiny_synthetic):
     from vlgrasp.data.datamodules import SceneQueryDataset
-    from vlgrasp.evaluation.refer import _batches
-    from vlgrasp.inference.predictor import load_module
-    from vlgrasp.lit.module import object_rows
+    from vlgrasp.langgrasp.evaluate.refer import _batches
+    from vlgrasp.langgrasp.predictor import load_module
+    from vlgrasp.langgrasp.query import object_rows
 
     module = load_module(trained).eval()
     ds = SceneQueryDataset(tiny_synthetic / "refcoco", "synthetic", "unc", "train")
@@ -36,9 +36,9 @@ def test_evaluation_decodes_each_true_box_once_for_all_its_sentences(trained, ti
 @pytest.fixture(scope="module")
 def train_metrics(trained, tiny_synthetic) -> tuple[dict, list[dict]]:
     """`evaluate_refer` on the fixture's train split, and that split's samples."""
-    from vlgrasp.data.refcoco import ReferDataset
-    from vlgrasp.evaluation.refer import evaluate_refer
-    from vlgrasp.inference.predictor import load_module
+    from vlgrasp.data.datasets.refcoco import ReferDataset
+    from vlgrasp.langgrasp.evaluate.refer import evaluate_refer
+    from vlgrasp.langgrasp.predictor import load_module
 
     root = tiny_synthetic / "refcoco"
     metrics, _ = evaluate_refer(load_module(trained), root, "synthetic", "unc", "train")

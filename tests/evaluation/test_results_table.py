@@ -1,5 +1,5 @@
-"""Results tables: rows beside published ones, Markdown and JSON, atomic writes; and 002's
-grounding tables (II, III) with our row filled cell by cell."""
+"""Results tables: rows beside published ones, Markdown and JSON, atomic writes; and
+Language-Grasp's grounding tables (II, III) with our row filled cell by cell."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from vlgrasp.evaluation.tables import (
+from vlgrasp.langgrasp.evaluate.tables import (
     CELLS,
     TABLE_II_COLUMNS,
     ResultsTable,
@@ -49,13 +49,13 @@ def test_write_table_writes_md_and_json(tmp_path):
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["t.json", "t.md"]
 
 
-def test_table_ii_is_002s_layout_and_numbers():
+def test_table_ii_is_the_papers_layout_and_numbers():
     t = published_table("table_ii")
     assert t.columns == TABLE_II_COLUMNS and len(t.rows) == 21
     rows = {r.method: r.values for r in t.rows}
     assert list(rows["TransVG [53] (ResNet-101, ICCV'21)"].values()) == [
         81.02, 82.72, 78.35, 64.82, 70.70, 56.94, 67.02, 68.67, 67.73]
-    assert rows["Language-Grasp (ResNet-50, 002)"]["RefCOCO val"] == 84.19
+    assert rows["Language-Grasp (ResNet-50, Wang et al.)"]["RefCOCO val"] == 84.19
     assert rows["CMN [42] (VGG16, CVPR'17)"]["RefCOCO val"] is None
     assert rows["VC [25] (VGG16, CVPR'18)"]["RefCOCO+ testB"] == 5.318  # as printed
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.grounding.constructions import rephrase
-from vlgrasp.grounding.utterance import normalise
+from vlgrasp.language.constructions import rephrase
+from vlgrasp.language.utterance import normalise
 
 
 @pytest.mark.parametrize("text, want", [

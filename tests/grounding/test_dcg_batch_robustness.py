@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from vlgrasp.cli import main
-from vlgrasp.grounding.batch import error_text, run_batch, writable
-from vlgrasp.grounding.corpora.worlds import default_camera, table_world
-from vlgrasp.world import WorldObject, save_world
+from vlgrasp.cli.batch import error_text, run_batch, writable
+from vlgrasp.cli.main import main
+from vlgrasp.core.world import WorldObject, save_world
+from vlgrasp.dcg.corpora.worlds import default_camera, table_world
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 

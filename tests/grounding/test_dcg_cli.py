@@ -7,13 +7,13 @@ import json
 import numpy as np
 import pytest
 
-from vlgrasp.cli import main
-from vlgrasp.grounding.corpora.corrections003 import build_worlds
-from vlgrasp.grounding.corpora.upup001 import appearance_prototypes, perceive
-from vlgrasp.grounding.corpora.worlds import default_camera, table_world
-from vlgrasp.grounding.dcg.build import REFERRING
-from vlgrasp.grounding.dcg.corpus import load_corpus
-from vlgrasp.world import save_world
+from vlgrasp.cli.main import main
+from vlgrasp.core.world import save_world
+from vlgrasp.dcg.build import REFERRING
+from vlgrasp.dcg.core.corpus import load_corpus
+from vlgrasp.dcg.corpora.corrections import build_worlds
+from vlgrasp.dcg.corpora.upup import appearance_prototypes, perceive
+from vlgrasp.dcg.corpora.worlds import default_camera, table_world
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.grounding.dcg.colornames import basic_color
-from vlgrasp.grounding.dcg.vocabulary import Vocabulary
+from vlgrasp.dcg.vocabulary import Vocabulary
+from vlgrasp.language.colornames import basic_color
 
 BASIC = ("red", "green", "blue", "yellow", "orange", "purple", "white", "black")
 

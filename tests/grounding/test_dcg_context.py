@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.grounding.corpora.corrections003 import build_worlds
-from vlgrasp.grounding.dcg.build import build_corrections_grounder
-from vlgrasp.grounding.dcg.symbols import Symbol
+from vlgrasp.dcg.build import build_corrections_grounder
+from vlgrasp.dcg.core.symbols import Symbol
+from vlgrasp.dcg.corpora.corrections import build_worlds
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 
@@ -39,8 +39,8 @@ def test_symbols_with_and_without_a_field_sort():
     assert sorted([b, a]) == [a, b]
 
 
-# the simulator's seed scene in the catalogue's words: a "mug" (003's corpus only has "cup"
-# objects, all white) beside a white box and a white cube
+# the simulator's seed scene in the catalogue's words: a "mug" (the corrections corpus only has
+# "cup" objects, all white) beside a white box and a white cube
 CATALOGUE_SCENE = {"seed": [
     ("obj0", "mug", "orange", (0.5, 0.16), (0.08, 0.11, 0.10)),
     ("obj1", "box", "white", (0.5, 0.0), (0.12, 0.12, 0.10)),

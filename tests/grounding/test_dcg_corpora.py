@@ -6,14 +6,14 @@ from collections import Counter
 
 import pytest
 
-from vlgrasp.grounding.corpora.corrections003 import generate_corrections
-from vlgrasp.grounding.corpora.referring import generate_referring, variant_text
-from vlgrasp.grounding.corpora.upup001 import KNOWN, UNKNOWN_WORDS, generate_upup
-from vlgrasp.grounding.dcg import learn
-from vlgrasp.grounding.dcg.build import CORPORA, CORRECTIONS, REFERRING, UPUP
-from vlgrasp.grounding.dcg.corpus import CorpusError, load_corpus, save_corpus
-from vlgrasp.grounding.dcg.space import SymbolSpace
-from vlgrasp.grounding.dcg.upup import UPUP_SPACE
+from vlgrasp.dcg.build import CORPORA, CORRECTIONS, REFERRING, UPUP
+from vlgrasp.dcg.core import learn
+from vlgrasp.dcg.core.corpus import CorpusError, load_corpus, save_corpus
+from vlgrasp.dcg.core.space import SymbolSpace
+from vlgrasp.dcg.corpora.corrections import generate_corrections
+from vlgrasp.dcg.corpora.referring import generate_referring, variant_text
+from vlgrasp.dcg.corpora.upup import KNOWN, UNKNOWN_WORDS, generate_upup
+from vlgrasp.dcg.upup import UPUP_SPACE
 
 
 @pytest.fixture(scope="module")
@@ -27,10 +27,10 @@ def test_sizes_and_splits(corpora):
     splits = Counter(e.extras["split"] for e in ref.examples)
     assert splits["test"] >= 50 and splits["train"] >= 300
     assert Counter(e.extras["source"] for e in ref.examples)["variant"] >= 100
-    dims = {e.extras["dimension"] for e in corpora["corrections_003"].examples}
+    dims = {e.extras["dimension"] for e in corpora["corrections_dimensions"].examples}
     assert dims == {"speed_up", "slow_down", "orientation", "behind", "above", "not_above",
                     "not_behind", "handle", "opposite_handle", "top", "side"}
-    kinds = Counter(e.answer["kind"] for e in corpora["upup_001"].examples)
+    kinds = Counter(e.answer["kind"] for e in corpora["upup"].examples)
     assert set(kinds) == {"known_perceived", "unknown_perceived", "known_hypothetical",
                           "unknown_hypothetical"}
     # The table-top corpora this package's corpora command writes (LG-TAP's corpora keep a
@@ -40,10 +40,10 @@ def test_sizes_and_splits(corpora):
 
 
 @pytest.mark.parametrize("name,space", [("referring", SymbolSpace()),
-                                        ("upup_001", UPUP_SPACE)])
+                                        ("upup", UPUP_SPACE)])
 def test_every_annotation_aligns_with_a_parse_node_and_is_reachable(corpora, name, space):
     corpus = corpora[name]
-    types = KNOWN if name == "upup_001" else None
+    types = KNOWN if name == "upup" else None
     prepared = learn.prepare(corpus, types)
     assert sum(p.unaligned for p in prepared) == 0
     vocab = learn.build_vocabulary(prepared, corpus.unknown_words)
@@ -51,8 +51,8 @@ def test_every_annotation_aligns_with_a_parse_node_and_is_reachable(corpora, nam
     assert unreachable == 0
 
 
-def test_001_design_words_and_truth(corpora):
-    corpus = corpora["upup_001"]
+def test_upup_design_words_and_truth(corpora):
+    corpus = corpora["upup"]
     assert {"cone", "hydrant", "drill", "mailbox"} <= corpus.unknown_words == UNKNOWN_WORDS
     for e in corpus.examples[:50]:
         world = corpus.world(e)
@@ -72,7 +72,7 @@ def test_generators_are_deterministic(tmp_path):
 def test_variants_use_words_the_generator_never_writes():
     import numpy as np
 
-    from vlgrasp.grounding.semantics import Ref
+    from vlgrasp.language.semantics import Ref
     rng = np.random.default_rng(0)
     ref = Ref(type="cube", relation="behind", landmarks=(Ref(type="duck"),))
     texts = {variant_text(ref, rng) for _ in range(20)}

@@ -1,13 +1,13 @@
-"""The corrections DCG (003): every Table 1 dimension grounds to its planner symbol."""
+"""The corrections DCG: each dimension of the corrections Table 1 grounds to its planner symbol."""
 
 from __future__ import annotations
 
 import pytest
 
-from vlgrasp.grounding.corpora.corrections003 import CONTEXTS, build_worlds
-from vlgrasp.grounding.dcg import symbols as sym
-from vlgrasp.grounding.dcg.build import build_corrections_grounder
-from vlgrasp.grounding.dcg.corrections import merge
+from vlgrasp.dcg.build import build_corrections_grounder
+from vlgrasp.dcg.core import symbols as sym
+from vlgrasp.dcg.corpora.corrections import CONTEXTS, build_worlds
+from vlgrasp.dcg.corrections import merge
 
 WORLDS = build_worlds()
 

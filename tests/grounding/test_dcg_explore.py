@@ -1,4 +1,4 @@
-"""Exploration (001 Fig. 7): unknown or unseen objects → `explore`, views, the sim planner."""
+"""Exploration (DCG-UPUP Fig. 7): unknown or unseen objects → `explore`, views, the sim planner."""
 
 from __future__ import annotations
 
@@ -7,12 +7,12 @@ import json
 
 import pytest
 
-from sim_grasp.engine import Engine
-from sim_grasp.planners import make_planner
-from sim_grasp.scene import load_scene
-from vlgrasp.cli import main
-from vlgrasp.data.synthetic.scene import TableScene
-from vlgrasp.world import World, save_world
+from sim_grasp.robot.engine import Engine
+from sim_grasp.scenes.trial_scene import load_scene
+from sim_grasp.trials.planners import make_planner
+from vlgrasp.cli.main import main
+from vlgrasp.core.world import World, save_world
+from vlgrasp.tabletop.scene import TableScene
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from vlgrasp.grounding.dcg import geometry as geo
-from vlgrasp.grounding.dcg import symbols as sym
-from vlgrasp.grounding.dcg.features import candidate_atoms, child_geometry, phrase_info
-from vlgrasp.grounding.dcg.scene import build_scene, is_unknown_object
-from vlgrasp.grounding.dcg.space import NO_CHILDREN, SymbolSpace, candidates, summarize
-from vlgrasp.grounding.dcg.vocabulary import Vocabulary
-from vlgrasp.grounding.parser import parse
-from vlgrasp.world import Camera, World, WorldObject
+from vlgrasp.core.world import Camera, World, WorldObject
+from vlgrasp.dcg.core import geometry as geo
+from vlgrasp.dcg.core import symbols as sym
+from vlgrasp.dcg.core.features import candidate_atoms, child_geometry, phrase_info
+from vlgrasp.dcg.core.scene import build_scene, is_unknown_object
+from vlgrasp.dcg.core.space import NO_CHILDREN, SymbolSpace, candidates, summarize
+from vlgrasp.dcg.vocabulary import Vocabulary
+from vlgrasp.language.parser import parse
 
 CAM = Camera(100, 100, np.eye(3).tolist(), np.eye(4).tolist())
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.grounding.corpora.worlds import default_camera, table_world
-from vlgrasp.grounding.dcg.build import build_dcg_grounder
-from vlgrasp.grounding.dcg.wordmatch import lemma_candidates, spelling_match, squeezed
-from vlgrasp.world import WorldObject
+from vlgrasp.core.world import WorldObject
+from vlgrasp.dcg.build import build_dcg_grounder
+from vlgrasp.dcg.corpora.worlds import default_camera, table_world
+from vlgrasp.dcg.wordmatch import lemma_candidates, spelling_match, squeezed
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 

@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import json
 
-from vlgrasp.grounding.corpora import heldout_b
-from vlgrasp.grounding.dcg.build import CORPORA, CORRECTIONS
-from vlgrasp.grounding.dcg.corpus import load_corpus
+import pytest
+
+from vlgrasp.dcg.build import CORPORA, CORRECTIONS
+from vlgrasp.dcg.core.corpus import load_corpus
+from vlgrasp.dcg.corpora import __main__ as corpora_command
+from vlgrasp.dcg.corpora import heldout_b
 
 
 def _training_texts() -> set[str]:
     out = set()
-    for name in ("referring", "corrections_003", "corrections_people", "upup_001"):
+    for name in ("referring", "corrections_dimensions", "corrections_people", "upup"):
         out |= {e.utterance.lower() for e in load_corpus(CORPORA / f"{name}.json").examples}
     return out
 
@@ -34,3 +37,18 @@ def test_misspell_changes_long_words_only():
     assert heldout_b.misspell("cube", rng) == "cube"
     word = heldout_b.misspell("cylinder", rng)
     assert word != "cylinder" and abs(len(word) - len("cylinder")) == 1
+
+
+@pytest.mark.parametrize(("split", "folder"), [("a", "heldout"), ("b", "heldout_b")])
+def test_command_writes_the_committed_heldout_split(split, folder, tmp_path, capsys):
+    assert corpora_command.main(["--heldout", split, "--out", str(tmp_path)]) == 0
+    assert "'referring':" in capsys.readouterr().out
+    for name in ("referring", "corrections", "upup"):
+        assert (tmp_path / f"{name}.jsonl").read_bytes() == \
+            (CORPORA / folder / f"{name}.jsonl").read_bytes()
+
+
+def test_command_refuses_only_with_heldout(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        corpora_command.main(["--heldout", "a", "--only", "referring", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2 and "--heldout" in capsys.readouterr().err

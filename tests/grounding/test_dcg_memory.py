@@ -10,14 +10,14 @@ import textwrap
 
 import pytest
 
-from vlgrasp.grounding.dcg.build import build_upup_grounder
-from vlgrasp.grounding.dcg.upup import LearnedSymbol, Memory, load_memory, save_memory
+from vlgrasp.dcg.build import build_upup_grounder
+from vlgrasp.dcg.upup import LearnedSymbol, Memory, load_memory, save_memory
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 
 _LEARNER = textwrap.dedent("""
     import sys, time
-    from vlgrasp.grounding.dcg.upup import LearnedSymbol, Memory, save_memory
+    from vlgrasp.dcg.upup import LearnedSymbol, Memory, save_memory
     path, name, start = sys.argv[1], sys.argv[2], float(sys.argv[3])
     while time.time() < start:
         time.sleep(0.001)
@@ -81,7 +81,7 @@ def test_bad_memory_entries_are_clear_errors(tmp_path, doc, where):
 
 
 def test_cli_reports_a_bad_memory_without_a_traceback(tmp_path, capsys):
-    from vlgrasp.cli import main
+    from vlgrasp.cli.main import main
     path = tmp_path / "memory.json"
     path.write_text(json.dumps({"schema": "vlgrasp.dcg_memory/1",
                                 "examples": [{"id": "e"}]}))

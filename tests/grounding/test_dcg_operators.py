@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.grounding.corpora.corrections003 import build_worlds
-from vlgrasp.grounding.corpora.worlds import default_camera, table_world
-from vlgrasp.grounding.dcg.build import build_corrections_grounder, build_dcg_grounder
-from vlgrasp.grounding.dcg.operators import asserted, negation_split, requested_count
-from vlgrasp.world import WorldObject
+from vlgrasp.core.world import WorldObject
+from vlgrasp.dcg.build import build_corrections_grounder, build_dcg_grounder
+from vlgrasp.dcg.corpora.corrections import build_worlds
+from vlgrasp.dcg.corpora.worlds import default_camera, table_world
+from vlgrasp.dcg.operators import asserted, negation_split, requested_count
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.grounding.corpora.worlds import default_camera, table_world
-from vlgrasp.grounding.dcg.build import build_dcg_grounder
-from vlgrasp.grounding.dcg.operators import conjuncts, definite_singular, negation_parts
-from vlgrasp.world import WorldObject
+from vlgrasp.core.world import WorldObject
+from vlgrasp.dcg.build import build_dcg_grounder
+from vlgrasp.dcg.corpora.worlds import default_camera, table_world
+from vlgrasp.dcg.operators import conjuncts, definite_singular, negation_parts
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 

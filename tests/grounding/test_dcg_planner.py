@@ -6,10 +6,10 @@ import pickle
 
 import pytest
 
-from sim_grasp.engine import Engine
-from sim_grasp.planners import make_planner
-from sim_grasp.scene import load_scene
-from vlgrasp.data.synthetic.scene import TableScene
+from sim_grasp.robot.engine import Engine
+from sim_grasp.scenes.trial_scene import load_scene
+from sim_grasp.trials.planners import make_planner
+from vlgrasp.tabletop.scene import TableScene
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 

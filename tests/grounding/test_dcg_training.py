@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vlgrasp.grounding.dcg import learn
-from vlgrasp.grounding.dcg.build import REFERRING, build_dcg_grounder, load_corpora
-from vlgrasp.grounding.dcg.inference import k_best_assignments
-from vlgrasp.grounding.dcg.model import LogLinearModel
-from vlgrasp.grounding.dcg.space import SymbolSpace
-from vlgrasp.grounding.dcg.training import (
+from vlgrasp.dcg.build import REFERRING, build_dcg_grounder, load_corpora
+from vlgrasp.dcg.core import learn
+from vlgrasp.dcg.core.inference import k_best_assignments
+from vlgrasp.dcg.core.model import LogLinearModel
+from vlgrasp.dcg.core.space import SymbolSpace
+from vlgrasp.dcg.core.training import (
     Factor,
     build_design,
     fit,

@@ -12,10 +12,10 @@ import time
 import numpy as np
 import pytest
 
-from vlgrasp.grounding.corpora.upup001 import appearance_prototypes, perceive
-from vlgrasp.grounding.corpora.worlds import default_camera, table_world
-from vlgrasp.grounding.dcg.build import build_upup_grounder
-from vlgrasp.grounding.dcg.upup import LearnedSymbol, Memory, load_memory, save_memory
+from vlgrasp.dcg.build import build_upup_grounder
+from vlgrasp.dcg.corpora.upup import appearance_prototypes, perceive
+from vlgrasp.dcg.corpora.worlds import default_camera, table_world
+from vlgrasp.dcg.upup import LearnedSymbol, Memory, load_memory, save_memory
 
 CAM = default_camera()
 PROTOS = appearance_prototypes()
@@ -83,7 +83,7 @@ def test_the_classifier_needs_a_close_appearance():
 
 _WRITER = textwrap.dedent("""
     import sys
-    from vlgrasp.grounding.dcg.upup import LearnedSymbol, Memory, save_memory
+    from vlgrasp.dcg.upup import LearnedSymbol, Memory, save_memory
     path = sys.argv[1]
     print("ready", flush=True)
     n = 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.grounding.parser import MAX_TOKENS, ParseError, parse, tag_scores, tokenize
+from vlgrasp.language.parser import MAX_TOKENS, ParseError, parse, tag_scores, tokenize
 
 
 def labels(tree) -> list[str]:

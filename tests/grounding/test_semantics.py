@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vlgrasp.grounding.semantics import Ref, clear_referent, denote
-from vlgrasp.world import Camera, World, WorldObject
+from vlgrasp.core.world import Camera, World, WorldObject
+from vlgrasp.language.semantics import Ref, clear_referent, denote
 
 CAM = Camera(100, 100, np.eye(3).tolist(), np.eye(4).tolist())
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from vlgrasp.inference.confidence import (
+from vlgrasp.langgrasp.confidence import (
     Calibrator,
     GroundingConfidence,
     fit_platt,
@@ -63,9 +63,9 @@ def test_calibrator_labels_answers_by_iou():
 
 @pytest.mark.slow
 def test_a_trained_checkpoint_trusts_its_vocabulary_over_nonsense(trained, tiny_synthetic):
-    from vlgrasp.data.image_io import read_depth, read_rgb
-    from vlgrasp.data.refcoco import ReferDataset
-    from vlgrasp.inference.predictor import load_predictor
+    from vlgrasp.data.datasets.image_io import read_depth, read_rgb
+    from vlgrasp.data.datasets.refcoco import ReferDataset
+    from vlgrasp.langgrasp.predictor import load_predictor
 
     predictor = load_predictor(trained)
     assert "cube" in predictor.confidence.vocabulary  # the training sentences' words

@@ -8,7 +8,7 @@ import pytest
 @pytest.fixture(scope="session")
 def tiny_episode(tmp_path_factory):
     """An 8-object, 40 s, 1 Hz episode (four scripted events), recorded once."""
-    from vlgrasp.lgtap.recorder import record_episode
+    from vlgrasp.lgtap.episodes.recorder import record_episode
 
     folder = tmp_path_factory.mktemp("lgtap") / "ep"
     return record_episode(folder, 8, 40.0, 1.0, seed=3)
@@ -16,6 +16,6 @@ def tiny_episode(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def models():
-    from vlgrasp.lgtap.models import build_models
+    from vlgrasp.lgtap.language.models import build_models
 
     return build_models()

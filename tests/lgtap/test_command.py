@@ -8,7 +8,7 @@ import shutil
 
 import pytest
 
-from vlgrasp.cli import main
+from vlgrasp.cli.main import main
 
 KEYS = {"object_ids", "confidence", "constraints", "satisfied", "window", "iterations",
         "world_objects", "frames_perceived", "ms"}

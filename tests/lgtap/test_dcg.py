@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.lgtap.corpora import build_corpora
-from vlgrasp.lgtap.dcg import train_dcg
-from vlgrasp.lgtap.language import HEAD, LM, REL, phrases
-from vlgrasp.lgtap.models import accuracy, contexts_of
-from vlgrasp.lgtap.spaces import Context
+from vlgrasp.lgtap.language.corpora import build_corpora
+from vlgrasp.lgtap.language.dcg import train_dcg
+from vlgrasp.lgtap.language.graph import HEAD, LM, REL, phrases
+from vlgrasp.lgtap.language.models import accuracy, contexts_of
+from vlgrasp.lgtap.language.spaces import Context
 
 
 @pytest.fixture(scope="module")
@@ -32,9 +32,9 @@ def test_each_dcg_overfits_its_corpus(small_corpora, annotation):
 
 
 def _zero(annotation):
-    from vlgrasp.grounding.dcg.model import LogLinearModel
-    from vlgrasp.lgtap.dcg import PhraseDCG
-    from vlgrasp.lgtap.spaces import SPACES
+    from vlgrasp.dcg.core.model import LogLinearModel
+    from vlgrasp.lgtap.language.dcg import PhraseDCG
+    from vlgrasp.lgtap.language.spaces import SPACES
 
     return PhraseDCG(SPACES[annotation](), LogLinearModel([], []), frozenset())
 
@@ -77,7 +77,7 @@ def _cut(h, share):
 
 
 def test_shipped_corpora_stay_small():
-    from vlgrasp.grounding.dcg.build import CORPORA
+    from vlgrasp.dcg.build import CORPORA
 
     shipped = sorted(CORPORA.glob("lgtap_*.json"))
     assert {p.name for p in shipped} == {"lgtap_gci.json", "lgtap_lgp.json", "lgtap_nlu.json"}

@@ -11,9 +11,9 @@ import sys
 
 import pytest
 
-from vlgrasp.lgtap import episodes
-from vlgrasp.lgtap.expressions import histories_from_truth, unique
-from vlgrasp.lgtap.recorder import record_episode
+from vlgrasp.lgtap.episodes import __main__ as episodes
+from vlgrasp.lgtap.episodes.expressions import histories_from_truth, unique
+from vlgrasp.lgtap.episodes.recorder import record_episode
 
 
 def digest(folder) -> dict:
@@ -31,7 +31,7 @@ def test_same_seed_same_bytes(tmp_path):
 
 def test_same_seed_same_bytes_in_processes_with_other_string_hashes(tmp_path):
     """Each process salts str hashes differently: nothing may iterate a set of words."""
-    script = ("import sys; from vlgrasp.lgtap.recorder import record_episode; "
+    script = ("import sys; from vlgrasp.lgtap.episodes.recorder import record_episode; "
               "record_episode(sys.argv[1], 12, 60.0, 1.0, seed=0, n_expressions=12)")
     folders = []
     for hash_seed in ("1", "2"):

@@ -8,11 +8,11 @@ import json
 import numpy as np
 import pytest
 
-from vlgrasp.lgtap.episode import load_episode
-from vlgrasp.lgtap.expressions import histories_from_truth, unique
+from vlgrasp.lgtap.episodes.expressions import histories_from_truth, unique
+from vlgrasp.lgtap.episodes.reader import load_episode
+from vlgrasp.lgtap.episodes.scoring import MATCH_M
+from vlgrasp.lgtap.language.phrasings import noun_phrase
 from vlgrasp.lgtap.loop import LGTAP, EpisodeObservation, Exhaustive, window_schedule
-from vlgrasp.lgtap.phrasings import noun_phrase
-from vlgrasp.lgtap.scoring import MATCH_M
 
 
 def moved_expressions(folder):
@@ -60,7 +60,7 @@ def test_the_schedule_doubles_then_steps_by_a_sixth_of_the_history():
     assert window_schedule(180.0) == [10, 20, 40, 70, 100, 130, 160, 180]
     assert window_schedule(40.0) == [10, 20, 30, 40]  # never a step below the first window
     assert window_schedule(6.0) == [6.0]
-    # The window a lag needs, averaged over each lag group of a 3-minute history (000's
+    # The window a lag needs, averaged over each lag group of a 3-minute history (LG-TAP's
     # whole minutes, rounded): doubling lumps groups 2 and 3 into its 160 s window.
     def group_means(steps):
         schedule = window_schedule(180.0, steps=steps)

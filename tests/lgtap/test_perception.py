@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from vlgrasp.geometry import intrinsics_from_fov, look_at_transform, project_points
-from vlgrasp.lgtap.perception import DepthPerception, trimmed_range
+from vlgrasp.core.geometry import intrinsics_from_fov, look_at_transform, project_points
+from vlgrasp.lgtap.perception.lifting import DepthPerception, trimmed_range
 
 W = H = 96
 K = intrinsics_from_fov(W, H, 45.0)

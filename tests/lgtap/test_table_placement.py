@@ -7,11 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vlgrasp.data.synthetic import catalog
-from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.lgtap import recorder
-from vlgrasp.lgtap.person import plan_events
-from vlgrasp.lgtap.table import (
+from vlgrasp.lgtap.episodes import recorder
+from vlgrasp.lgtap.episodes.person import plan_events
+from vlgrasp.lgtap.episodes.table import (
     CLEAR_TOL,
     FITS_CONTAINER,
     PITCH,
@@ -21,6 +19,8 @@ from vlgrasp.lgtap.table import (
     slot_xy,
     sub_slots,
 )
+from vlgrasp.tabletop import catalog
+from vlgrasp.tabletop.bullet import pb
 
 
 @pytest.fixture()

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vlgrasp.lgtap.perception import Observation3D
-from vlgrasp.lgtap.scoring import id_switches
-from vlgrasp.lgtap.tracking import Tracker, predict, update
+from vlgrasp.lgtap.episodes.scoring import id_switches
+from vlgrasp.lgtap.perception.lifting import Observation3D
+from vlgrasp.lgtap.perception.tracking import Tracker, predict, update
 
 RATE = 2.0
 
@@ -88,7 +88,7 @@ def test_tracks_of_a_rendered_episode_against_its_truth(tiny_episode, reverse):
     direction the Exhaustive baseline (forward) and LG-TAP (backward) use."""
     import json
 
-    from vlgrasp.lgtap.episode import load_episode
+    from vlgrasp.lgtap.episodes.reader import load_episode
     from vlgrasp.lgtap.loop import Perceiver
 
     ep = load_episode(tiny_episode)

@@ -1,5 +1,6 @@
 """The benchmark configs (RefCOCO, RefCOCO+, RefCOCOg, Flickr30K) parse, train for a batch on
-fixtures in the real layouts, and drive `evaluate.py grounding --config` to 002's tables."""
+fixtures in the real layouts, and drive `evaluate.py grounding --config` to Language-Grasp's
+tables."""
 
 from __future__ import annotations
 
@@ -12,9 +13,9 @@ import torch
 import yaml
 from helpers import SMALL, fit_args, make_fixtures, tiny_config
 
-from vlgrasp.lit.cli import main as cli_main
-from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.models.text_encoder import default_bert_path
+from vlgrasp.cli.train import build_cli as cli_main
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.model.text_encoder import default_bert_path
 
 ROOT = Path(__file__).resolve().parents[2]
 BENCHMARKS = {"refcoco.yaml": ("refcoco", "unc", "testA"),
@@ -98,7 +99,7 @@ def test_evaluate_refcoco_config_fills_table_ii(checkpoint, tmp_path, capsys):
     (ours,) = [r for r in table["rows"] if r["source"] == f"ours ({checkpoint})"]
     assert ours["values"]["RefCOCO testA"] is not None
     assert ours["values"]["RefCOCO val"] is not None and ours["values"]["RefCOCO testB"] is None
-    assert "| TransVG [53] (ResNet-101, ICCV'21) | 002 Table II | 81.02 |" in \
+    assert "| TransVG [53] (ResNet-101, ICCV'21) | Language-Grasp Table II | 81.02 |" in \
         (out / "table_ii.md").read_text()
     assert json.loads((out / "metrics.json").read_text())["split"] == "val"
 
@@ -124,7 +125,7 @@ def test_evaluate_flickr30k_config_fills_table_iii(checkpoint, tmp_path, capsys)
     assert code == 0, result
     assert result["n"] == 10 and result["table"].endswith("table_iii.md")
     text = (tmp_path / "ev" / "table_iii.md").read_text()
-    assert "| TransVG [53] (ResNet-50) | 002 Table III | 78.47 |" in text
+    assert "| TransVG [53] (ResNet-50) | Language-Grasp Table III | 78.47 |" in text
     assert f"| vlgrasp | ours ({checkpoint}) |" in text
 
 

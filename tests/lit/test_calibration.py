@@ -7,9 +7,9 @@ import torch
 from helpers import tiny_config
 
 from vlgrasp.data.datamodules import ReferDataModule
-from vlgrasp.inference.predictor import load_predictor
-from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.lit.trainer import Trainer
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.lit.trainer import Trainer
+from vlgrasp.langgrasp.predictor import load_predictor
 
 
 def test_validation_calibrates_and_the_checkpoint_keeps_it(eval_synthetic, tmp_path):

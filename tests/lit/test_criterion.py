@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from vlgrasp import geometry as g
-from vlgrasp.data.grasp_maps import draw_grasp_maps
-from vlgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion, build_criterion
+from vlgrasp.core import geometry as g
+from vlgrasp.data.grasp.maps import draw_grasp_maps
+from vlgrasp.langgrasp.lit.criterion import DEFAULT_WEIGHTS, LanguageGraspCriterion, build_criterion
 
 MAPS = ("quality", "cos2", "sin2", "width")
 

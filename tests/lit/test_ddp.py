@@ -17,8 +17,8 @@ from helpers import tiny_config
 from lightning.pytorch.strategies import DDPStrategy
 
 from vlgrasp.data.datamodules import QueryCollator, ReferDataModule
-from vlgrasp.evaluation.metrics import GraspMeter, GroundingMeter, grounding_iou
-from vlgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.evaluate.metrics import GraspMeter, GroundingMeter, grounding_iou
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
 
 ROOT = Path(__file__).resolve().parents[2]
 METRICS = ("val/acc", "val/miou", "val/j1", "val/refgrasp")

@@ -11,7 +11,7 @@ from helpers import tiny_config
 from torch import nn
 
 from vlgrasp.data.datamodules import ReferDataModule
-from vlgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
 
 
 def _batch() -> dict:

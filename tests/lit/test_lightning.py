@@ -13,8 +13,8 @@ import torch
 import yaml
 from helpers import ROOT, SMALL, fit_args
 
-from vlgrasp.lit.cli import main as cli_main
-from vlgrasp.models.text_encoder import default_bert_path
+from vlgrasp.cli.train import build_cli as cli_main
+from vlgrasp.langgrasp.model.text_encoder import default_bert_path
 
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 # The benchmark configs need their real layouts: tests/lit/test_benchmark_configs.py runs
@@ -59,7 +59,7 @@ def test_resume_continues_the_step_count(trained, tiny_synthetic, tmp_path):
 
 @pytest.mark.slow
 def test_predict_and_evaluate_commands(trained, tiny_synthetic, tmp_path):
-    from vlgrasp.data.refcoco import ReferDataset
+    from vlgrasp.data.datasets.refcoco import ReferDataset
 
     ds = ReferDataset(tiny_synthetic / "refcoco", "synthetic", "unc", "train")
     s = ds[0]
@@ -97,7 +97,7 @@ def test_object_rows_pick_the_first_query_of_each_object():
     boxes = torch.tensor([[0.1, 0.1, 0.1, 0.1], [0.5, 0.5, 0.1, 0.1], [0.1, 0.1, 0.1, 0.1],
                           [0.1, 0.1, 0.1, 0.1], [0.5, 0.5, 0.1, 0.1]])
     batch = {"image_index": torch.tensor([0, 0, 0, 1, 1]), "boxes": boxes}
-    from vlgrasp.lit.module import object_rows
+    from vlgrasp.langgrasp.query import object_rows
 
     assert object_rows(batch) == ([0, 1, 3, 4], [0, 1, 0, 2, 3])
 

@@ -9,10 +9,10 @@ import pytest
 import yaml
 from helpers import ROOT, SMALL, fit_args
 
-from vlgrasp.lit.cli import main as cli_main
-from vlgrasp.models.ggcnn import GGCNN
-from vlgrasp.models.grconvnet import GRConvNet
-from vlgrasp.models.transvg import TransVGFusion
+from vlgrasp.cli.train import build_cli as cli_main
+from vlgrasp.langgrasp.baselines.ggcnn import GGCNN
+from vlgrasp.langgrasp.baselines.grconvnet import GRConvNet
+from vlgrasp.langgrasp.baselines.transvg import TransVGFusion
 
 SWAPPED = {"baseline_grconvnet.yaml": ("decoder", GRConvNet),
            "baseline_ggcnn.yaml": ("decoder", GGCNN),

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 from helpers import ROOT, tiny_config
 
-from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.lit.stages import STAGES, StageSchedule, check_max_epochs
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.lit.stages import STAGES, StageSchedule, check_max_epochs
 
 
 def test_schedule_places_epochs_in_stages_and_sums_them():
@@ -43,7 +43,7 @@ def test_max_epochs_is_derived_and_a_different_one_is_refused():
 
 
 def test_the_training_command_refuses_a_max_epochs_the_stages_do_not_sum_to(tmp_path):
-    from vlgrasp.lit.cli import main as cli_main
+    from vlgrasp.cli.train import build_cli as cli_main
 
     config = ROOT / "configs" / "demo.yaml"
     with pytest.raises(ValueError, match=f"{config}: trainer.max_epochs is 5 but the stages "

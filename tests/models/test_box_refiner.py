@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import torch
 
-from vlgrasp.box_ops import box_cxcywh_to_xyxy, generalized_box_iou_pairs
-from vlgrasp.models.box_refiner import (
+from vlgrasp.core.box_ops import box_cxcywh_to_xyxy, generalized_box_iou_pairs
+from vlgrasp.langgrasp.refinement.box_refiner import (
     BoxRefiner,
     box_from_window,
     box_in_window,

@@ -13,15 +13,20 @@ import torch.nn.functional as F
 import torchvision
 from torch import nn
 
-from vlgrasp.models.config import ModelConfig, TextConfig, VisualConfig, build_language_grasp
-from vlgrasp.models.detr_import import (
+from vlgrasp.langgrasp.detr_import import (
     DetrImportError,
     detr_targets,
     load_detr_weights,
     read_detr_state,
 )
-from vlgrasp.models.position import PositionEmbeddingSine
-from vlgrasp.models.visual_encoder import build_visual_encoder
+from vlgrasp.langgrasp.model.config import (
+    ModelConfig,
+    TextConfig,
+    VisualConfig,
+    build_language_grasp,
+)
+from vlgrasp.langgrasp.model.position import PositionEmbeddingSine
+from vlgrasp.langgrasp.model.visual_encoder import build_visual_encoder
 
 
 class DetrEncoderLayer(nn.Module):

@@ -9,14 +9,14 @@ import pytest
 import torch
 from helpers import eight_queries, tiny_config
 
-from vlgrasp.data.grasp_candidates import candidate_targets, sample_candidates
-from vlgrasp.evaluation.metrics import GraspMeter, rectangle_match
-from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.models.config import VerifierConfig
-from vlgrasp.models.grasp_verifier import GraspVerifier, build_grasp_verifier
-from vlgrasp.models.grasp_window import sample_with, window_affines
-from vlgrasp.models.language_grasp import box_region
-from vlgrasp.models.postprocess import verify_grasps
+from vlgrasp.data.grasp.candidates import candidate_targets, sample_candidates
+from vlgrasp.langgrasp.evaluate.metrics import GraspMeter, rectangle_match
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.model.config import VerifierConfig
+from vlgrasp.langgrasp.model.language_grasp import box_region
+from vlgrasp.langgrasp.postprocess import verify_grasps
+from vlgrasp.langgrasp.refinement.grasp_verifier import GraspVerifier, build_grasp_verifier
+from vlgrasp.langgrasp.refinement.grasp_window import sample_with, window_affines
 
 H, W = 96, 128
 

@@ -1,4 +1,4 @@
-"""The grasp window: crop and paste frames agree with vlgrasp.data.grasp_augment's geometry,
+"""The grasp window: crop and paste frames agree with vlgrasp.data.grasp.augment's geometry,
 turned angle maps come back in the image frame, whole-image regions bypass it."""
 
 import math
@@ -7,11 +7,16 @@ import numpy as np
 import pytest
 import torch
 
-from vlgrasp.data.grasp_augment import rotation_about, scale_about, transform_rects, translation
-from vlgrasp.data.grasp_maps import draw_grasp_maps
-from vlgrasp.geometry import angle_diff
-from vlgrasp.models.grasp_decoder import build_grasp_decoder
-from vlgrasp.models.grasp_window import GraspWindow, sample_with, turn_angle_maps, window_affines
+from vlgrasp.core.geometry import angle_diff
+from vlgrasp.data.grasp.augment import rotation_about, scale_about, transform_rects, translation
+from vlgrasp.data.grasp.maps import draw_grasp_maps
+from vlgrasp.langgrasp.model.grasp_decoder import build_grasp_decoder
+from vlgrasp.langgrasp.refinement.grasp_window import (
+    GraspWindow,
+    sample_with,
+    turn_angle_maps,
+    window_affines,
+)
 
 H, W = 120, 160
 

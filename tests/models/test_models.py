@@ -7,15 +7,15 @@ import torch
 from helpers import tiny_config
 from transformers import BertModel, BertTokenizerFast
 
-from vlgrasp.inference.predictor import answer
-from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.models.box_head import PooledBoxHead
-from vlgrasp.models.config import RefinerConfig
-from vlgrasp.models.fusion import Fusion
-from vlgrasp.models.grasp_decoder import GraspDecoder
-from vlgrasp.models.language_grasp import box_region
-from vlgrasp.models.text_encoder import build_text_encoder, default_bert_path
-from vlgrasp.models.visual_encoder import build_visual_encoder
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.model.box_head import PooledBoxHead
+from vlgrasp.langgrasp.model.config import RefinerConfig
+from vlgrasp.langgrasp.model.fusion import Fusion
+from vlgrasp.langgrasp.model.grasp_decoder import GraspDecoder
+from vlgrasp.langgrasp.model.language_grasp import box_region
+from vlgrasp.langgrasp.model.text_encoder import build_text_encoder, default_bert_path
+from vlgrasp.langgrasp.model.visual_encoder import build_visual_encoder
+from vlgrasp.langgrasp.predictor import answer
 
 
 @pytest.fixture(scope="module")

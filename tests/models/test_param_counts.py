@@ -1,7 +1,7 @@
 """The paper-size models (configs/paper_r50.yaml, paper_r101.yaml with a bert-base-shaped text
 branch) instantiate with the parameter counts that their parts' published shapes give,
 computed here independently: torchvision's ResNets, BERT-base's shape arithmetic, and the
-layer formulas of 002's transformer parts."""
+layer formulas of Language-Grasp's transformer parts."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 import torchvision
 from torch import nn
 
-from vlgrasp.models.param_count import paper_model, parameter_counts
+from vlgrasp.langgrasp.param_count import paper_model, parameter_counts
 
 ROOT = Path(__file__).resolve().parents[2]
 

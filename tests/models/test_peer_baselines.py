@@ -1,6 +1,6 @@
 """The peer baselines: GR-ConvNet and GG-CNN as grasp networks, a TransVG-style grounding as
 the fusion — their output contracts, that they plug into the one query path, that the default
-configuration still builds 002's parts, and that each overfits 8 samples."""
+configuration still builds Language-Grasp's parts, and that each overfits 8 samples."""
 
 from __future__ import annotations
 
@@ -11,15 +11,15 @@ import pytest
 import torch
 from helpers import eight_queries, overfit_boxes, overfit_grasps, tiny_config
 
-from vlgrasp.inference.predictor import load_module
-from vlgrasp.lit.module import LanguageGraspModule
-from vlgrasp.models.box_head import PooledBoxHead
-from vlgrasp.models.config import DecoderConfig, ModelConfig, build_grasp_network
-from vlgrasp.models.fusion import Fusion
-from vlgrasp.models.ggcnn import GGCNN
-from vlgrasp.models.grasp_decoder import GraspDecoder
-from vlgrasp.models.grconvnet import GRConvNet
-from vlgrasp.models.transvg import RegBoxHead, TransVGFusion
+from vlgrasp.langgrasp.baselines.ggcnn import GGCNN
+from vlgrasp.langgrasp.baselines.grconvnet import GRConvNet
+from vlgrasp.langgrasp.baselines.transvg import RegBoxHead, TransVGFusion
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.model.box_head import PooledBoxHead
+from vlgrasp.langgrasp.model.config import DecoderConfig, ModelConfig, build_grasp_network
+from vlgrasp.langgrasp.model.fusion import Fusion
+from vlgrasp.langgrasp.model.grasp_decoder import GraspDecoder
+from vlgrasp.langgrasp.predictor import load_module
 
 # Small widths for CPU; the kinds' paper widths are the DecoderConfig defaults.
 GRASP_KINDS = {"grconvnet": {"channels": 8, "residual_blocks": 2},
@@ -43,7 +43,7 @@ def test_default_config_builds_002s_parts():
 
 def test_checkpoints_without_kinds_load_as_before(tmp_path):
     """A checkpoint written before the kinds existed (no `kind` or baseline fields in its
-    hyper-parameters) loads into 002's parts, every weight in place."""
+    hyper-parameters) loads into Language-Grasp's parts, every weight in place."""
     module = LanguageGraspModule(model=tiny_config())
     hp = copy.deepcopy(dict(module.hparams))
     for key in ("kind", "channels", "residual_blocks", "filters"):

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from vlgrasp.data.grasp_maps import draw_grasp_maps
-from vlgrasp.geometry import angle_diff
-from vlgrasp.models.postprocess import (
+from vlgrasp.core.geometry import angle_diff
+from vlgrasp.data.grasp.maps import draw_grasp_maps
+from vlgrasp.langgrasp.postprocess import (
     BoxPostProcessor,
     GraspPostProcessor,
     find_peaks,

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from sim_grasp.engine import Engine
-from vlgrasp.data.synthetic.scene import TableScene
+from sim_grasp.robot.engine import Engine
+from vlgrasp.tabletop.scene import TableScene
 
 
 @pytest.fixture(scope="module")

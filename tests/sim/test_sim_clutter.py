@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim_grasp.clutter import (
+from sim_grasp.scenes.trial_scene import UnknownSceneError
+from sim_grasp.trials.clutter import (
     PACKED_HALF,
     ROUND_CAMERA,
     build_round,
@@ -14,13 +15,12 @@ from sim_grasp.clutter import (
     round_id,
     summarize_rounds,
 )
-from sim_grasp.planners import NeuralPlanner, OraclePlanner, RandomPlanner
-from sim_grasp.runner import RunOptions
-from sim_grasp.scene import UnknownSceneError
-from sim_grasp.trials import run_clutter_removal
-from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.scene import TABLE_TOP_Z, WORKSPACE_CENTER
-from vlgrasp.geometry import quat_to_matrix
+from sim_grasp.trials.planners import NeuralPlanner, OraclePlanner, RandomPlanner
+from sim_grasp.trials.run import run_clutter_removal
+from sim_grasp.trials.runner import RunOptions
+from vlgrasp.core.geometry import quat_to_matrix
+from vlgrasp.tabletop.bullet import pb
+from vlgrasp.tabletop.scene import TABLE_TOP_Z, WORKSPACE_CENTER
 
 
 def touching_pairs(table) -> int:

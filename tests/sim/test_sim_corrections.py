@@ -9,15 +9,21 @@ import math
 import numpy as np
 import pytest
 
-from sim_grasp import corrections
-from sim_grasp.engine import TIME_STEP
-from sim_grasp.episodes import EpisodeSpec, Simulation, SpecError, read_batch, run_episode
-from sim_grasp.panda import PandaKinematics
+import sim_grasp.corrections.__main__ as corrections
+from sim_grasp.corrections.episode import (
+    EpisodeSpec,
+    Simulation,
+    SpecError,
+    read_batch,
+    run_episode,
+)
+from sim_grasp.robot.engine import TIME_STEP
+from sim_grasp.robot.panda import PandaKinematics
 
 
 @pytest.fixture(scope="module")
 def grounder():
-    from vlgrasp.grounding.dcg.build import build_corrections_grounder
+    from vlgrasp.dcg.build import build_corrections_grounder
 
     return build_corrections_grounder()
 
@@ -143,8 +149,8 @@ def test_batch_output_is_one_json_object_a_line(tmp_path):
 
 
 def test_a_world_file_rebuilds_its_objects_with_their_ids(sim, tmp_path):
-    from sim_grasp.task_scene import build_seed_scene, build_world_scene
-    from vlgrasp.world import World, save_world
+    from sim_grasp.scenes.task_scene import build_seed_scene, build_world_scene
+    from vlgrasp.core.world import World, save_world
 
     seeded = build_seed_scene(sim.table, 3).world
     renamed = World(seeded.time, seeded.camera, seeded.robot_base,

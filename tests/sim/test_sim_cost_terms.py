@@ -7,9 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from sim_grasp import cost_terms as ct
-from sim_grasp import trajopt
-from sim_grasp.panda import Q_HOME, T_WORLD_BASE, PandaKinematics
+from sim_grasp.corrections import cost_terms as ct
+from sim_grasp.corrections import trajopt
+from sim_grasp.robot.panda import Q_HOME, T_WORLD_BASE, PandaKinematics
 
 EPS = 1e-6
 RNG = np.random.default_rng(3)

@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sim_grasp.engine import Engine
-from sim_grasp.executor import (
+from sim_grasp.robot.engine import Engine
+from sim_grasp.robot.grasp_executor import (
     GRASP_DEPTH_MIN,
     LIFT_MIN,
     Z_MIN,
@@ -17,15 +17,15 @@ from sim_grasp.executor import (
     ImageGrasp,
     TrialFailure,
     grasp_pose,
+    rect_to_grasp,
 )
-from sim_grasp.panda import PandaBody, PandaKinematics
-from sim_grasp.planners import rect_to_grasp
-from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.catalog import primitive_spec
+from sim_grasp.robot.panda import PandaBody, PandaKinematics
+from vlgrasp.core.geometry import make_transform, project_points
 from vlgrasp.data.synthetic.generate import points_world
 from vlgrasp.data.synthetic.grasps import sample_grasps
-from vlgrasp.data.synthetic.scene import WORKSPACE_CENTER, CameraSpec, TableScene
-from vlgrasp.geometry import make_transform, project_points
+from vlgrasp.tabletop.bullet import pb
+from vlgrasp.tabletop.catalog import primitive_spec
+from vlgrasp.tabletop.scene import WORKSPACE_CENTER, CameraSpec, TableScene
 
 CUBE = primitive_spec("cube", "red", "large")
 EDGE = CUBE.dims[0]

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim_grasp.grasp_parts import grasp_part, handle_of, part_grasp
-from sim_grasp.task_scene import build_seed_scene
-from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.scene import TableScene
+from sim_grasp.scenes.grasp_parts import grasp_part, handle_of, part_grasp
+from sim_grasp.scenes.task_scene import build_seed_scene
+from vlgrasp.tabletop.bullet import pb
+from vlgrasp.tabletop.scene import TableScene
 
 
 @pytest.fixture(scope="module")

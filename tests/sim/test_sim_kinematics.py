@@ -6,16 +6,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim_grasp.engine import TIME_STEP, Engine
-from sim_grasp.motion import follow, path_duration
-from sim_grasp.panda import (
+from sim_grasp.robot.engine import TIME_STEP, Engine
+from sim_grasp.robot.motion import follow, path_duration
+from sim_grasp.robot.panda import (
     Q_HOME,
     T_WORLD_BASE,
     PandaBody,
     PandaKinematics,
     rotation_angle,
 )
-from vlgrasp.geometry import invert_transform, make_transform
+from vlgrasp.core.geometry import invert_transform, make_transform
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim_grasp.path_measures import side_passed
+from sim_grasp.corrections.path_measures import side_passed
 
 LO, HI = np.array([0.45, -0.05, 0.0]), np.array([0.55, 0.05, 0.10])  # a box, 10 cm cube
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.catalog import primitive_spec
+from vlgrasp.tabletop.bullet import pb
+from vlgrasp.tabletop.catalog import primitive_spec
 
 
 def _constraints_on(client: int, body: int) -> int:
@@ -19,7 +19,7 @@ def _constraints_on(client: int, body: int) -> int:
 
 @pytest.mark.slow
 def test_pick_up_and_put_in_tray_really_releases():
-    from sim_grasp.teaching_sim import TRAY_ID, TeachingSimulation
+    from sim_grasp.teaching.execute import TRAY_ID, TeachingSimulation
     sim = TeachingSimulation()
     rgb, depth, world = sim.build([primitive_spec("cube", "red", "large")],
                                   np.random.default_rng(1))

@@ -1,4 +1,4 @@
-"""Trial scenes: ids, the four categories of 002 Table I, and the dataset's scenes rebuilt."""
+"""Trial scenes: ids, Language-Grasp's four Table I categories, and the dataset's scenes rebuilt."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sim_grasp.scene import (
+from sim_grasp.robot.sensors import SensorNoise, depth_edges
+from sim_grasp.scenes.trial_scene import (
     CATEGORIES,
     UnknownSceneError,
     load_scene,
@@ -15,13 +16,12 @@ from sim_grasp.scene import (
     parse_scene_id,
     scene_id,
 )
-from sim_grasp.sensors import SensorNoise, depth_edges
-from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.catalog import MESH_ASSETS, NOVEL_SHAPES, SEEN_SHAPES
+from vlgrasp.core.geometry import quat_to_matrix
 from vlgrasp.data.synthetic.expressions import parse
 from vlgrasp.data.synthetic.generate import GeneratorConfig, generate_scene
-from vlgrasp.geometry import quat_to_matrix
-from vlgrasp.grounding.semantics import denote
+from vlgrasp.language.semantics import denote
+from vlgrasp.tabletop.bullet import pb
+from vlgrasp.tabletop.catalog import MESH_ASSETS, NOVEL_SHAPES, SEEN_SHAPES
 
 
 def test_scene_ids_round_trip_and_bad_ids_are_refused():

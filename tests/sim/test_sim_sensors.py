@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim_grasp.sensors import SensorNoise, depth_edges
-from vlgrasp.data.synthetic.scene import CameraSpec
+from sim_grasp.robot.sensors import SensorNoise, depth_edges
+from vlgrasp.tabletop.scene import CameraSpec
 
 
 def step_depth() -> np.ndarray:

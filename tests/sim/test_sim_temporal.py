@@ -8,17 +8,18 @@ import shutil
 import numpy as np
 import pytest
 
-from sim_grasp.executor import REACH_XY
-from sim_grasp.planners import make_planner
-from sim_grasp.runner import RunOptions
-from sim_grasp.temporal import TEMPORAL, single_expressions
-from sim_grasp.trials import main, run_trials
+from sim_grasp.robot.grasp_executor import REACH_XY
+from sim_grasp.trials.__main__ import main
+from sim_grasp.trials.planners import make_planner
+from sim_grasp.trials.run import run_trials
+from sim_grasp.trials.runner import RunOptions
+from sim_grasp.trials.temporal import TEMPORAL, single_expressions
 
 
 @pytest.fixture(scope="module")
 def episode(tmp_path_factory):
     """A 10-object, 60 s, 1 Hz episode (five scripted events), recorded once."""
-    from vlgrasp.lgtap.recorder import record_episode
+    from vlgrasp.lgtap.episodes.recorder import record_episode
 
     return record_episode(tmp_path_factory.mktemp("temporal") / "ep", 10, 60.0, 1.0, seed=0)
 

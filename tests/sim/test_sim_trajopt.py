@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim_grasp import trajopt
-from sim_grasp.panda import Q_HOME, T_WORLD_BASE, PandaKinematics
+from sim_grasp.corrections import trajopt
+from sim_grasp.robot.panda import Q_HOME, T_WORLD_BASE, PandaKinematics
 
 
 @pytest.fixture(scope="module")

@@ -10,8 +10,9 @@ import types
 import numpy as np
 import pytest
 
-import sim_grasp.trials as trials_module
-from sim_grasp.planners import (
+import sim_grasp.trials.run as trials_module
+from sim_grasp.trials.__main__ import main
+from sim_grasp.trials.planners import (
     PLANNERS,
     NeuralPlanner,
     OraclePlanner,
@@ -19,8 +20,8 @@ from sim_grasp.planners import (
     make_planner,
     register,
 )
-from sim_grasp.report import summarize, wilson_interval
-from sim_grasp.trials import main, run_trials
+from sim_grasp.trials.report import summarize, wilson_interval
+from sim_grasp.trials.run import run_trials
 
 OUTCOME_KEYS = ("trial", "scene_id", "text", "target", "grasp", "outcome", "success", "lift_m",
                 "sim_s")
@@ -139,7 +140,7 @@ def test_registry_and_planner_contracts(tmp_path):
 
 
 class FakePredictor:
-    """Stands in for `vlgrasp.inference.predictor`'s predictor: a fixed grasp at the image
+    """Stands in for `vlgrasp.langgrasp.predictor`'s predictor: a fixed grasp at the image
     centre."""
 
     def predict(self, rgb, depth, text):
@@ -152,9 +153,9 @@ def test_the_neural_planner_loads_its_predictor_lazily(tmp_path, monkeypatch):
     ckpt = tmp_path / "model.ckpt"
     ckpt.write_bytes(b"")
     loaded = []
-    fake = types.ModuleType("vlgrasp.inference.predictor")
+    fake = types.ModuleType("vlgrasp.langgrasp.predictor")
     fake.load_predictor = lambda path: loaded.append(path) or FakePredictor()
-    monkeypatch.setitem(sys.modules, "vlgrasp.inference.predictor", fake)
+    monkeypatch.setitem(sys.modules, "vlgrasp.langgrasp.predictor", fake)
     planner = make_planner("neural", ckpt=str(ckpt))
     assert loaded == []  # nothing is imported or loaded before the first trial
     run_trials(planner, "seen", trials=1, out=tmp_path / "run", progress=False)
@@ -170,13 +171,13 @@ def test_the_neural_planner_loads_its_predictor_lazily(tmp_path, monkeypatch):
 def test_cli_reports_a_checkpoint_that_does_not_load(tmp_path, monkeypatch, capsys):
     ckpt = tmp_path / "broken.ckpt"
     ckpt.write_bytes(b"not a checkpoint")
-    fake = types.ModuleType("vlgrasp.inference.predictor")
+    fake = types.ModuleType("vlgrasp.langgrasp.predictor")
 
     def load_predictor(path):
         raise ValueError("bad magic number")
 
     fake.load_predictor = load_predictor
-    monkeypatch.setitem(sys.modules, "vlgrasp.inference.predictor", fake)
+    monkeypatch.setitem(sys.modules, "vlgrasp.langgrasp.predictor", fake)
     with pytest.raises(SystemExit) as e:
         main(["--planner", "neural", "--ckpt", str(ckpt), "--trials", "1"])
     assert e.value.code == 1

@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim_grasp import report
-from sim_grasp.provenance import check_out_dir, checkpoint_name, default_out
-from sim_grasp.recording import write_video
-from sim_grasp.trials import main
+from sim_grasp.media.recording import write_video
+from sim_grasp.trials import report
+from sim_grasp.trials.__main__ import main
+from sim_grasp.trials.provenance import check_out_dir, checkpoint_name, default_out
 
 ORACLE = ["--planner", "oracle", "--trials", "1", "--no-progress"]
 
@@ -90,9 +90,9 @@ def test_summary_names_checkpoint_version_commit_seed_and_flags(tmp_path, monkey
     ckpt = tmp_path / "models" / "best.ckpt"
     ckpt.parent.mkdir()
     ckpt.write_bytes(b"not really weights")
-    fake = types.ModuleType("vlgrasp.inference.predictor")
+    fake = types.ModuleType("vlgrasp.langgrasp.predictor")
     fake.load_predictor = lambda path: BoxPredictor()
-    monkeypatch.setitem(sys.modules, "vlgrasp.inference.predictor", fake)
+    monkeypatch.setitem(sys.modules, "vlgrasp.langgrasp.predictor", fake)
     monkeypatch.chdir(tmp_path)
     assert main(["--planner", "dcg", "--ckpt", str(ckpt), "--trials", "1", "--seed", "4",
                  "--no-progress"]) == 0

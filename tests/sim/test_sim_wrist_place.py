@@ -7,14 +7,20 @@ import json
 import numpy as np
 import pytest
 
-from sim_grasp.panda import PandaBody
-from sim_grasp.place_task import TRAY_ID, add_place, check_place, place_held
-from sim_grasp.planners import make_planner
-from sim_grasp.runner import RunOptions, TrialContext
-from sim_grasp.scene import TRIAL_CAMERA, load_scene
-from sim_grasp.trials import run_trials
-from sim_grasp.wrist import T_EE_CAM, check_height, observation_pose, wrist_camera, wrist_view
-from vlgrasp.data.synthetic.scene import TABLE_TOP_Z, WORKSPACE_CENTER
+from sim_grasp.robot.panda import PandaBody
+from sim_grasp.scenes.trial_scene import TRIAL_CAMERA, load_scene
+from sim_grasp.trials.place_task import TRAY_ID, add_place, check_place, place_held
+from sim_grasp.trials.planners import make_planner
+from sim_grasp.trials.run import run_trials
+from sim_grasp.trials.runner import RunOptions, TrialContext
+from sim_grasp.trials.wrist import (
+    T_EE_CAM,
+    check_height,
+    observation_pose,
+    wrist_camera,
+    wrist_view,
+)
+from vlgrasp.tabletop.scene import TABLE_TOP_Z, WORKSPACE_CENTER
 
 
 @pytest.fixture(scope="module")

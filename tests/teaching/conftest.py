@@ -13,10 +13,10 @@ def tiny_embedder():
     """An `AppearanceEmbedder` (width 8) trained in seconds on rendered views of the test
     objects and a few training-pool ones; the layouts below are new views of them."""
     from vlgrasp.data.synthetic.generate import _client
-    from vlgrasp.data.synthetic.scene import TableScene
-    from vlgrasp.teaching.appearance import AppearanceEmbedder
-    from vlgrasp.teaching.appearance_train import known_threshold, train_net
-    from vlgrasp.teaching.appearance_views import render_views, seen_specs
+    from vlgrasp.tabletop.scene import TableScene
+    from vlgrasp.teaching.appearance.network import AppearanceEmbedder
+    from vlgrasp.teaching.appearance.train import known_threshold, train_net
+    from vlgrasp.teaching.appearance.views import render_views, seen_specs
 
     rng = np.random.default_rng(0)
     specs = fixture_specs() + seen_specs(rng, 8)
@@ -32,8 +32,8 @@ def two_layouts():
     """(specs, [(rgb, depth, world, {spec index: object id}) × 2]): 3 novel objects of
     distinct colours and a red cube, laid out twice at different poses."""
     from vlgrasp.data.synthetic.generate import _client
-    from vlgrasp.data.synthetic.scene import TableScene
-    from vlgrasp.teaching.appearance_views import render_group
+    from vlgrasp.tabletop.scene import TableScene
+    from vlgrasp.teaching.appearance.views import render_group
 
     specs = fixture_specs()
     table = TableScene(_client())

@@ -8,13 +8,13 @@ TEST_SPECS = (("shape", 812, "green"), ("shape", 907, "blue"), ("shape", 950, "y
 
 def fixture_specs():
     """Three novel-split shapes of distinct colours and a red cube."""
-    from vlgrasp.data.synthetic.catalog import primitive_spec, shape_spec
+    from vlgrasp.tabletop.catalog import primitive_spec, shape_spec
     return [shape_spec(i, c, "large") if k == "shape" else primitive_spec(k, c, "small")
             for k, i, c in TEST_SPECS]
 
 
 def scene_of(layout):
     """The session's `Scene` of a (rgb, depth, world, ids) layout."""
-    from vlgrasp.teaching.recognition import Scene
+    from vlgrasp.teaching.appearance.recognition import Scene
     rgb, depth, world, _ = layout
     return Scene(rgb, depth, world)

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 import torch
 
-from vlgrasp.teaching.appearance import (
+from vlgrasp.teaching.appearance.network import (
     CROP_PX,
     AppearanceEmbedder,
     load_embedder,
     object_crop,
 )
-from vlgrasp.teaching.appearance_train import train_net
+from vlgrasp.teaching.appearance.train import train_net
 
 
 def test_crop_blanks_outside_the_box_and_keeps_height():

@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from vlgrasp.cli import main
-from vlgrasp.data.image_io import write_depth, write_rgb
+from vlgrasp.cli.main import main
+from vlgrasp.core.world import save_world
+from vlgrasp.data.datasets.image_io import write_depth, write_rgb
 from vlgrasp.teaching.memory import SCHEMA
-from vlgrasp.world import save_world
 
 # the tiny appearance network is trained once for these (about 30 s)
 pytestmark = pytest.mark.slow
@@ -85,7 +85,7 @@ def test_missing_appearance_network_says_how_to_train(tmp_path, capsys):
     status = main(["teach", "--batch", "x", "--out", str(tmp_path / "o"), "--memory",
                    str(tmp_path / "m.json"), "--appearance", str(tmp_path / "none.pt")])
     assert status == 1
-    assert "appearance_train" in capsys.readouterr().err
+    assert "vlgrasp.teaching.appearance" in capsys.readouterr().err
 
 
 def test_neural_resolver_needs_its_checkpoint(tmp_path, capsys):

@@ -7,7 +7,7 @@ import json
 import pytest
 from helpers import FixedClock
 
-from vlgrasp.demo_teaching import ESTIMATE_S, SCRIPT, teaching_session
+from demo.teaching import ESTIMATE_S, SCRIPT, teaching_session
 
 
 def test_a_spent_budget_skips_the_part_and_says_so(tmp_path):

@@ -10,9 +10,9 @@ from teaching_helpers import fixture_specs
 
 @pytest.mark.slow
 def test_taught_composite_runs_with_step_outcomes(tiny_embedder):
-    from sim_grasp.teaching_sim import TeachingSimulation
+    from sim_grasp.teaching.execute import TeachingSimulation
+    from vlgrasp.teaching.appearance.recognition import Scene
     from vlgrasp.teaching.build import build_teaching_session
-    from vlgrasp.teaching.recognition import Scene
     green_shape, _, _, red_cube = fixture_specs()
     sim = TeachingSimulation()
     rgb, depth, world = sim.build([green_shape, red_cube], np.random.default_rng(2))

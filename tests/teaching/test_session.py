@@ -39,7 +39,7 @@ def test_not_from_the_world_type(session_factory, two_layouts):
     d = world.to_dict()
     for o in d["objects"]:
         o["type"] = "cube"
-    from vlgrasp.world import World
+    from vlgrasp.core.world import World
     s.set_scene(scene_of((rgb, depth, World.from_dict(d), ids)))
     assert _say(s, "what is this?", ids[0])["reply"].startswith("a flurb")
     assert _say(s, "what is this?", ids[2])["reply"] == "I do not know this"

@@ -6,11 +6,11 @@ from __future__ import annotations
 import pytest
 from teaching_helpers import scene_of
 
+from vlgrasp.core.world import World
 from vlgrasp.data.synthetic.expressions import parse
-from vlgrasp.grounding.semantics import clear_referent
+from vlgrasp.language.semantics import clear_referent
 from vlgrasp.teaching.phrases import GroundingError
-from vlgrasp.teaching.resolvers import describe_object, in_model_words
-from vlgrasp.world import World
+from vlgrasp.teaching.taught import describe_object, in_model_words
 
 
 def _world() -> World:
@@ -59,8 +59,8 @@ def test_a_taught_name_seen_nowhere_or_twice_is_a_clear_refusal():
 @pytest.mark.slow
 def test_neural_resolver_uses_a_taught_word_now_and_after_restart(
         trained, session_factory, two_layouts, tiny_embedder, tmp_path):
-    from vlgrasp.grounding.resolvers import Observation
-    from vlgrasp.teaching.resolvers import build_taught_resolver
+    from vlgrasp.resolvers import Observation
+    from vlgrasp.teaching.taught import build_taught_resolver
 
     _, (first, second) = two_layouts
     memory = tmp_path / "memory.json"
@@ -82,8 +82,8 @@ def test_neural_resolver_uses_a_taught_word_now_and_after_restart(
 
 
 def test_an_ambiguous_command_object_asks_which_one():
-    from vlgrasp.teaching.recognition import Scene
-    from vlgrasp.teaching.resolvers import phrase_grounder
+    from vlgrasp.teaching.appearance.recognition import Scene
+    from vlgrasp.teaching.taught import phrase_grounder
 
     world = _world()
     ground = phrase_grounder("dcg")
@@ -94,7 +94,7 @@ def test_an_ambiguous_command_object_asks_which_one():
 
 
 def test_the_neural_resolver_without_a_checkpoint_is_refused(tmp_path):
-    from vlgrasp.teaching.resolvers import build_taught_resolver, phrase_grounder
+    from vlgrasp.teaching.taught import build_taught_resolver, phrase_grounder
 
     with pytest.raises(ValueError, match="needs a model checkpoint"):
         build_taught_resolver("neural", tmp_path / "memory.json", None)

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 from teaching_helpers import scene_of
 
-from vlgrasp.grounding.resolvers import Observation
-from vlgrasp.teaching.resolvers import build_taught_resolver
+from vlgrasp.resolvers import Observation
+from vlgrasp.teaching.taught import build_taught_resolver
 
 # the tiny appearance network is trained once for these (about 30 s)
 pytestmark = pytest.mark.slow

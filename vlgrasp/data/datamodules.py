@@ -26,16 +26,16 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset
 
-from vlgrasp.data.flickr30k import Flickr30kDataset
-from vlgrasp.data.image_io import read_depth, read_rgb
+from vlgrasp.core.distributed import evaluation_sampler
+from vlgrasp.core.geometry import normalize_cxcywh, xywh_to_xyxy, xyxy_to_cxcywh
+from vlgrasp.data.datasets.flickr30k import Flickr30kDataset
+from vlgrasp.data.datasets.image_io import read_depth, read_rgb
+from vlgrasp.data.datasets.pth_index import PthIndexDataset
+from vlgrasp.data.datasets.refcoco import ReferDataset
 from vlgrasp.data.mirror import mirror_item
-from vlgrasp.data.pth_index import PthIndexDataset
-from vlgrasp.data.refcoco import ReferDataset
 from vlgrasp.data.scene_objects import ObjectTable
 from vlgrasp.data.text_augment import TextAugment
 from vlgrasp.data.transforms import depth_to_tensor, rgb_to_tensor
-from vlgrasp.distributed import evaluation_sampler
-from vlgrasp.geometry import normalize_cxcywh, xywh_to_xyxy, xyxy_to_cxcywh
 
 SOURCES = ("native", "pth")
 PAD_MULTIPLE = 32  # the backbone's stride; the grasp decoder needs multiples of 16
@@ -270,7 +270,7 @@ class ReferDataModule(L.LightningDataModule):
                    else QueryCollator(None))
         data = self.split(name)
         # Training: Lightning swaps in its DistributedSampler under DDP.  Evaluation: disjoint
-        # unpadded shards instead, so no image is scored twice (vlgrasp.distributed).
+        # unpadded shards instead, so no image is scored twice (vlgrasp.core.distributed).
         sampler = None if train else evaluation_sampler(data)
         return DataLoader(data, batch_size=h.batch_images if train else h.eval_batch_images,
                           shuffle=train, sampler=sampler, collate_fn=collate,

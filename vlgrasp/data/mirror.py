@@ -13,7 +13,7 @@ import re
 
 import numpy as np
 
-from vlgrasp.data.grasp_augment import horizontal_flip, transform_rects
+from vlgrasp.data.grasp.augment import horizontal_flip, transform_rects
 
 _SWAP = {"left": "right", "right": "left", "leftmost": "rightmost", "rightmost": "leftmost"}
 _WORD = re.compile(r"\b(" + "|".join(_SWAP) + r")\b", re.IGNORECASE)

@@ -1,10 +1,10 @@
 """Every annotated object of an image, and the per-token labels they give the visual branch.
 
-002 starts its visual branch from a DETR trained to detect COCO objects, so its visual tokens
-already know what and where the objects are before any sentence is seen.  Trained from scratch,
-ours gets that knowledge from an auxiliary dense loss instead (`TokenAttributeHead`): each
-visual token is labelled with the category (and, where the layout records them, the colour and
-size) of the object it lies on, from every object of the image, not only the referred one.
+Language-Grasp starts its visual branch from a DETR trained to detect COCO objects, so its visual
+tokens already know what and where the objects are before any sentence is seen.  Trained from
+scratch, ours gets that knowledge from an auxiliary dense loss instead (`TokenAttributeHead`): each
+visual token is labelled with the category (and, where the layout records them, the colour and size)
+of the object it lies on, from every object of the image, not only the referred one.
 
 An object row is `(x, y, w, h, category, color, size)`: the COCO box in pixels, then class
 indices, −1 where unknown.  Categories are indexed by the sorted category ids of
@@ -26,8 +26,8 @@ IGNORE = -100  # cross-entropy's ignore_index
 class ObjectTable:
     """`objects(image_id, world_path)` → (M, 7) float rows of one image's annotated objects.
 
-    Built from a loaded refer layout (`vlgrasp.data.refcoco.Refer`); the colour and size come
-    from the image's world file (the synthetic layout) and are −1 without one.  Each image's
+    Built from a loaded refer layout (`vlgrasp.data.datasets.refcoco.Refer`); the colour and size
+    come from the image's world file (the synthetic layout) and are −1 without one.  Each image's
     rows are built (and its world file read) once; callers get a copy.
     """
 

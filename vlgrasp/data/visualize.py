@@ -10,7 +10,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from vlgrasp.geometry import rects_to_corners
+from vlgrasp.core.geometry import rects_to_corners
 
 GREEN = (40, 200, 60)
 RED = (230, 40, 40)

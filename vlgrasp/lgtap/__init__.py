@@ -1,7 +1,4 @@
-"""LG-TAP (000): grounding over a dynamic table-top's history with language-guided perception.
-
-episodes (`recorder`, `table`, `person`, `detector`, `expressions`), perception and tracking
-(`perception`, `tracking`), the three DCGs (`language`, `spaces`, `dcg`, `models`, `corpora`),
-the loop and its baselines (`constraints`, `loop`) and the `vlgrasp ground --episode` command
-(`command`).
-"""
+"""LG-TAP: grounding over a dynamic table-top's recorded history with language-guided perception
+— the episodes (`episodes`), perception and tracking (`perception`), the three DCGs and their
+corpora (`language`), grounding constraints, spatial-temporal relations and the loop with its
+baselines (`loop`)."""

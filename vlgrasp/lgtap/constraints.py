@@ -1,9 +1,9 @@
-"""Grounding constraints (GCI's symbols) and their checker, GCC (000 §IV).
+"""Grounding constraints (GCI's symbols) and their checker, GCC (LG-TAP §IV).
 
 GCI infers, from the words alone, what a correct answer must look like; GCC checks NLU's
 answer against it in the windowed world:
 
-* ``con:type:T``   — every answer object is of type T (000's ∃! γ_o | type(o) = T);
+* ``con:type:T``   — every answer object is of type T (LG-TAP's ∃! γ_o | type(o) = T);
 * ``con:count:k``  — |Γ| = k;
 * ``con:action:moved`` — every answer object shows a move in the window's history;
 * ``con:span:full``    — the window reaches the start of the history ("moved first" cannot be

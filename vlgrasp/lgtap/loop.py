@@ -1,4 +1,4 @@
-"""LG-TAP (000 Fig. 3) and its baselines as resolvers: `(utterance, observation) → grounding`.
+"""LG-TAP (its Fig. 3) and its baselines as resolvers: `(utterance, observation) → grounding`.
 
 **LG-TAP**: LGP names the detectors the utterance needs and GCI its grounding constraints;
 the perception (PRCP) tracks the last `WINDOW0` seconds before the utterance with only those
@@ -28,12 +28,12 @@ import numpy as np
 
 from vlgrasp.lgtap import relations as rel
 from vlgrasp.lgtap.constraints import check, readable
-from vlgrasp.lgtap.episode import Episode
-from vlgrasp.lgtap.language import HEAD
-from vlgrasp.lgtap.models import Models
-from vlgrasp.lgtap.perception import DepthPerception
-from vlgrasp.lgtap.spaces import Context
-from vlgrasp.lgtap.tracking import Tracker
+from vlgrasp.lgtap.episodes.reader import Episode
+from vlgrasp.lgtap.language.graph import HEAD
+from vlgrasp.lgtap.language.models import Models
+from vlgrasp.lgtap.language.spaces import Context
+from vlgrasp.lgtap.perception.lifting import DepthPerception
+from vlgrasp.lgtap.perception.tracking import Tracker
 
 WINDOW0 = 10.0  # s: the first window before the utterance
 GROWTH = 2.0  # each extension doubles the window ...
@@ -59,9 +59,6 @@ def window_schedule(history_s: float, window0: float = WINDOW0, growth: float = 
         widths.append(width)
         width = width + min(width * (growth - 1.0), max(cap, window0))
     return [*widths, history_s]
-
-
-RESOLVERS = ("lgtap", "exhaustive", "exhaustive-ssp")
 
 
 @dataclass(frozen=True)
@@ -238,13 +235,30 @@ class Exhaustive:
                        {"unsatisfied": list(result.failed)})
 
 
-def build_temporal_resolver(name: str, models: Models | None = None, **kw):
-    """The resolver called `name` (one of `RESOLVERS`)."""
+# The registry's factories (`vlgrasp.resolvers`: lgtap, exhaustive, exhaustive-ssp); without
+# `models` they train or load the shipped ones (`language.models.build_models`).
+def lgtap_resolver(models: Models | None = None, use_lgp: bool = True, use_egu: bool = True,
+                   window0: float = WINDOW0, growth: float = GROWTH,
+                   steps: int | None = STEPS) -> LGTAP:
+    """``lgtap``: the closed loop (its ablations as `LGTAP` takes them)."""
+    return LGTAP(_models(models), use_lgp=use_lgp, use_egu=use_egu, window0=window0,
+                 growth=growth, steps=steps)
+
+
+def exhaustive_resolver(models: Models | None = None,
+                        reuse_perception: bool = False) -> Exhaustive:
+    """``exhaustive``: every detector over the whole history."""
+    return Exhaustive(_models(models), reuse_perception=reuse_perception)
+
+
+def exhaustive_ssp_resolver(models: Models | None = None,
+                            reuse_perception: bool = False) -> Exhaustive:
+    """``exhaustive-ssp``: the same, the world pruned to the sentence's types."""
+    return Exhaustive(_models(models), ssp=True, reuse_perception=reuse_perception)
+
+
+def _models(models: Models | None) -> Models:
     if models is None:
-        from vlgrasp.lgtap.models import build_models
+        from vlgrasp.lgtap.language.models import build_models
         models = build_models()
-    if name == "lgtap":
-        return LGTAP(models, **kw)
-    if name in ("exhaustive", "exhaustive-ssp"):
-        return Exhaustive(models, ssp=name == "exhaustive-ssp")
-    raise ValueError(f"unknown temporal resolver {name!r}; expected one of {RESOLVERS}")
+    return models

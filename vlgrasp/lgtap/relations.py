@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 CONTAINERS = ("box", "bowl", "plate")
-# Table halves as the robot sees them (000's "your left" is the robot's +y).  The workspace
+# Table halves as the robot sees them (LG-TAP's "your left" is the robot's +y).  The workspace
 # centre is x = 0.5 m; a point within `REGION_MARGIN` of a border is in neither half.
 REGION_CENTRE = (0.5, 0.0)
 REGION_MARGIN = 0.0

@@ -6,7 +6,7 @@ import hashlib
 from pathlib import Path
 
 from vlgrasp.teaching.acts import build_act_classifier
-from vlgrasp.teaching.appearance import load_embedder
+from vlgrasp.teaching.appearance.network import load_embedder
 from vlgrasp.teaching.memory import MemoryFile
 from vlgrasp.teaching.session import TeachingSession
 
@@ -21,8 +21,9 @@ def build_teaching_session(memory_path, appearance_path, executor=None,
                            checkpoint: str | None = None) -> TeachingSession:
     """The session over the memory at `memory_path` (None: in memory only), recognising
     with the network at `appearance_path` (or an `embedder` already loaded); object phrases
-    of commands are grounded by `resolver` (`teaching.resolvers.TAUGHT_RESOLVERS`; `neural`
-    with the Language-Grasp `checkpoint`)."""
+    of commands are grounded by `resolver` (dcg, appearance or neural: the kinds of the
+    registry's ``taught-*`` resolvers, `vlgrasp.resolvers`; `neural` with the Language-Grasp
+    `checkpoint`)."""
     if embedder is None:
         embedder = load_embedder(appearance_path)
         eid = embedder_id(appearance_path)
@@ -30,7 +31,7 @@ def build_teaching_session(memory_path, appearance_path, executor=None,
         eid = embedder.info.get("id", "")
     ground = None
     if resolver in ("dcg", "neural"):
-        from vlgrasp.teaching.resolvers import phrase_grounder
+        from vlgrasp.teaching.taught import phrase_grounder
         ground = phrase_grounder(resolver, checkpoint=checkpoint)
     elif resolver != "appearance":
         raise ValueError(f"unknown resolver {resolver!r}; expected dcg, appearance or neural")

@@ -3,7 +3,7 @@
 A *command* is a verb and object phrases: "put the cube in the box" → verb ``put_in``, object
 "the cube", target "the box".  The primitives (`PRIMITIVES`) and the verbs that name them
 (`_PRIMITIVE_VERBS`) are rules written by hand — they name what the simulated Panda can do
-(`sim_grasp.primitives`).  A *composite* is taught: "to clear the cube: step 1 pick up the
+(`sim_grasp.teaching.primitives`).  A *composite* is taught: "to clear the cube: step 1 pick up the
 cube, step 2 put it in the box" stores verb "clear", parameter "the cube" and two steps whose
 object phrase equal to a parameter is kept as ``$0`` (``$1`` …), so "clear the sphere" reuses
 it with another object.  "it" in a step is the previous step's object.  A composite's steps

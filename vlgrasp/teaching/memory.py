@@ -27,7 +27,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from vlgrasp.io import atomic_write_json, read_json
+from vlgrasp.core.io import atomic_write_json, read_json
 
 SCHEMA = "vlgrasp.teaching_memory/1"
 VERSION = 1

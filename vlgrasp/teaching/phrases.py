@@ -5,14 +5,14 @@ against each object's *taught name* (recognised from its pixels, `Recogniser`) o
 catalogue's words, its perceived type; colour and size words filter by the world's perceived
 colour and size; a relation (left of / right of / in front of / behind / near) picks, among the
 matches, the one that stands so to the landmark (image coordinates, docs/design.md).  These are
-rules; the DCG path (`teaching.resolvers`) grounds the same phrases with the trained grounder.
+rules; the DCG path (`teaching.taught`) grounds the same phrases with the trained grounder.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from vlgrasp.data.synthetic.catalog import COLORS, SIZES
+from vlgrasp.tabletop.catalog import COLORS, SIZES
 from vlgrasp.teaching.dialogue import content_words, lemma
 
 _RELATIONS = {"left": "left", "right": "right", "front": "front", "behind": "back",

@@ -20,6 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from vlgrasp.teaching.appearance.recognition import Recogniser, Scene, best_name
 from vlgrasp.teaching.commands import (
     DefinitionError,
     UnknownVerb,
@@ -32,7 +33,6 @@ from vlgrasp.teaching.dialogue import Act, lemma, read_line
 from vlgrasp.teaching.memory import MemoryFile
 from vlgrasp.teaching.phrases import GroundingError, ground_phrase
 from vlgrasp.teaching.pointing import PointingError, pointed_object
-from vlgrasp.teaching.recognition import Recogniser, Scene, best_name
 
 Executor = Callable[[list[dict], Scene], list[dict]]
 
@@ -57,7 +57,7 @@ class TeachingSession:
     (`ActClassifier`), `executor` (optional: runs a plan in the simulator, one outcome a
     step), `ground` (object phrase → id, called as ``ground(phrase, scene, names,
     previous)``; default the rules of `teaching.phrases`, or one of
-    `teaching.resolvers.phrase_grounder`'s)."""
+    `teaching.taught.phrase_grounder`'s)."""
 
     def __init__(self, memory: MemoryFile, embedder, classifier,
                  executor: Executor | None = None, embedder_id: str = "",
@@ -126,7 +126,7 @@ class TeachingSession:
 
     def _vocabulary(self) -> set[str]:
         """Lemmas of every word the session knows: taught names, categories, catalogue types."""
-        from vlgrasp.data.synthetic.catalog import TYPES
+        from vlgrasp.tabletop.catalog import TYPES
         m = self.memory.memory
         words = set(m.names) | set(m.categories) | set(TYPES)
         words |= {c for cats in m.categories.values() for c in cats}

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from vlgrasp.cli import OneLineParser
+from vlgrasp.core.arguments import OneLineParser
 from vlgrasp.data.synthetic.dataset import DatasetError, generate_dataset
 from vlgrasp.data.synthetic.export import format_summary
 from vlgrasp.data.synthetic.generate import GeneratorConfig

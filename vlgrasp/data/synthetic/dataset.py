@@ -12,9 +12,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from vlgrasp.core.io import atomic_write_json, read_json
 from vlgrasp.data.synthetic.export import export_refcoco, summarize
 from vlgrasp.data.synthetic.generate import GeneratorConfig, generate_scene
-from vlgrasp.io import atomic_write_json, read_json
 
 MANIFEST = "manifest.json"
 RECORDS = ".records"

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from vlgrasp.data.refcoco import write_refer_dataset
-from vlgrasp.data.synthetic.catalog import CATEGORY_IDS, SUPERCATEGORY
+from vlgrasp.data.datasets.refcoco import write_refer_dataset
 from vlgrasp.data.synthetic.generate import SPLITS
+from vlgrasp.tabletop.catalog import CATEGORY_IDS, SUPERCATEGORY
 
 DATASET = "synthetic"
 SPLIT_BY = "unc"

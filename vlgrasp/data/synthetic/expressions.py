@@ -4,7 +4,9 @@
 by strategy (words only, absolute place, ordinal, relation to landmarks); `choose_expressions`
 picks a few of different strategies and phrasings.  `realize` turns a `Ref` into text and
 `parse` reads that text back — the round trip the tests use to show that what is written
-denotes exactly its target.
+denotes exactly its target.  The template grammar's words (`NOUNS`, `COMMANDS`, ...) and
+`realize` / `command_text` live in `template`, which `phrasing` builds on too; they are
+re-exported here.
 """
 
 from __future__ import annotations
@@ -14,8 +16,19 @@ import re
 
 import numpy as np
 
-from vlgrasp.data.synthetic.catalog import SIZES, TYPES
-from vlgrasp.grounding.semantics import (
+from vlgrasp.core.world import World, WorldObject
+from vlgrasp.data.synthetic.phrasing import grammar, phrase
+from vlgrasp.data.synthetic.template import (
+    COLORS_WORDS,
+    COMMANDS,
+    NOUNS,
+    ORDINALS,
+    PLACE_WORDS,
+    RELATION_WORDS,
+)
+from vlgrasp.data.synthetic.template import command_text as command_text
+from vlgrasp.data.synthetic.template import realize as realize
+from vlgrasp.language.semantics import (
     DIRECTIONS,
     MIDDLE_RADIUS,
     PLACES,
@@ -25,25 +38,7 @@ from vlgrasp.grounding.semantics import (
     image_position,
     matches_words,
 )
-from vlgrasp.world import World, WorldObject
-
-NOUNS: dict[str | None, tuple[str, ...]] = {
-    "cube": ("cube",), "box": ("box",), "cylinder": ("cylinder",), "sphere": ("ball", "sphere"),
-    "mug": ("mug", "cup"), "duck": ("duck", "rubber duck"), "teddy": ("teddy bear", "teddy"),
-    "lego": ("lego brick", "lego"), "jenga": ("jenga block",), "domino": ("domino",),
-    None: ("object", "thing"),
-}
-PLACE_WORDS = {"left": ("on the left",), "right": ("on the right",),
-               "front": ("in the front", "at the front"), "back": ("at the back", "in the back"),
-               "middle": ("in the middle", "in the center")}
-RELATION_WORDS = {"left_of": ("to the left of", "left of"),
-                  "right_of": ("to the right of", "right of"),
-                  "in_front_of": ("in front of",), "behind": ("behind",),
-                  "next_to": ("next to", "beside")}
-ORDINALS = ("first", "second", "third")
-COMMANDS = ("{np}", "pick up {np}", "grasp {np}", "hand me {np}", "could you get {np}",
-            "pick {np} up", "please grasp {np}")
-COLORS_WORDS = ("red", "green", "blue", "yellow", "orange", "purple", "white", "black")
+from vlgrasp.tabletop.catalog import SIZES, TYPES
 
 
 # -- choosing descriptions ---------------------------------------------------------------
@@ -147,9 +142,6 @@ def choose_expressions(world: World, target: WorldObject, rng: np.random.Generat
     `sent` is the lower-case, punctuation-free form RefCOCO stores; `raw` the sentence as
     typed.
     """
-    # The grammars build on this module's words, so they are imported here, not above.
-    from vlgrasp.data.synthetic.phrasing import grammar, phrase
-
     g = grammar(phrasing)
     found = {k: list(v) for k, v in candidate_refs(world, target, generic).items() if v}
     for refs in found.values():
@@ -169,34 +161,6 @@ def choose_expressions(world: World, target: WorldObject, rng: np.random.Generat
 
 
 # -- words -------------------------------------------------------------------------------
-def realize(ref: Ref, rng: np.random.Generator) -> str:
-    """The noun phrase of `ref`, e.g. "the small red cube to the left of the duck"."""
-    def pick(options):
-        return options[int(rng.integers(len(options)))]
-
-    core = " ".join(w for w in (ref.size, ref.color, pick(NOUNS[ref.type])) if w)
-    if ref.ordinal is not None:
-        k, direction = ref.ordinal
-        return f"the {ORDINALS[k - 1]} {core} from the {direction}"
-    text = f"the {core}"
-    if ref.place is not None:
-        text += " " + pick(PLACE_WORDS[ref.place])
-    elif ref.relation == "between":
-        a, b = (realize(lm, rng) for lm in ref.landmarks)
-        text += f" between {a} and {b}"
-    elif ref.relation is not None:
-        text += f" {pick(RELATION_WORDS[ref.relation])} {realize(ref.landmarks[0], rng)}"
-    return text
-
-
-def command_text(np_text: str, rng: np.random.Generator) -> str:
-    """Wrap a noun phrase in a command, capitalised and punctuated as a person types it."""
-    template = COMMANDS[int(rng.integers(len(COMMANDS)))]
-    text = template.format(np=np_text)
-    end = "?" if text.startswith("could") else "." if rng.random() < 0.5 else ""
-    return text[0].upper() + text[1:] + end
-
-
 def normalize(raw: str) -> str:
     """RefCOCO's `sent`: lower case, punctuation dropped, single spaces."""
     return " ".join(re.sub(r"[^a-z0-9 ]+", " ", raw.lower()).split())

@@ -14,18 +14,23 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from vlgrasp.data import image_io
-from vlgrasp.data.cornell import write_cornell_sample
-from vlgrasp.data.cornell_frames import SYNTHETIC_CAMERA_EYE, SYNTHETIC_FOV_Y_DEG
-from vlgrasp.data.jacquard import write_jacquard_sample
-from vlgrasp.data.synthetic.bullet import pb
-from vlgrasp.data.synthetic.catalog import PRIMITIVES, SHAPE_PROB, TYPES, sample_spec
+from vlgrasp.core.geometry import (
+    depth_to_points_cam,
+    invert_transform,
+    make_transform,
+    transform_points,
+)
+from vlgrasp.core.world import Camera, World, WorldObject, save_world
+from vlgrasp.data.datasets import image_io
+from vlgrasp.data.datasets.cornell import write_cornell_sample
+from vlgrasp.data.datasets.cornell_frames import SYNTHETIC_CAMERA_EYE, SYNTHETIC_FOV_Y_DEG
+from vlgrasp.data.datasets.jacquard import write_jacquard_sample
 from vlgrasp.data.synthetic.expressions import choose_expressions
 from vlgrasp.data.synthetic.grasps import GraspLabels, sample_grasps
 from vlgrasp.data.synthetic.phrasing import PHRASINGS
-from vlgrasp.data.synthetic.scene import ROBOT_BASE, WORKSPACE_CENTER, CameraSpec, TableScene
-from vlgrasp.geometry import depth_to_points_cam, invert_transform, make_transform, transform_points
-from vlgrasp.world import Camera, World, WorldObject, save_world
+from vlgrasp.tabletop.bullet import pb
+from vlgrasp.tabletop.catalog import PRIMITIVES, SHAPE_PROB, TYPES, sample_spec
+from vlgrasp.tabletop.scene import ROBOT_BASE, WORKSPACE_CENTER, CameraSpec, TableScene
 
 SPLITS = ("train", "val", "testA", "testB", "novel")
 SPLIT_FRACTIONS = (0.70, 0.08, 0.08, 0.08, 0.06)
@@ -232,7 +237,7 @@ def cornell_T_robot_cam(camera: Camera) -> np.ndarray:
     """The Cornell camera's pose in the robot-base frame, from the scene's own camera pose:
     ``T_robot_cam = T_world_robot⁻¹ · T_world_cam``, the robot base at ``ROBOT_BASE`` facing
     world +x (the identity rotation). For the export's camera it is the documented
-    :data:`vlgrasp.data.cornell_frames.SYNTHETIC_T_ROBOT_CAM`."""
+    :data:`vlgrasp.data.datasets.cornell_frames.SYNTHETIC_T_ROBOT_CAM`."""
     T_world_robot = make_transform(np.eye(3), ROBOT_BASE)
     return invert_transform(T_world_robot) @ camera.T_array()
 

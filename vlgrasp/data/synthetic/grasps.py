@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vlgrasp.geometry import angle_diff, project_points, wrap_half_pi
-from vlgrasp.world import Camera
+from vlgrasp.core.geometry import angle_diff, project_points, wrap_half_pi
+from vlgrasp.core.world import Camera
 
 
 @dataclass(frozen=True)

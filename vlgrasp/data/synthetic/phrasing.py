@@ -3,7 +3,7 @@
 The generator first chooses *what* to say (`expressions.candidate_refs`: a description that
 picks out exactly its target); a grammar here chooses *how*.  Three grammars:
 
-- `template` — the generator's original words (`expressions.realize` / `command_text`); its
+- `template` — the generator's original words (`template.realize` / `command_text`); its
   sentences read back with `expressions.parse`.  The default: datasets stay byte-identical.
 - `rich` — for training: several nouns per type, size synonyms, fillers and verbs, relative
   clauses, "the left one of the two cubes", superlative ordinals, the random shapes described
@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vlgrasp.data.synthetic import expressions as template
-from vlgrasp.grounding.semantics import UNKNOWN_TYPE, Ref, clear_referent, matches_words
-from vlgrasp.world import World
+from vlgrasp.core.world import World
+from vlgrasp.data.synthetic import template
+from vlgrasp.language.semantics import UNKNOWN_TYPE, Ref, clear_referent, matches_words
 
 PHRASINGS = ("template", "rich", "heldout")
 

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vlgrasp.data.image_io import write_rgb
-from vlgrasp.data.refcoco import ReferDataset
+from vlgrasp.data.datasets.image_io import write_rgb
+from vlgrasp.data.datasets.refcoco import ReferDataset
 from vlgrasp.data.synthetic.export import DATASET, SPLIT_BY
 from vlgrasp.data.visualize import caption, contact_sheet, draw_box, draw_grasps
 

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from vlgrasp.data.refcoco import load_refer, write_refer_dataset
+from vlgrasp.core.world import load_world
+from vlgrasp.data.datasets.refcoco import load_refer, write_refer_dataset
 from vlgrasp.data.synthetic.export import DATASET, SPLIT_BY
 from vlgrasp.data.synthetic.expressions import normalize, parse
 from vlgrasp.data.synthetic.phrasing import grammar, phrase
-from vlgrasp.grounding.semantics import clear_referent
-from vlgrasp.world import load_world
+from vlgrasp.language.semantics import clear_referent
 
 EVAL_SPLITS = ("testA", "testB", "novel")
 LINKED = ("images", "depth", "masks", "worlds")

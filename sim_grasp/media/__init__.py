@@ -1,0 +1,1 @@
+"""Watching runs afterwards: trajectories, videos and pictures of episodes."""

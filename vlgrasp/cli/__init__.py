@@ -1,0 +1,1 @@
+"""The `vlgrasp` console command: `main` dispatches to one module per subcommand."""

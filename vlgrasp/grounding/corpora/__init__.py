@@ -1,1 +1,0 @@
-"""Builders of the grounding corpora in data/corpora/ (`python -m vlgrasp.grounding.corpora`)."""

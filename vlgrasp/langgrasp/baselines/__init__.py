@@ -1,0 +1,2 @@
+"""Peer baselines trained and scored beside Language-Grasp: GG-CNN, GR-ConvNet and TransVG-style
+grounding."""

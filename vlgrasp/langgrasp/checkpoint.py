@@ -1,0 +1,76 @@
+"""The Language-Grasp checkpoint, read without Lightning.
+
+`LanguageGraspModule` writes a Lightning checkpoint: `state_dict` (the model's weights, keys
+`net.*`), `hyper_parameters` (its `__init__` arguments as plain values, `model` the
+`ModelConfig` as a dict) and `CONFIDENCE_KEY` (the grounding confidence).  `load_module(ckpt)`
+reads it safely (`torch.load(weights_only=True)`), builds the model from `model` with
+`build_language_grasp` and returns a `QueryModel` in eval mode: what `answer`, evaluation and
+the `Predictor` run.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from vlgrasp.langgrasp.confidence import GroundingConfidence
+from vlgrasp.langgrasp.model.config import build_language_grasp, normalize_config
+from vlgrasp.langgrasp.query import QueryModel
+from vlgrasp.langgrasp.text_cache import TextFeatureCache
+
+CONFIDENCE_KEY = "grounding_confidence"  # the checkpoint entry LanguageGraspModule writes
+# `LanguageGraspModule.__init__`'s arguments, the keys of `hyper_parameters` (a test holds the
+# two equal); a checkpoint may lack the newer ones (their defaults apply), never add others.
+HYPER_PARAMETERS = (
+    "model", "attribute_epochs", "grounding_epochs", "grasp_epochs", "joint_epochs", "lr",
+    "lr_text", "lr_backbone", "lr_decoder", "weight_decay", "warmup_steps", "loss_weights",
+    "grasp_queries", "cache_text", "channels_last", "compile", "balanced_grasp_maps",
+    "verifier_candidates")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file is missing, unreadable or not a Language-Grasp checkpoint."""
+
+
+def read_checkpoint(ckpt: str | Path, map_location: str = "cpu") -> dict:
+    """The checkpoint's dict, checked to hold `state_dict` and `hyper_parameters.model` with no
+    hyper-parameter this version does not know."""
+    path = Path(ckpt)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: checkpoint not found")
+    try:
+        state = torch.load(path, map_location=map_location, weights_only=True)
+    except Exception as exc:  # unpickling errors of every kind: report, never execute
+        raise CheckpointError(f"{path}: not a loadable checkpoint ({exc})") from None
+    if not isinstance(state, dict) or "state_dict" not in state or \
+            "hyper_parameters" not in state or "model" not in state["hyper_parameters"]:
+        raise CheckpointError(f"{path}: not a Language-Grasp checkpoint "
+                              "(no state_dict / hyper_parameters.model)")
+    unknown = sorted(set(state["hyper_parameters"]) - set(HYPER_PARAMETERS))
+    if unknown:
+        raise CheckpointError(f"{path}: its hyper_parameters describe a model this version "
+                              f"cannot build (unknown {unknown})")
+    return state
+
+
+def load_module(ckpt: str | Path, map_location: str = "cpu") -> QueryModel:
+    """The `QueryModel` of a checkpoint, weights loaded, in eval mode (the speed-ups and the
+    text cache its hyper-parameters ask for, as in training)."""
+    path = Path(ckpt)
+    state = read_checkpoint(path, map_location)
+    hp = state["hyper_parameters"]
+    try:
+        net = build_language_grasp(normalize_config(hp["model"] or {}))
+    except (TypeError, ValueError) as exc:  # keys of another version, values out of range
+        raise CheckpointError(f"{path}: its hyper_parameters describe a model this version "
+                              f"cannot build ({exc})") from None
+    net.speed_up(hp.get("channels_last", False), hp.get("compile", False))
+    cache = TextFeatureCache() if hp.get("cache_text", True) and net.text_encoder.frozen \
+        else None
+    module = QueryModel(net, cache, GroundingConfidence.from_dict(state.get(CONFIDENCE_KEY)))
+    missing, unexpected = module.load_state_dict(state["state_dict"], strict=False)
+    if missing or unexpected:
+        raise CheckpointError(f"{path}: weights do not fit the model it describes: "
+                              f"missing {missing[:5]}, unexpected {unexpected[:5]}")
+    return module.eval()
