@@ -7,9 +7,12 @@ import pytest
 import torch
 from helpers import eight_queries, overfit_boxes, overfit_grasps, tiny_config
 
-from vlgrasp.lit.module import LanguageGraspModule
+from vlgrasp.langgrasp.lit.module import LanguageGraspModule
 
-GRASP_STEPS = 300
+# Steps for the decoder to fit 8 queries' grasps: 300 sufficed on AVX2 CPUs, but the
+# decoder's top grasp was still wrong on half of them after 300 (1 or 2 threads) on an
+# AVX-512 EPYC, where float sums round differently; 500 fit all 8 on both.
+GRASP_STEPS = 500
 
 
 @pytest.mark.slow
@@ -74,7 +77,7 @@ def test_attribute_stage_needs_the_attribute_head():
 def test_tiny_decoder_overfits_eight_grasps(tiny_synthetic, window):
     """Stage 2 learns: on the true boxes of 8 queries the decoder's top grasp is correct
     (rectangle metric) for every one of them after a few hundred steps — on the whole image,
-    and through the grasp window's crop and paste (`vlgrasp.models.grasp_window`)."""
+    and through the grasp window's crop and paste (`vlgrasp.langgrasp.refinement.grasp_window`)."""
     torch.manual_seed(0)
     cfg = tiny_config()
     cfg.grasp_window = window
