@@ -29,10 +29,13 @@ trainer:
       init_args: {dirpath: runs/refcoco/checkpoints, monitor: val/score, mode: max,
                   save_top_k: 1, filename: "best-{epoch:02d}"}
     # last.ckpt after every epoch (the resume point): a monitored checkpoint writes
-    # its last.ckpt only when the monitored value improves (Lightning 2.6)
+    # its last.ckpt only when the monitored value improves (Lightning 2.6), and with
+    # check_val_every_n_epoch > 1 an unmonitored one saves only after validation
+    # unless told to save at every training epoch's end
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint
       init_args: {dirpath: runs/refcoco/checkpoints, save_last: true, save_top_k: 1,
-                  filename: "{epoch:02d}"}
+                  filename: "{epoch:02d}",
+                  save_on_train_epoch_end: true}
 model:
   model:
     d_model: 256

@@ -235,7 +235,10 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
 def train(config: Path, train_dir: Path, data_root: Path, schedule: Schedule,
           progress=None) -> tuple:
     """Fit the demo config with `schedule` (resuming an interrupted fit); return the last
-    checkpoint.  `progress`: an extra callback (the budget's remaining-time line)."""
+    checkpoint, checked to hold the plan's last epoch (what is evaluated must be what was
+    trained).  `progress`: an extra callback (the budget's remaining-time line)."""
+    from vlgrasp.langgrasp.checkpoint import epochs_trained
+
     cli = _build_cli(config, data_root, schedule_args(schedule))
     if progress is not None:
         cli.trainer.callbacks.append(progress)
@@ -243,6 +246,11 @@ def train(config: Path, train_dir: Path, data_root: Path, schedule: Schedule,
     ckpt = _checkpoint(train_dir)
     if ckpt is None:
         raise RuntimeError(f"training wrote no checkpoint under {train_dir}")
+    planned, done = sum(schedule.epochs.values()), epochs_trained(ckpt)
+    if done != planned:
+        raise RuntimeError(f"{ckpt} holds {done} of the plan's {planned} epochs: the config's "
+                           "last-checkpoint callback must save at every epoch end "
+                           "(save_on_train_epoch_end: true)")
     return ckpt, cli.trainer.precision_choice
 
 

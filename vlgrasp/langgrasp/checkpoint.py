@@ -54,6 +54,19 @@ def read_checkpoint(ckpt: str | Path, map_location: str = "cpu") -> dict:
     return state
 
 
+def epochs_trained(ckpt: str | Path) -> int:
+    """The fit loop's count of processed epochs when the checkpoint was written. A checkpoint
+    saved at a training epoch's end (as the shipped configs save `last.ckpt`) counts that epoch
+    (its `epoch` entry is still the epoch's index); one saved at validation end does not yet,
+    so a plan of N epochs is complete exactly when this is N."""
+    state = read_checkpoint(ckpt)
+    try:
+        return int(state["loops"]["fit_loop"]["epoch_progress"]["current"]["processed"])
+    except (KeyError, TypeError):
+        raise CheckpointError(f"{ckpt}: no fit-loop state (not written by a Lightning fit)") \
+            from None
+
+
 def load_module(ckpt: str | Path, map_location: str = "cpu") -> QueryModel:
     """The `QueryModel` of a checkpoint, weights loaded, in eval mode (the speed-ups and the
     text cache its hyper-parameters ask for, as in training)."""
