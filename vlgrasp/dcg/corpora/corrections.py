@@ -125,7 +125,7 @@ def generate_corrections() -> Corpus:
             "orientation, position over / behind a box, grasp point by / opposite the handle, "
             "from the top / side), hand-written, with the prior command as context. Rebuild: "
             "python -m vlgrasp.dcg.corpora --out data/corpora")
-    return build_corpus("corrections_003", SPECS, "cor", desc)
+    return build_corpus("corrections_dimensions", SPECS, "cor", desc)
 
 
 def build_corpus(name: str, specs, prefix: str, desc: str, worlds_spec=None,

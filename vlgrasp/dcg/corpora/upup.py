@@ -157,4 +157,4 @@ def generate_upup(seed: int = 0, scenes: int = 60, train_fraction: float = 0.35,
             f"known cube / sphere / cylinder, unknown cone / fire hydrant / drill / mailbox / door "
             f"handle, colours red / green / blue, P(object) = {P_INCLUDE}, P(out of view) = "
             f"{P_AWAY}. Rebuild: python -m vlgrasp.dcg.corpora --out data/corpora")
-    return Corpus("upup_001", worlds, examples, UNKNOWN_WORDS, desc)
+    return Corpus("upup", worlds, examples, UNKNOWN_WORDS, desc)
