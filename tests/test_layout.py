@@ -1,7 +1,7 @@
 """Layout rules: test files have unique basenames (pytest imports them by basename, there are
 no packages under tests/); package folders hold at most 12 modules, each with a docstring in its
-`__init__.py`; docs/design.md's Layout is the tree (docs/layout.py) and the README's Layout
-names every system and only paths that exist."""
+`__init__.py`; docs/design.md's Layout is the tree (docs/layout.py), the README's Layout names
+every system, and the README and docs name only paths and modules that exist."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ import importlib.util
 import re
 from collections import Counter
 from pathlib import Path
+
+from test_imports import module_files
 
 
 def test_test_file_basenames_are_unique():
@@ -135,18 +137,9 @@ def stale_references(root: Path, docs: list[Path], modules: set[str]) -> list[st
     return bad
 
 
-def _modules(root: Path) -> set[str]:
-    out = set()
-    for pkg in PACKAGES:
-        for path in (root / pkg).rglob("*.py"):
-            parts = list(path.relative_to(root).with_suffix("").parts)
-            out.add(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
-    return out
-
-
 def test_docs_name_only_paths_and_modules_that_exist():
     docs = sorted({p for pattern in DOCS for p in ROOT.glob(pattern)})
-    bad = stale_references(ROOT, docs, _modules(ROOT))
+    bad = stale_references(ROOT, docs, set(module_files(ROOT)))
     assert not bad, "docs name paths or modules that do not exist: " + "; ".join(bad)
 
 
