@@ -17,7 +17,7 @@ import torch
 from vlgrasp.langgrasp.confidence import GroundingConfidence
 from vlgrasp.langgrasp.model.config import build_language_grasp, normalize_config
 from vlgrasp.langgrasp.query import QueryModel
-from vlgrasp.langgrasp.text_cache import TextFeatureCache
+from vlgrasp.langgrasp.text_cache import text_cache_for
 
 CONFIDENCE_KEY = "grounding_confidence"  # the checkpoint entry LanguageGraspModule writes
 # `LanguageGraspModule.__init__`'s arguments, the keys of `hyper_parameters` (a test holds the
@@ -79,8 +79,7 @@ def load_module(ckpt: str | Path, map_location: str = "cpu") -> QueryModel:
         raise CheckpointError(f"{path}: its hyper_parameters describe a model this version "
                               f"cannot build ({exc})") from None
     net.speed_up(hp.get("channels_last", False), hp.get("compile", False))
-    cache = TextFeatureCache() if hp.get("cache_text", True) and net.text_encoder.frozen \
-        else None
+    cache = text_cache_for(net.text_encoder, hp.get("cache_text", True))
     module = QueryModel(net, cache, GroundingConfidence.from_dict(state.get(CONFIDENCE_KEY)))
     missing, unexpected = module.load_state_dict(state["state_dict"], strict=False)
     if missing or unexpected:

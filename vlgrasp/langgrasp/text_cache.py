@@ -39,3 +39,9 @@ class TextFeatureCache:
             feats[i, :len(r)] = r.to(device=device, dtype=feats.dtype)
             mask[i, :len(r)] = True
         return encoder.project(feats, mask)
+
+
+def text_cache_for(encoder: TextEncoder, enabled: bool = True) -> TextFeatureCache | None:
+    """The cache a model's text branch gets in training and in prediction alike: one only when
+    asked for and when BERT is frozen (a trained BERT's features change every step)."""
+    return TextFeatureCache() if enabled and encoder.frozen else None

@@ -41,7 +41,7 @@ from vlgrasp.langgrasp.postprocess import (
     VerifierPostProcessor,
 )
 from vlgrasp.langgrasp.query import evaluate_batch, object_rows
-from vlgrasp.langgrasp.text_cache import TextFeatureCache
+from vlgrasp.langgrasp.text_cache import text_cache_for
 
 
 class LanguageGraspModule(L.LightningModule):
@@ -111,8 +111,7 @@ class LanguageGraspModule(L.LightningModule):
         self.net.speed_up(channels_last, compile)
         self.criterion = LanguageGraspCriterion(self.hparams.loss_weights,
                                                 balanced_grasp_maps)
-        self.text_cache = (TextFeatureCache() if cache_text and self.net.text_encoder.frozen
-                           else None)
+        self.text_cache = text_cache_for(self.net.text_encoder, cache_text)
         self.box_post = BoxPostProcessor()
         self.grasp_post = GraspPostProcessor()
         self.verify_post = VerifierPostProcessor(self.net.grasp_verifier)
