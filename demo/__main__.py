@@ -11,10 +11,13 @@
 
 The demo fits a time budget (`--budget-min`, or `DEMO_BUDGET_MIN`; default 30 minutes): after
 the dataset it measures this machine (a few training steps of each stage, one evaluation batch,
-one simulated trial) and keeps the config's full schedule where it fits, or fewer epochs per
-stage (then fewer scenes per epoch, trials and test images) where it does not, printing the
-plan and recording it in the summary (`schedule`, with the precision chosen in `precision`).
-`--budget-min 0` runs the config's schedule unmeasured; `--schedule 12,8,4,0` fixes the epochs.
+one simulated trial) and keeps the config's full schedule where it fits in all but a small
+margin of the budget, or fewer epochs where they cost least accuracy (then fewer scenes per
+epoch, trials and test images) where it does not; after each stage it re-plans the stages still
+to come from the rate the training really ran at.  It prints the plan and every re-plan and
+records them in `run/plan.json` (what a resumed demo continues) and the summary (`schedule`,
+with the budget used; the precision chosen in `precision`).  `--budget-min 0` runs the config's
+schedule unmeasured; `--schedule 12,8,4,0` fixes the epochs.
 
 Every part fills its key of `runs/demo/summary.json` (layout: docs/design.md) once it is done;
 a part not reached is absent, never zero.
@@ -28,26 +31,30 @@ import math
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 from demo.budget import (
-    MARGIN,
     MIN_TRIALS,
     BudgetProgress,
     DemoClock,
+    PlanCosts,
+    Replanner,
     Schedule,
     eval_seconds,
     minutes,
-    plan_schedule,
     step_seconds,
     trial_seconds,
     worker_start_seconds,
 )
 from demo.teaching import ESTIMATE_S as TEACHING_S
 from demo.teaching import teaching_session
+from demo.temporal import MAX_TRIALS as TEMPORAL_TRIALS
+from demo.temporal import RECORD_S as TEMPORAL_RECORD_S
+from demo.temporal import TRIAL_S as TEMPORAL_TRIAL_S
 from demo.temporal import temporal_trials
 from vlgrasp.core.io import atomic_write_json, atomic_write_text, read_json
 from vlgrasp.data.synthetic.dataset import generate_dataset
@@ -64,6 +71,9 @@ TRIAL_CATEGORIES = ("seen", "unseen", "clutter", "unseen_pose")
 # The module's stage lengths, in training order (LanguageGraspModule's arguments).
 STAGE_KEYS = {"attributes": "attribute_epochs", "grounding": "grounding_epochs",
               "grasp": "grasp_epochs", "joint": "joint_epochs"}
+# What the plan keeps for the temporal trials: their longest run, the episode's recording and
+# every trial (`demo.temporal` cuts itself to the time left).
+TEMPORAL_S = TEMPORAL_RECORD_S + TEMPORAL_TRIALS * TEMPORAL_TRIAL_S
 
 
 def load_generator_config(path: Path, scenes: int | None = None) -> GeneratorConfig:
@@ -170,24 +180,44 @@ def measure_epochs(config: Path, data_root: Path, stages: list[str], steps: int 
             "precision": precision, "module": cli.model}
 
 
-def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
-    """(schedule, per-stage epoch seconds or None): the stored plan when resuming a training
-    run, a fixed `--schedule`, the config's own without a budget, or the budget's plan."""
+@dataclass
+class Plan:
+    """What `plan` decided: the `schedule` to train, the `costs` it was fitted from (None for a
+    fixed or unbudgeted schedule: nothing to re-plan), and `planned_s`, the demo's elapsed
+    seconds at which the plan expects it to end (None without a budget)."""
+
+    schedule: Schedule
+    costs: PlanCosts | None = None
+    planned_s: float | None = None
+
+
+def after_trials_s(skip) -> float:
+    """Seconds a plan keeps for the parts after the trials that it does not cut: the temporal
+    trials (their recording and every trial) unless `trials` is skipped, the teaching part
+    unless `teaching` is."""
+    return ((0.0 if "trials" in skip else TEMPORAL_S)
+            + (0.0 if "teaching" in skip else TEACHING_S))
+
+
+def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> Plan:
+    """The stored plan when resuming a training run (re-plans included), a fixed `--schedule`,
+    the config's own without a budget, or the budget's plan (written to `run/plan.json`)."""
     plan_path = args.run / "plan.json"
     full = config_epochs(args.train_config)
     if _checkpoint(args.run / "train") is not None and plan_path.is_file():
         stored = read_json(plan_path)
         print(f"[demo] resuming the planned schedule of {plan_path} (make clean-demo "
               "to plan anew)", flush=True)
-        return Schedule(**stored["schedule"]), stored.get("epoch_s")
+        costs = PlanCosts(**stored["costs"]) if "costs" in stored else None
+        return Plan(Schedule(**stored["schedule"]), costs, stored.get("planned_s"))
     if args.schedule is not None:
         epochs = dict(zip(STAGE_KEYS, args.schedule + [0] * (4 - len(args.schedule)),
                           strict=True))
         schedule = Schedule(epochs=epochs, trials=args.trials, full=epochs == full,
                             cuts=[] if epochs == full else ["--schedule given"])
-        return schedule, None
+        return Plan(schedule)
     if clock.budget_s is None:
-        return Schedule(epochs=full, trials=args.trials), None
+        return Plan(Schedule(epochs=full, trials=args.trials))
     stages = [s for s, n in full.items() if n > 0]
     print(f"[demo] measuring this machine for the {minutes(clock.budget_s)} budget "
           f"(a few steps of {', '.join(stages)}, one evaluation batch, one trial) ...",
@@ -196,61 +226,92 @@ def plan(args, clock: DemoClock, data_root: Path, summary: Summary) -> tuple:
     ev, per_query = eval_seconds(m.pop("module"), data_root, EVAL_SPLITS)
     # A neural trial: the simulated grasp plus one query.
     trial = trial_seconds() + per_query
-    available = clock.left() * (1.0 - MARGIN)
     # Each category's trial workers load the model as this process just did.
     category_s = worker_start_seconds(m["build_s"], args.workers)
 
-    def fit(seconds: float) -> Schedule:
-        return plan_schedule(full, m["epoch_s"], ev, trial, args.trials, seconds,
-                             len(TRIAL_CATEGORIES), category_s=category_s)
+    def costs_with(after_s: float) -> PlanCosts:
+        return PlanCosts(full, m["epoch_s"], ev, trial, args.trials, len(TRIAL_CATEGORIES),
+                         category_s, after_s)
 
     # The teaching part runs after the trials: its time is kept aside unless even the
     # smallest schedule would not fit beside it (then the part skips itself at the end).
-    reserve = 0.0 if "teaching" in args.skip else TEACHING_S
-    schedule = fit(available - reserve) if available > reserve else None
-    if schedule is None or sum(schedule.estimate_s.values()) > available - reserve:
-        schedule = fit(available)
-        if reserve:
-            print(f"[demo] the budget leaves no {minutes(reserve)} for the teaching part: "
-                  "it runs only if time is left at the end", flush=True)
+    costs, left = costs_with(after_trials_s(args.skip)), clock.left()
+    schedule = costs.fit(left)
+    if "teaching" not in args.skip and sum(schedule.estimate_s.values()) > \
+            costs.available_s(left):
+        costs = costs_with(after_trials_s([*args.skip, "teaching"]))
+        schedule = costs.fit(left)
+        print(f"[demo] the budget leaves no {minutes(TEACHING_S)} for the teaching part: "
+              "it runs only if time is left at the end", flush=True)
     precision = m["precision"]
     rates = ", ".join(f"{s} {m['queries_per_step'] / m['step_s'][s]:.1f}" for s in stages)
     print(f"[demo] this machine: {precision.cpu.model if precision.cpu else 'GPU'}, "
           f"precision {precision.precision} ({precision.reason}); train samples/s: {rates}",
           flush=True)
     estimate = sum(schedule.estimate_s.values())
+    planned_s = clock.elapsed() + estimate + costs.after_s
     verdict = "fit" if schedule.full else "fit (reduced: " + "; ".join(schedule.cuts) + ")"
     print(f"[demo] plan: {schedule.describe()} {verdict} in ~{minutes(estimate)} "
-          f"of the {minutes(clock.left())} left (full schedule: "
-          f"{'+'.join(map(str, full.values()))} epochs)", flush=True)
+          f"of the {minutes(left)} left, {minutes(costs.after_s)} kept for the temporal "
+          f"trials and teaching: the demo ends at ~{minutes(planned_s)} of "
+          f"{minutes(clock.budget_s)} (full schedule: {'+'.join(map(str, full.values()))} "
+          "epochs)", flush=True)
     epoch_s = {s: round(v, 2) for s, v in m["epoch_s"].items()}
-    atomic_write_json(plan_path, {"schedule": schedule.to_dict(), "epoch_s": epoch_s,
+    atomic_write_json(plan_path, {"schedule": schedule.to_dict(), "costs": costs.to_dict(),
+                                  "planned_s": round(planned_s, 1), "epoch_s": epoch_s,
                                   "step_s": m["step_s"], "evaluate_s": ev, "trial_s": trial,
                                   "trial_category_s": category_s,
                                   "precision": precision.to_dict()}, indent=2)
     summary.put("precision", precision.to_dict())
-    return schedule, epoch_s
+    return Plan(schedule, costs, planned_s)
+
+
+def store_schedule(plan_path: Path, schedule: Schedule) -> None:
+    """`plan_path` (atomically) with `schedule` in place of its stored one, so that a resumed
+    demo continues the re-planned schedule."""
+    stored = read_json(plan_path) if plan_path.is_file() else {}
+    atomic_write_json(plan_path, {**stored, "schedule": schedule.to_dict()}, indent=2)
+
+
+def schedule_part(schedule: Schedule, budget_min: float | None, planned_s: float | None,
+                  elapsed_s: float | None = None) -> dict:
+    """The `schedule` part of the demo summary: the plan as trained (its re-plans in
+    `replans`), the budget (`budget_min`, None without one), the elapsed seconds at which the
+    plan expected the demo to end (`planned_s`) and, once it has, the demo's own (`elapsed_s`,
+    this run's clock)."""
+    part = {**schedule.to_dict(), "budget_min": budget_min or None, "planned_s":
+            None if planned_s is None else round(planned_s, 1)}
+    if elapsed_s is not None:
+        part["elapsed_s"] = round(elapsed_s, 1)
+    return part
 
 
 def train(config: Path, train_dir: Path, data_root: Path, schedule: Schedule,
-          progress=None) -> tuple:
+          callbacks=()) -> tuple:
     """Fit the demo config with `schedule` (resuming an interrupted fit); return the last
-    checkpoint, checked to hold the plan's last epoch (what is evaluated must be what was
-    trained).  `progress`: an extra callback (the budget's remaining-time line)."""
-    from vlgrasp.langgrasp.checkpoint import epochs_trained
+    checkpoint, checked to hold the last epoch of the schedule the module ended with (a
+    `Replanner` among `callbacks` may have changed the later stages) and that schedule's stage
+    epochs in its hyper-parameters: what is evaluated must be what was trained.  `callbacks`:
+    extra callbacks, in order (the budget's re-plan, then its remaining-time line)."""
+    from vlgrasp.langgrasp.checkpoint import epochs_trained, read_checkpoint
+    from vlgrasp.langgrasp.lit.stages import StageSchedule
 
     cli = _build_cli(config, data_root, schedule_args(schedule))
-    if progress is not None:
-        cli.trainer.callbacks.append(progress)
+    cli.trainer.callbacks.extend(callbacks)
     cli.trainer.fit(cli.model, datamodule=cli.datamodule, ckpt_path=_checkpoint(train_dir))
     ckpt = _checkpoint(train_dir)
     if ckpt is None:
         raise RuntimeError(f"training wrote no checkpoint under {train_dir}")
-    planned, done = sum(schedule.epochs.values()), epochs_trained(ckpt)
+    final = StageSchedule(cli.model.hparams)
+    planned, done = final.total_epochs, epochs_trained(ckpt)
     if done != planned:
         raise RuntimeError(f"{ckpt} holds {done} of the plan's {planned} epochs: the config's "
                            "last-checkpoint callback must save at every epoch end "
                            "(save_on_train_epoch_end: true)")
+    stored = StageSchedule(read_checkpoint(ckpt)["hyper_parameters"])
+    if stored.edges.tolist() != final.edges.tolist():
+        raise RuntimeError(f"{ckpt}: its stages end at epochs {stored.edges[1:].tolist()}, "
+                           f"those trained at {final.edges[1:].tolist()}")
     return ckpt, cli.trainer.precision_choice
 
 
@@ -453,14 +514,30 @@ def main(argv: list[str] | None = None) -> int:
 
     trials_n, eval_fraction, trials_reserve = args.trials, 1.0, 0.0
     if "train" not in args.skip:
-        schedule, epoch_s = plan(args, clock, data_root, summary)
-        trials_n, eval_fraction = schedule.trials, schedule.eval_fraction
-        trials_reserve = schedule.estimate_s.get("trials_s", 0.0) / (1.0 - MARGIN)
-        summary.put("schedule", {**schedule.to_dict(), "budget_min": args.budget_min or None})
-        progress = BudgetProgress(clock, schedule, epoch_s) if epoch_s else None
+        decided = plan(args, clock, data_root, summary)
+        schedule, costs, planned_s = decided.schedule, decided.costs, decided.planned_s
+        plan_path, budget_min = args.run / "plan.json", args.budget_min or None
+
+        def record(replanned: Schedule) -> None:
+            store_schedule(plan_path, replanned)
+            summary.put("schedule", schedule_part(replanned, budget_min, planned_s))
+
+        summary.put("schedule", schedule_part(schedule, budget_min, planned_s))
+        replanner, callbacks = None, []
+        if costs is not None and clock.budget_s is not None:  # nothing to fit unbudgeted
+            replanner = Replanner(clock, schedule, costs, record)
+            callbacks.append(replanner)  # first: the remaining-time line then follows it
+        if costs is not None:
+            callbacks.append(BudgetProgress(clock, schedule, costs.epoch_s, costs.after_s))
         t = time.perf_counter()
         ckpt, precision = train(args.train_config, args.run / "train", data_root, schedule,
-                                progress)
+                                callbacks)
+        schedule = replanner.schedule if replanner is not None else schedule
+        summary.put("schedule", schedule_part(schedule, budget_min, planned_s))
+        trials_n, eval_fraction = schedule.trials, schedule.eval_fraction
+        # The evaluation leaves the trials and the parts after them their planned time.
+        trials_reserve = (schedule.estimate_s.get("trials_s", 0.0)
+                          + (costs.after_s if costs is not None else 0.0))
         summary.put("precision", precision.to_dict())
         summary.put("checkpoint", str(ckpt), "train_s", time.perf_counter() - t)
         clock.report("training done")
@@ -501,6 +578,8 @@ def main(argv: list[str] | None = None) -> int:
                                      f"composite {part['steps_succeeded']} of {part['steps']} "
                                      f"steps succeeded"), flush=True)
         clock.report("teaching done")
+    if "schedule" in summary.data:  # the budget used: planned against elapsed
+        summary.data["schedule"]["elapsed_s"] = round(clock.elapsed(), 1)
     summary.put("timing", {**summary.data["timing"], "wall_s": round(clock.elapsed(), 1)})
     print(f"[demo] summary: {summary.path}  (wall {summary.data['timing']['wall_s']} s)")
     return 0
