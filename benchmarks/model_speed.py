@@ -406,9 +406,11 @@ def measure(name: str, conf: dict, text, notes: dict, side: int, train: list[int
     return res
 
 
-def gemm_gflop_per_s(n: int = 1024, repeats: int = 5) -> float:
-    """This machine's fp32 GEMM rate: an (n, n) @ (n, n) matmul, best of `repeats`."""
-    a, b = torch.randn(n, n), torch.randn(n, n)
+def gemm_gflop_per_s(n: int = 1024, repeats: int = 5,
+                     dtype: torch.dtype = torch.float32) -> float:
+    """This machine's GEMM rate in `dtype` (fp32 by default): an (n, n) @ (n, n) matmul,
+    best of `repeats`."""
+    a, b = torch.randn(n, n, dtype=dtype), torch.randn(n, n, dtype=dtype)
     a @ b  # warm-up
     best = min(_seconds(lambda: a @ b) for _ in range(repeats))
     return 2 * n**3 / best / 1e9

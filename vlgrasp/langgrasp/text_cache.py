@@ -18,8 +18,10 @@ class TextFeatureCache:
         self.dtype = dtype
         self.batch_size = batch_size
 
-    def _fill(self, encoder: TextEncoder, sentences: list[str], device) -> None:
-        missing = [s for s in dict.fromkeys(sentences) if s not in self.store]
+    def fill(self, encoder: TextEncoder, sentences: list[str], device=None) -> None:
+        """Compute and keep the features of the `sentences` not seen before."""
+        # Similar lengths batched together: BERT runs on each batch's longest sentence.
+        missing = sorted((s for s in dict.fromkeys(sentences) if s not in self.store), key=len)
         for i in range(0, len(missing), self.batch_size):
             chunk = missing[i:i + self.batch_size]
             tok = encoder.tokenize(chunk)
@@ -30,7 +32,7 @@ class TextFeatureCache:
                 self.store[s] = hidden[j][mask[j].bool()].to(self.dtype).cpu()
 
     def __call__(self, encoder: TextEncoder, sentences: list[str], device=None) -> dict:
-        self._fill(encoder, sentences, device)
+        self.fill(encoder, sentences, device)
         rows = [self.store[s] for s in sentences]
         L = max(r.shape[0] for r in rows)
         feats = torch.zeros(len(rows), L, rows[0].shape[1], device=device)  # (Q, L, H)
