@@ -199,3 +199,30 @@ def test_top_text_layers_train_and_the_rest_stays_frozen():
     assert module.text_cache is None  # features change as the top layer trains
     with pytest.raises(ValueError, match="train_layers must lie in"):
         build_text_encoder(freeze=True, train_layers=7)
+
+
+@pytest.mark.parametrize("padded", [False, True])
+def test_explicit_attention_matches_the_fused_kernel(padded, monkeypatch):
+    """The explicit form that short CPU attention takes gives the fused kernel's outputs and
+    gradients, padding masked alike."""
+    from vlgrasp.langgrasp.model import attention
+
+    torch.manual_seed(0)
+    mha = attention.MultiHeadAttention(32, 4)
+    q_in, kv = torch.randn(3, 20, 32), torch.randn(3, 7, 32)
+    padding = torch.zeros(3, 7, dtype=torch.bool)
+    if padded:
+        padding[1, 4:] = True
+    results = []
+    for mode in ("always", "never"):
+        monkeypatch.setitem(attention.EXPLICIT, "mode", mode)
+        mha.zero_grad()
+        out, _ = mha(q_in, kv, kv, padding)
+        out.square().sum().backward()
+        results.append((out.detach(), mha.q.weight.grad.clone(), mha.k.weight.grad.clone()))
+    for a, b in zip(*results, strict=True):
+        assert torch.allclose(a, b, atol=1e-5)
+    monkeypatch.setitem(attention.EXPLICIT, "mode", "auto")  # the rule: short keys on CPU
+    assert attention.explicit_attention(torch.zeros(1, 4, 196, 8), torch.zeros(1, 4, 14, 8))
+    assert not attention.explicit_attention(torch.zeros(1, 4, 196, 8),
+                                            torch.zeros(1, 4, 196, 8))

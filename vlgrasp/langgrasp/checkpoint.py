@@ -26,7 +26,7 @@ HYPER_PARAMETERS = (
     "model", "attribute_epochs", "grounding_epochs", "grasp_epochs", "joint_epochs", "lr",
     "lr_text", "lr_backbone", "lr_decoder", "weight_decay", "warmup_steps", "loss_weights",
     "grasp_queries", "cache_text", "channels_last", "compile", "balanced_grasp_maps",
-    "verifier_candidates")
+    "verifier_candidates", "prefill_text")
 
 
 class CheckpointError(ValueError):

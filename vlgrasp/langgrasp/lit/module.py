@@ -20,6 +20,7 @@ decay restarted at each stage, gradient clipping from the Trainer.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import asdict
 
 import lightning as L
@@ -28,6 +29,7 @@ import torch
 
 from vlgrasp.core.distributed import all_reduce_sums, is_distributed
 from vlgrasp.data.dihedral import random_dihedral
+from vlgrasp.data.mirror import mirror_sentence
 from vlgrasp.langgrasp.checkpoint import CONFIDENCE_KEY
 from vlgrasp.langgrasp.confidence import Calibrator, GroundingConfidence, vocabulary_of
 from vlgrasp.langgrasp.evaluate.metrics import GraspMeter, GroundingMeter
@@ -66,6 +68,8 @@ class LanguageGraspModule(L.LightningModule):
         balanced_grasp_maps: heatmap losses balanced between grasp and background pixels
             (see `LanguageGraspCriterion`); off = the paper's whole-map MSE.
         cache_text: keep frozen-BERT features per sentence (a frozen text branch only).
+        prefill_text: with `cache_text`, compute every training sentence's features when the
+            fit starts (`prefill_text_cache`) rather than as the steps meet them.
         channels_last: the CNN backbone's weights and the images in channels-last memory
             order (faster convolutions on GPU tensor cores, with `trainer.precision:
             bf16-mixed`); the state dict is unchanged.
@@ -81,7 +85,7 @@ class LanguageGraspModule(L.LightningModule):
                  warmup_steps: int = 100, loss_weights: dict[str, float] | None = None,
                  grasp_queries: int = 32, cache_text: bool = True, channels_last: bool = False,
                  compile: bool = False, balanced_grasp_maps: bool = False,
-                 verifier_candidates: int = 32):
+                 verifier_candidates: int = 32, prefill_text: bool = True):
         super().__init__()
         cfg = normalize_config(model or ModelConfig())
         if attribute_epochs and not cfg.attributes:
@@ -106,7 +110,7 @@ class LanguageGraspModule(L.LightningModule):
             "grasp_queries": grasp_queries, "cache_text": cache_text,
             "channels_last": channels_last, "compile": compile,
             "balanced_grasp_maps": balanced_grasp_maps,
-            "verifier_candidates": verifier_candidates})
+            "verifier_candidates": verifier_candidates, "prefill_text": prefill_text})
         self.net = build_language_grasp(cfg)
         self.net.speed_up(channels_last, compile)
         self.criterion = LanguageGraspCriterion(self.hparams.loss_weights,
@@ -338,12 +342,31 @@ class LanguageGraspModule(L.LightningModule):
 
     # -- grounding confidence (vlgrasp.langgrasp.confidence) ----------------------------------
     def on_fit_start(self) -> None:
-        """The training sentences' vocabulary, for the confidence's known-word share."""
+        """The training sentences' vocabulary, for the confidence's known-word share, and
+        their frozen-BERT features cached up front (`prefill_text_cache`)."""
         dm = self.trainer.datamodule
         if dm is not None and hasattr(dm, "split"):
             data = dm.split(dm.hparams.train_split)
-            sentences = (q["sentence"] for group in data.groups for q in group)
+            sentences = [q["sentence"] for group in data.groups for q in group]
             self.confidence.vocabulary = frozenset(vocabulary_of(sentences))
+            grounds = self.hparams.grounding_epochs + self.hparams.joint_epochs > 0
+            if self.text_cache is not None and self.hparams.prefill_text and grounds:
+                self.prefill_text_cache(sentences, dm.hparams.get("mirror_prob", 0.0) > 0)
+
+    def prefill_text_cache(self, sentences: list[str], mirrored: bool) -> None:
+        """BERT's features of every training sentence (and, with mirror augmentation, of its
+        mirror image) computed once, in batches of similar lengths, at the trainer's
+        precision: left to the steps, a step meeting new sentences runs BERT on them one
+        small batch at a time, and sampling a few sentences per image per epoch meets new
+        ones in every epoch.  Sentences that augmentation rewrites are still cached as met."""
+        if mirrored:
+            sentences = sentences + [mirror_sentence(s) for s in sentences]
+        start, before = time.perf_counter(), len(self.text_cache.store)
+        with self.trainer.precision_plugin.forward_context():
+            self.text_cache.fill(self.net.text_encoder, sentences, self.device)
+        if self.trainer.is_global_zero:
+            print(f"[vlgrasp] text features of {len(self.text_cache.store) - before} training "
+                  f"sentences cached in {time.perf_counter() - start:.1f} s", flush=True)
 
     def on_save_checkpoint(self, checkpoint: dict) -> None:
         checkpoint[CONFIDENCE_KEY] = self.confidence.to_dict()

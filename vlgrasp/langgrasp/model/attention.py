@@ -26,6 +26,22 @@ class FeedForward(nn.Module):
         return self.norm(x + self.drop(self.net(x)))
 
 
+# Score matrices up to this many entries per head are computed explicitly on CPU (two matmuls
+# and a softmax): for the fusion's short text sequences torch's fused CPU kernel was slower,
+# above all its backward under bf16 autocast (benchmarks/train_speed.py).
+EXPLICIT_MAX_SCORES = 8192
+EXPLICIT = {"mode": "auto"}  # "auto" (the rule above), "always" or "never": for measurements
+
+
+def explicit_attention(q: torch.Tensor, k: torch.Tensor) -> bool:
+    """Whether attention of queries `q` (B, h, N, d) over keys `k` (B, h, M, d) takes the
+    explicit form rather than `scaled_dot_product_attention` (the same result)."""
+    mode = EXPLICIT["mode"]
+    if mode != "auto":
+        return mode == "always"
+    return q.device.type == "cpu" and q.shape[-2] * k.shape[-2] <= EXPLICIT_MAX_SCORES
+
+
 class MultiHeadAttention(nn.Module):
     """Multi-head attention on `torch.nn.functional.scaled_dot_product_attention` (its fused
     CPU/GPU kernels).  No dropout on the attention matrix: on CPU, sampling a mask the size
@@ -53,13 +69,13 @@ class MultiHeadAttention(nn.Module):
         if key_padding_mask is not None:
             mask = ~key_padding_mask[:, None, None, :]  # (B, 1, 1, M) True = attend
         weights = None
-        if need_weights:
+        if need_weights or explicit_attention(q, k):
             logits = q @ k.transpose(-2, -1) / q.shape[-1] ** 0.5  # (B, h, N, M)
             if mask is not None:
                 logits = logits.masked_fill(~mask, float("-inf"))
             attn = logits.softmax(dim=-1)
             out = attn @ v
-            weights = attn.mean(dim=1)  # (B, N, M)
+            weights = attn.mean(dim=1) if need_weights else None  # (B, N, M)
         else:
             out = F.scaled_dot_product_attention(q, k, v, attn_mask=mask)  # (B, h, N, D/h)
         B, _, N, _ = out.shape

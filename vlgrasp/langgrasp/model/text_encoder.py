@@ -85,10 +85,14 @@ class TextEncoder(nn.Module):
         live = mask.any(dim=1)  # padding segments are skipped, their features zero
         out = torch.zeros(ids.shape[0], self.max_len, self.hidden, device=ids.device)
         if live.any():
+            # Word pieces are left-aligned: past the longest segment every position is padding,
+            # which the attention mask hides from the real tokens, so BERT runs on the real
+            # width only (the same features; most sentences fill a fraction of `max_len`).
+            width = int(mask.sum(dim=1).max())
             with torch.set_grad_enabled(torch.is_grad_enabled() and not self.frozen):
-                hidden = self.bert(input_ids=ids[live], attention_mask=mask[live])
+                hidden = self.bert(input_ids=ids[live, :width], attention_mask=mask[live, :width])
             out = out.to(hidden.last_hidden_state.dtype)
-            out[live] = hidden.last_hidden_state
+            out[live, :width] = hidden.last_hidden_state
         return out.view(B, -1, self.hidden)
 
     def project(self, bert_features: torch.Tensor, attention_mask: torch.Tensor) -> dict:
