@@ -13,7 +13,7 @@ trainer:
   log_every_n_steps: 10
   num_sanity_val_steps: 0
   limit_val_batches: 4       # val batches per epoch: 32 of the 77 val scenes (batches of 8)
-  check_val_every_n_epoch: 4 # epochs 3, 7, …, 23: each stage's last epoch among them
+  check_val_every_n_epoch: 4 # epochs 3, 7, …, 19: the visual and grounding stages' last among them
   enable_model_summary: false
   logger:
     - class_path: lightning.pytorch.loggers.CSVLogger
@@ -61,7 +61,7 @@ model:
   # and mirrored images; then Language-Grasp's two stages (epochs of 852 train scenes).
   attribute_epochs: 12
   grounding_epochs: 8
-  grasp_epochs: 4
+  grasp_epochs: 2
   joint_epochs: 0
   lr: 0.001
   lr_backbone: 0.001

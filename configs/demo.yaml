@@ -11,7 +11,7 @@ trainer:
   log_every_n_steps: 10
   num_sanity_val_steps: 0
   limit_val_batches: 4       # val batches per epoch: 32 of the 77 val scenes (batches of 8)
-  check_val_every_n_epoch: 4 # epochs 3, 7, …, 23: each stage's last epoch among them
+  check_val_every_n_epoch: 4 # epochs 3, 7, …, 19: the visual and grounding stages' last among them
   enable_model_summary: false
   logger:
     - class_path: lightning.pytorch.loggers.CSVLogger
@@ -56,10 +56,12 @@ model:
     # angles at the decoder's top Q peak and keeps the best (with the decoder's opening).
     verifier: {patch: 32, scale: 1.5, widths: [16, 32, 64, 64], hidden: 128, angles: 24, peaks: 1}
   # Visual pre-training first (ours): the visual branch and the attribute head alone, on turned
-  # and mirrored images; then Language-Grasp's two stages (epochs of 852 train scenes).
+  # and mirrored images; then Language-Grasp's two stages (epochs of 852 train scenes).  Two
+  # grasp epochs: the decoder on true boxes is within a few thousandths of its four-epoch J@1
+  # after one (docs/experiments.md, "Time to accuracy"), and grounding is where time pays.
   attribute_epochs: 12
   grounding_epochs: 8
-  grasp_epochs: 4
+  grasp_epochs: 2
   joint_epochs: 0
   lr: 0.001
   lr_backbone: 0.001

@@ -4,6 +4,7 @@ from the stages (an explicit, different max_epochs is refused)."""
 from __future__ import annotations
 
 import pytest
+import yaml
 from helpers import ROOT, tiny_config
 
 from vlgrasp.langgrasp.lit.module import LanguageGraspModule
@@ -46,7 +47,9 @@ def test_the_training_command_refuses_a_max_epochs_the_stages_do_not_sum_to(tmp_
     from vlgrasp.cli.train import build_cli as cli_main
 
     config = ROOT / "configs" / "demo.yaml"
+    model = yaml.safe_load(config.read_text())["model"]
+    total = sum(model.get(s.epochs_arg, 0) for s in STAGES)
     with pytest.raises(ValueError, match=f"{config}: trainer.max_epochs is 5 but the stages "
-                                         "last 24 epochs"):
+                                         f"last {total} epochs"):
         cli_main(["fit", "--config", str(config), "--trainer.max_epochs", "5",
                   "--trainer.default_root_dir", str(tmp_path)])
