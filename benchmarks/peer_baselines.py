@@ -11,7 +11,8 @@ verifier, so that what those two add is measured against GR-ConvNet on the same 
 
 The budget: a few real training steps of every stage of every variant are timed (as `make demo`
 does, `demo.__main__.measure_epochs`), and `demo.budget.plan_schedule` cuts ONE schedule
-(epochs evenly, then the share of train scenes per epoch, then the share of test images scored)
+(epochs where they cost least accuracy, `demo.budget.STAGE_CUTS`, then the share of train scenes
+per epoch, then the share of test images scored)
 so that all variants' training and evaluation fit the budget less a quarter kept aside; the
 result says what was cut.  Every variant then trains with that schedule from scratch.
 

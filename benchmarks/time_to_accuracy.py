@@ -1,8 +1,8 @@
 """Time to accuracy: validation grounding and grasp scores against training wall-clock seconds,
-for the demo's earlier recipe and its current one, trained one after the other in one run on
-this machine.
+for the demo's earlier recipe and later ones, trained one after the other in one run on this
+machine.
 
-    python benchmarks/time_to_accuracy.py [--data-root DIR] [--recipes before current]
+    python benchmarks/time_to_accuracy.py [--data-root DIR] [--recipes before 12+8+2 8+6+2]
                                           [--val-batches 6] [--out-dir benchmarks/results]
 
 Each recipe trains `configs/demo.yaml`'s model and data (with the recipe's overrides) from
@@ -10,8 +10,9 @@ scratch with Lightning, validating after every epoch on the same `--val-batches`
 the val split.  Its clock runs from the fit's start (the text-feature cache filled, the data
 loaded) to each validation, less the validations themselves: what the curve shows is training
 time.  For each score (grounding `val/acc`; referring grasp `val/refgrasp`, the grasp in the
-predicted box) the target is the earlier recipe's last validation, and `time_to_target_s` is
-when each recipe first reaches it; `ratio` is the current recipe's time over the earlier one's.
+predicted box) the target is the earlier recipe's last validation less one standard error of
+it (over the validation's queries), and `time_to_target_s` is when each recipe first reaches
+it; `ratio` is each recipe's time over the earlier one's.
 A GEMM probe before and after each recipe records how fast the machine was (it drifts on
 shared machines: read the ratio with it).  A finished recipe is kept in the JSON and skipped
 when the run is started again (`--fresh` trains every recipe anew).  Writes
@@ -21,6 +22,7 @@ when the run is started again (`--fresh` trains every recipe anew).  Writes
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tempfile
 import time
@@ -45,11 +47,18 @@ CONFIG = ROOT / "configs" / "demo.yaml"
 # gives the same features, is in both: the earlier recipe's steps are, if anything, faster
 # here than they were.)
 RECIPES = {
-    "before": {"overrides": ["--model.grasp_epochs", "4", "--model.prefill_text", "false"],
+    "before": {"overrides": ["--model.attribute_epochs", "12", "--model.grounding_epochs", "8",
+                             "--model.grasp_epochs", "4", "--model.prefill_text", "false"],
                "attention": "never",
                "about": "configs/demo.yaml of 8ee6de4: 12+8+4 epochs, text features cached "
                         "as met, fused attention kernel"},
-    "current": {"overrides": [], "attention": "auto", "about": "configs/demo.yaml"},
+    "12+8+2": {"overrides": ["--model.attribute_epochs", "12", "--model.grounding_epochs", "8",
+                             "--model.grasp_epochs", "2"], "attention": "auto",
+               "about": "the step speed-ups (text features cached up front, explicit short "
+                        "attention) at 12+8+2 epochs"},
+    "8+6+2": {"overrides": ["--model.attribute_epochs", "8", "--model.grounding_epochs", "6",
+                            "--model.grasp_epochs", "2"], "attention": "auto",
+              "about": "the step speed-ups at 8+6+2 epochs (each stage's cosine shorter)"},
 }
 SCORES = {"grounding": "val/acc", "refgrasp": "val/refgrasp"}
 METRICS = ("val/acc", "val/miou", "val/j1", "val/refgrasp", "val/category_acc")
@@ -68,7 +77,11 @@ class TrainingClock(L.Callback):
         self._start, self._val_s = time.perf_counter(), 0.0
 
     def on_validation_start(self, trainer, pl_module) -> None:
-        self._val_start = time.perf_counter()
+        self._val_start, self._queries = time.perf_counter(), 0
+
+    def on_validation_batch_end(self, trainer, pl_module, outputs, batch, batch_idx,
+                                dataloader_idx=0) -> None:
+        self._queries += len(batch["sentences"])
 
     def on_validation_end(self, trainer, pl_module) -> None:
         now = time.perf_counter()
@@ -78,7 +91,8 @@ class TrainingClock(L.Callback):
         self.points.append({"epoch": trainer.current_epoch + 1,
                             "stage": pl_module.stage_of(trainer.current_epoch),
                             "train_s": round(now - self._start - self._val_s, 1),
-                            "val_s": round(now - self._val_start, 1), **metrics})
+                            "val_s": round(now - self._val_start, 1),
+                            "val_queries": self._queries, **metrics})
         print(f"[time-to-accuracy] epoch {trainer.current_epoch + 1} "
               f"({self.points[-1]['stage']}): {self.points[-1]['train_s']} s {metrics}",
               flush=True)
@@ -129,18 +143,22 @@ def first_reach(curve: list[dict], key: str, target: float) -> float | None:
 
 
 def compare(recipes: dict, base: str = "before") -> dict:
-    """Per score: the target (the `base` recipe's last value), each recipe's first time at
-    it, and each recipe's time over the base's."""
+    """Per score: the target (the `base` recipe's last value less one standard error of it,
+    sqrt(p (1 - p) / n) over the n val queries: a smaller gap is within the validation's
+    own noise), each recipe's first time at it, and each recipe's time over the base's."""
     out = {}
     if base not in recipes:
         return out
     for score, key in SCORES.items():
-        last = [p[key] for p in recipes[base]["curve"] if p.get(key) is not None]
-        if not last:
+        points = [p for p in recipes[base]["curve"] if p.get(key) is not None]
+        if not points:
             continue
-        target = last[-1]
+        last, n = points[-1][key], points[-1].get("val_queries") or 0
+        tolerance = math.sqrt(last * (1 - last) / n) if n else 0.0
+        target = round(last - tolerance, 4)
         times = {n: first_reach(r["curve"], key, target) for n, r in recipes.items()}
-        out[score] = {"metric": key, "target": target, "time_to_target_s": times,
+        out[score] = {"metric": key, "base_last": last, "standard_error": round(tolerance, 4),
+                      "target": target, "time_to_target_s": times,
                       "ratio": {n: (None if t is None or not times[base] else
                                     round(t / times[base], 3)) for n, t in times.items()},
                       "final": {n: next((p[key] for p in reversed(r["curve"])
@@ -165,7 +183,7 @@ def plot(recipes: dict, comparison: dict, path: Path) -> None:
                 ax.plot(*zip(*pts, strict=True), marker="o", ms=3, label=name)
         if score in comparison:
             ax.axhline(comparison[score]["target"], ls="--", c="grey", lw=0.8,
-                       label="target (before, last)")
+                       label="target (before's last less one s.e.)")
         ax.set_xlabel("training minutes (validations excluded)")
         ax.set_ylabel(key)
         ax.set_title({"grounding": "grounding (IoU ≥ 0.5)",

@@ -35,13 +35,12 @@ from pathlib import Path
 import checkout  # noqa: F401  (the demo application beside the packages)
 import lightning as L
 import torch
-from machine import describe, write_result
+from machine import write_result
 from model_speed import ATTENTION_FLOPS, gemm_gflop_per_s
 from torch.utils.flop_counter import FlopCounterMode
 
 from demo.budget import _quiet, stage_module
 from vlgrasp.cli.train import build_cli
-from vlgrasp.core.io import atomic_write_json
 from vlgrasp.core.precision import resolve_precision
 from vlgrasp.langgrasp.lit.stages import STAGES
 
@@ -255,7 +254,8 @@ def profile_stage(base_module, datamodule, stage: str, precision: str, clip, war
         gflop = part["forward_gflop"] + part["backward_gflop"]
         ms = part["isolated_forward_ms"] + part["isolated_backward_ms"]
         part["bound_ms"] = gflop / rate * 1e3
-        part["over_bound"] = ms / max(part["bound_ms"], 1e-9)
+        # No GEMM-like work (indexing, resampling, losses): no bound to be over.
+        part["over_bound"] = ms / part["bound_ms"] if gflop > 1e-3 else None
         for k, v in list(part.items()):
             part[k] = round(v, 3) if isinstance(v, float) else v
     top = [n for n in parts if ">" not in n and n != "text_encoder.bert"]
@@ -317,10 +317,11 @@ def print_table(result: dict) -> None:
                 if "isolated_forward_ms" not in p:
                     print(f"  {name:32s} {p['forward_ms']:8.1f}")
                     continue
+                over = "—" if p["over_bound"] is None else f"{p['over_bound']:.1f}"
                 print(f"  {name:32s} {p['forward_ms']:8.1f} {p['isolated_forward_ms']:8.1f} "
                       f"{p['isolated_backward_ms']:8.1f} "
                       f"{p['forward_gflop'] + p['backward_gflop']:7.2f} "
-                      f"{p['bound_ms']:7.1f} {p['over_bound']:7.1f}")
+                      f"{p['bound_ms']:7.1f} {over:>7s}")
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -388,11 +389,7 @@ def main(argv=None) -> int:
             print(f"[{prec}] {stage}: {r['samples_per_s']} samples/s, "
                   f"phases {r['phases_ms']}", flush=True)
     print_table(result)
-    if args.out:
-        payload = {"benchmark": "train_speed", "machine": describe(), **result}
-        print(f"wrote {atomic_write_json(args.out, payload, indent=2)}")
-    else:
-        print(f"wrote {write_result('train_speed', result)}")
+    print(f"wrote {write_result('train_speed', result, args.out)}")
     return 0
 
 
