@@ -39,7 +39,7 @@ from machine import write_result
 from model_speed import ATTENTION_FLOPS, gemm_gflop_per_s
 from torch.utils.flop_counter import FlopCounterMode
 
-from demo.budget import _quiet, stage_module
+from demo.budget import probe_fit, stage_module
 from vlgrasp.cli.train import build_cli
 from vlgrasp.core.precision import resolve_precision
 from vlgrasp.langgrasp.lit.stages import STAGES
@@ -226,13 +226,7 @@ def profile_stage(base_module, datamodule, stage: str, precision: str, clip, war
     recorder = PartRecorder(module, PARTS)
     text_s = _time_method(module.net, "encode_text")
     timeline = StepTimeline(recorder)
-    with _quiet():
-        trainer = L.Trainer(accelerator="cpu", devices=1, precision=precision,
-                            max_steps=warmup + steps, limit_val_batches=0, logger=False,
-                            enable_checkpointing=False, enable_progress_bar=False,
-                            enable_model_summary=False, num_sanity_val_steps=0,
-                            gradient_clip_val=clip, callbacks=[timeline])
-        trainer.fit(module, datamodule=datamodule)
+    probe_fit(module, datamodule, precision, clip, warmup + steps, [timeline])
     measured = timeline.steps[warmup:] or timeline.steps
     calls = {n: c for n, c in recorder.calls.items() if c}
     recorder.remove()
@@ -295,7 +289,7 @@ def _time_method(obj, name: str) -> list[float]:
 
 def _median_ms(values: list[float]) -> float:
     values = [v for v in values if v == v]  # the first step has no fetch time
-    return round(statistics.median(values) * 1e3, 2) if values else float("nan")
+    return round(statistics.median(values) * 1e3, 2) if values else None
 
 
 def gemm_rates() -> dict:

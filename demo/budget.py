@@ -353,14 +353,22 @@ def step_seconds(module, datamodule, precision: str, gradient_clip_val, stage: s
     """Median seconds of a training step of `stage`, from `warmup + steps` real steps of a
     Lightning fit of a copy of `module` (no logger, checkpoint or validation)."""
     timer = _StepTimer()
+    probe_fit(stage_module(module, stage), datamodule, precision, gradient_clip_val,
+              warmup + steps, [timer])
+    return statistics.median(timer.times[warmup:] or timer.times)
+
+
+def probe_fit(module, datamodule, precision: str, gradient_clip_val, steps: int,
+              callbacks: list) -> None:
+    """`steps` real training steps of `module` in a quiet Lightning fit on the CPU (no
+    logger, checkpoint or validation), with `callbacks` watching them."""
     with _quiet():
         trainer = L.Trainer(accelerator="cpu", devices=1, precision=precision,
-                            max_steps=warmup + steps, limit_val_batches=0, logger=False,
+                            max_steps=steps, limit_val_batches=0, logger=False,
                             enable_checkpointing=False, enable_progress_bar=False,
                             enable_model_summary=False, num_sanity_val_steps=0,
-                            gradient_clip_val=gradient_clip_val, callbacks=[timer])
-        trainer.fit(stage_module(module, stage), datamodule=datamodule)
-    return statistics.median(timer.times[warmup:] or timer.times)
+                            gradient_clip_val=gradient_clip_val, callbacks=callbacks)
+        trainer.fit(module, datamodule=datamodule)
 
 
 def eval_seconds(module, data_root, splits: tuple[str, ...],
