@@ -53,3 +53,10 @@ def test_the_training_command_refuses_a_max_epochs_the_stages_do_not_sum_to(tmp_
                                          f"last {total} epochs"):
         cli_main(["fit", "--config", str(config), "--trainer.max_epochs", "5",
                   "--trainer.default_root_dir", str(tmp_path)])
+
+
+def test_runs_names_the_steps_of_the_stages_with_epochs():
+    assert not StageSchedule({"attribute_epochs": 3, "grasp_epochs": 2}).runs("ground")
+    assert StageSchedule({"grasp_epochs": 2, "joint_epochs": 1}).runs("ground")
+    assert StageSchedule({"grounding_epochs": 1}).runs("ground")
+    assert not StageSchedule({"grounding_epochs": 1}).runs("grasp")

@@ -349,8 +349,8 @@ class LanguageGraspModule(L.LightningModule):
             data = dm.split(dm.hparams.train_split)
             sentences = [q["sentence"] for group in data.groups for q in group]
             self.confidence.vocabulary = frozenset(vocabulary_of(sentences))
-            grounds = self.hparams.grounding_epochs + self.hparams.joint_epochs > 0
-            if self.text_cache is not None and self.hparams.prefill_text and grounds:
+            if self.text_cache is not None and self.hparams.prefill_text \
+                    and self.schedule.runs("ground"):
                 self.prefill_text_cache(sentences, dm.hparams.get("mirror_prob", 0.0) > 0)
 
     def prefill_text_cache(self, sentences: list[str], mirrored: bool) -> None:

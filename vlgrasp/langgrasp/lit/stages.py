@@ -90,6 +90,11 @@ class StageSchedule:
         k = self.index_of(epoch)
         return int(self.edges[k]), int(self.edges[k + 1])
 
+    def runs(self, step: str) -> bool:
+        """Whether any stage with epochs runs the training step `step` (`Stage.steps`)."""
+        return any(step in s.steps and b > a
+                   for s, a, b in zip(STAGES, self.edges[:-1], self.edges[1:], strict=True))
+
     def grasps_trained(self, epoch: int) -> bool:
         """Whether a stage with a grasp step has begun by `epoch` (before it the decoder is
         untrained and its answers are not worth scoring)."""
