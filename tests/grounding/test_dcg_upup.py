@@ -45,12 +45,14 @@ def test_known_phrase_known_object(grounder):
 
 
 def test_objects_outside_the_view_ground_as_hypothetical_with_explore(grounder):
+    # nothing in view is the sphere: refused, and the hypothetical sphere is where to look
     g = grounder.ground("pick up the sphere", CUBE_AND_CONE)
-    assert (g.object_ids, g.kind, g.action) == (["hyp:sphere"], "known_hypothetical", "explore")
+    assert (g.object_ids, g.kind, g.action) == ([], "known_hypothetical", "explore")
+    assert g.best_guess == ["hyp:sphere"] and g.refusal == "I do not see a sphere here"
     only_cube = world(("obj0", "cube", "red", (0.5, 0.0)))
     g = grounder.ground("grab the blue drill", only_cube)
-    assert (g.object_ids, g.kind, g.action) == (["hyp:unknown"], "unknown_hypothetical",
-                                                "explore")
+    assert (g.object_ids, g.kind, g.action) == ([], "unknown_hypothetical", "explore")
+    assert g.best_guess == ["hyp:unknown"] and not g.confident and "'drill'" in g.refusal
 
 
 def test_learning_an_unknown_phrase_makes_it_known(tmp_path, dcg_cache):

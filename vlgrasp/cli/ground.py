@@ -10,9 +10,13 @@ Prints one JSON object: `object_ids` (possibly several, possibly empty), `kind`
 (known_perceived, unknown_perceived, known_hypothetical, unknown_hypothetical), `confidence`,
 `action` (none, explore, learn), the phrase groundings, the parse `tree` and `ms` (inference
 time, parse included).  Below the 0.75 confidence threshold `object_ids` is empty and
-`best_guess` says what it would have been.  With --memory (dcg-upup) what is learned persists,
-also between the lines of a batch.  With --views (dcg-upup) an `explore` answer moves on to the
-next view until the phrase grounds or the views run out; `path` lists the views used.
+`best_guess` says what it would have been.  A sentence that names what the world does not hold
+is refused: `refusal` says so ("I do not see a banana here", "I do not know 'zorble'") and
+`confidence` is 0.  Words read as other words (misspellings, colour names) are listed in
+`readings`, each with the probability that bounds the confidence.  With --memory (dcg-upup)
+what is learned persists, also between the lines of a batch.  With --views (dcg-upup) an
+`explore` answer moves on to the next view until the phrase grounds or the views run out;
+`path` lists the views used.
 """
 
 from __future__ import annotations

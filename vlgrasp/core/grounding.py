@@ -2,9 +2,12 @@
 
 Evaluation, the `vlgrasp` command and the simulator take resolvers as callables (docs/design.md:
 pass callables across boundaries).  A grounding dict has at least `object_ids`, `kind`,
-`confidence`, `action` and `ms`.  The types live here, below every system, so that each system
-can answer through them and `vlgrasp.resolvers` (the registry of names) stays a leaf;
-`vlgrasp.resolvers` re-exports them.
+`confidence`, `action` and `ms`.  A refusal — the sentence names what the observation does not
+hold — has `object_ids` empty, `confident` false, a `confidence` below the resolver's threshold
+and `refusal`: one sentence for people ("I do not see a banana here", "I do not know 'zorble'").
+
+The types live here, below every system, so that each system can answer through them and
+`vlgrasp.resolvers` (the registry of names) stays a leaf; `vlgrasp.resolvers` re-exports them.
 
 Resolvers raise `ValueError` (with a message for people) on input they cannot read.
 """

@@ -11,9 +11,15 @@ The answer's confidence is the *least* probable phrase assignment of the inferre
 phrase's p(Φ_i | ...) of DCG-UPUP §4.2, minimum over phrases).  DCG-UPUP thresholds the product over
 all phrases, which falls with every phrase a sentence has ("a bit slower" loses to "slower" with the
 same symbol); the minimum does not grow or shrink with sentence length, and one doubtful phrase
-still sinks the whole answer.  Below `threshold` (0.75, as DCG-UPUP) the grounder says so —
-`object_ids` is empty, `confident` false and `best_guess` holds what it would otherwise have
-answered.  A world without objects is never a confident answer.
+still sinks the whole answer.  It is also at most the probability that the sentence's words
+were read right (`presence`: a misspelt word lowers it; the readings are listed in the answer's
+`readings`).  Below `threshold` (0.75, as DCG-UPUP) the grounder says so — `object_ids` is
+empty, `confident` false and `best_guess` holds what it would otherwise have answered.  A world
+without objects is never a confident answer.
+
+A noun phrase whose head names a type no perceived object has, or a word the grounder does not
+know, is refused (`presence`; the resolvers' convention): `object_ids` empty, `confident`
+false, `confidence` 0 and `refusal` "I do not see a banana here" / "I do not know 'zorble'".
 """
 
 from __future__ import annotations
@@ -23,9 +29,10 @@ from dataclasses import dataclass, field
 
 from vlgrasp.core.world import World
 from vlgrasp.dcg import operators as ops
+from vlgrasp.dcg import presence
 from vlgrasp.dcg.core.inference import DEFAULT_BEAM, Hypothesis, infer
 from vlgrasp.dcg.core.model import LogLinearModel
-from vlgrasp.dcg.core.scene import GroundingScene, build_scene
+from vlgrasp.dcg.core.scene import UNKNOWN_PERCEIVED, GroundingScene, build_scene
 from vlgrasp.dcg.core.space import SymbolSpace
 from vlgrasp.dcg.core.symbols import Symbol
 from vlgrasp.dcg.vocabulary import Vocabulary
@@ -50,6 +57,7 @@ class Grounding:
     best_guess: list[str] = field(default_factory=list)
     tree: str = ""
     message: str = ""
+    refusal: str = ""  # one sentence for people when the grounder refuses ("I do not see ...")
     extras: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -60,6 +68,8 @@ class Grounding:
             out["best_guess"] = self.best_guess
         if self.message:
             out["message"] = self.message
+        if self.refusal:
+            out["refusal"] = self.refusal
         out["symbols"] = [s.to_dict() for s in self.symbols]
         out["phrases"] = self.phrases
         out["tree"] = self.tree
@@ -134,6 +144,7 @@ class DCGGrounder:
         out.extras["conjuncts"] = texts
         out.object_ids, out.best_guess = (ids, []) if out.confident else ([], ids)
         out.message = "; ".join(g.message for g in gs if g.message)
+        out.refusal = next((g.refusal for g in gs if g.refusal), "")
         return out
 
     def _negated(self, base: str, asserted, world: World, context) -> Grounding:
@@ -141,6 +152,8 @@ class DCGGrounder:
         picks out."""
         asserted = [asserted] if isinstance(asserted, str) else list(asserted)
         b = self.ground_sentence(base, world, context)
+        if b.refusal:
+            return b
         gs = [self.ground_sentence(a, world, context) for a in asserted]
         excluded = {i for a in gs for i in (a.object_ids or a.best_guess)}
         ids = [i for i in (b.object_ids or b.best_guess) if i not in excluded]
@@ -160,32 +173,54 @@ class DCGGrounder:
                         context: tuple[Symbol, ...] = ()) -> Grounding:
         """Ground one sentence as written (no splitting, no normalisation)."""
         t0 = time.perf_counter()
-        tree = self.parse(text)
+        tree, readings = self.read(text)
         scene = self.scene(world)
         best = self.infer(tree, scene, context)[0]
-        result = self.answer(tree, scene, best)
+        result = self.answer(tree, scene, best, readings)
         result.ms = (time.perf_counter() - t0) * 1000.0
         return result
 
     def parse(self, text: str) -> Tree:
-        """The parse of `text` after respelling: a word the POS lexicon does not know that the
-        vocabulary reads as a misspelling or a colour name of a known word ("bule",
-        "scarlet") is parsed as that word, so it gets the known word's tag (an adjective, not
-        the noun an unknown word's suffix suggests).  Inflections and similar words keep
-        their own form (the plural, the NNS tag, matter).  The tree shows the respelt words."""
+        """The parse of `text` after respelling (see `read`)."""
+        return self.read(text)[0]
+
+    def read(self, text: str) -> tuple[Tree, list[presence.Reading]]:
+        """(parse, readings of the respelt words) of `text`: a word the POS lexicon does not
+        know that the vocabulary reads as a misspelling or a colour name of a known word
+        ("bule", "scarlet", "teh") is parsed as that word, so it gets the known word's tag (an
+        adjective, not the noun an unknown word's suffix suggests).  Inflections and similar
+        words keep their own form (the plural, the NNS tag, matter).  The tree shows the
+        respelt words; the readings say what was respelt and how surely."""
         words = tokenize(text)
-        respelt = []
+        respelt, readings = [], []
         for w in words:
             r = None if is_known_word(w) else self.vocab.resolve(w)
-            respelt.append(r[0] if r is not None and r[1] in ("spelling", "color") else w)
-        return parse(" ".join(respelt) if respelt != words else text)
+            if r is not None and r[1] in ("spelling", "color"):
+                respelt.append(r[0])
+                readings.append(presence.word_reading_of(w, *r))
+            else:
+                respelt.append(w)
+        return parse(" ".join(respelt) if respelt != words else text), readings
 
-    def answer(self, tree: Tree, scene: GroundingScene, best: Hypothesis) -> Grounding:
+    def answer(self, tree: Tree, scene: GroundingScene, best: Hypothesis,
+               readings=()) -> Grounding:
+        """The answer `best` gives (see the module docstring); `readings` are the parse's
+        respellings (`read`), the tree's own are added here."""
         ids, symbols, ungrounded = answer_with_failures(tree, best)
-        confidence = confidence_of(best)
+        heads = presence.head_nouns(tree, self.vocab)
+        readings = list(readings) + presence.tree_readings(tree, self.vocab, heads)
+        read_p = presence.readings_probability(readings)
+        confidence = min(confidence_of(best), read_p)
         kinds = [scene.by_id[i].kind for i in ids if i in scene.by_id]
         g = Grounding(object_ids=ids, kind=kinds[0] if kinds else None, confidence=confidence,
                       phrases=phrase_table(tree, best), symbols=symbols, tree=str(tree))
+        if readings:
+            g.extras["readings"] = [r.to_dict() for r in readings]
+        # DCG-UPUP grounding an unknown phrase to an unknown perceived object is its learning
+        learning = self.hypothetical_types is not None and g.kind == UNKNOWN_PERCEIVED
+        sentence = "" if learning else presence.refusal(heads, scene)
+        if sentence:
+            return _refused(g, scene, sentence)
         problem = None
         if not scene.objects:
             problem = "the world has no objects"
@@ -193,6 +228,8 @@ class DCGGrounder:
             problem = f"{ungrounded!r} grounds to no object"
         elif confidence < self.threshold:
             problem = f"p = {confidence:.2f} < {self.threshold:.2f}"
+            if read_p < self.threshold:
+                problem += f" ({presence.describe(readings)})"
         if problem:
             g.confident, g.best_guess, g.object_ids = False, ids, []
             g.message = f"not confident: {problem}; no object is given"
@@ -201,6 +238,20 @@ class DCGGrounder:
     def __call__(self, utterance: str, observation) -> dict:
         """The resolver interface: (utterance, observation with `.world`) → grounding dict."""
         return self.ground(utterance, observation.world).to_dict()
+
+
+def _refused(g: Grounding, scene: GroundingScene, sentence: str) -> Grounding:
+    """`g` as a refusal: no object, confidence 0.  Only hypothetical objects (DCG-UPUP: look
+    further for one) stay as the best guess, with the planner symbols on them."""
+    hypothetical = [i for i in g.object_ids if i in scene.by_id and scene.by_id[i].hypothetical]
+    g.object_ids, g.best_guess, g.confident = [], hypothetical, False
+    g.confidence = presence.REFUSED_CONFIDENCE
+    g.kind = scene.by_id[hypothetical[0]].kind if hypothetical else None
+    g.symbols = [s for s in g.symbols if s.objects() and set(s.objects()) <= set(hypothetical)]
+    g.refusal = sentence
+    empty = not any(not o.hypothetical for o in scene.objects)
+    g.message = f"refused: {sentence}" + ("; the world has no objects" if empty else "")
+    return g
 
 
 def _checked_count(g: Grounding, words: list[str]) -> Grounding:
@@ -226,7 +277,8 @@ def merge_sentences(results: list[Grounding], threshold: float) -> Grounding:
     """One answer of several sentences: the objects of the first sentence that names any, the
     planner symbols of all, the least confidence of the sentences that say something (a
     sentence that grounds to nothing, "Thanks.", is listed in the message, not counted)."""
-    said = [g for g in results if g.object_ids or g.best_guess or g.symbols] or results
+    said = [g for g in results
+            if g.object_ids or g.best_guess or g.symbols or g.refusal] or results
     first = next((g for g in said if g.object_ids or g.best_guess), said[0])
     symbols = list(dict.fromkeys(s for g in said for s in g.symbols))
     confidence = min(g.confidence for g in said)
@@ -242,6 +294,7 @@ def merge_sentences(results: list[Grounding], threshold: float) -> Grounding:
     if not confident:
         out.object_ids = []
     out.message = "; ".join(notes)
+    out.refusal = next((g.refusal for g in said if g.refusal), "")
     return out
 
 

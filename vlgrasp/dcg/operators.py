@@ -112,6 +112,9 @@ def requested_count(words: list[str]) -> int | None:
 
 _PLURAL_CUES = frozenset({"all", "every", "each", "both", "them", "these", "those", "and",
                           "or", "any", "some", "objects", "things", "ones"})
+# Words these operators read, whatever tag the parser guesses for them ("both", "nor").
+OPERATOR_WORDS = (frozenset(NUMBERS) | SUPERLATIVES | ORDINALS | _PLURAL_CUES
+                  | {"neither", "nor", "not", "no"})
 
 
 def definite_singular(words: list[str], tree: str = "") -> bool:

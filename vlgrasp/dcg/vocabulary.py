@@ -12,11 +12,13 @@ property-match features read the lexicon, so a word learned online (DCG-UPUP) is
 before any retraining.
 
 `resolve(word)` generalises beyond the list: an unknown word that is an inflection ("cubes")
-or a misspelling ("cbue", `wordmatch`) of a lexicon word stands for it outright — the features
-are the known word's.  When `generalise` is "similar", a word that is neither but is near a
-lexicon word by MiniLM cosine ("tiny" → "small", `similarity`) brings that word's meanings and
-its ``SIM:`` similarity-class atom, which every known word also emits beside its own ``W:``
-atom: the L-BFGS weights decide how much a similarity class is evidence.  Before that, a
+or a misspelling ("cbue", `wordmatch`) of a lexicon word — else of any known word ("teh") —
+stands for it outright: the features are the known word's (the grounder lowers its confidence
+by the misspelling's `wordmatch.reading_probability`).  When `generalise` is "similar", a word
+that is neither but is near a lexicon word by MiniLM cosine ("tiny" → "small", `similarity`)
+brings that word's meanings and its ``SIM:`` similarity-class atom, which every known word also
+emits beside its own ``W:`` atom: the L-BFGS weights decide how much a similarity class is
+evidence.  Before that, a
 colour name ("scarlet", "navy") stands for the colour word its RGB falls under
 (`colornames`).
 `generalise` "off" is the lexical-only DCG (DCG-UPUP's features alone), "forms" adds lemmas,
@@ -77,9 +79,12 @@ class Vocabulary:
         for form in lemma_candidates(word):
             if form in self.known:
                 return form, "lemma"
-        match = spelling_match(word, [w for w in self.lexicon if len(w) > 2])
-        if match is not None:
-            return match, "spelling"
+        # a lexicon word first ("bule" → "blue"), then any known word ("teh" → "the")
+        for pool in (self.lexicon, self.known):
+            match = spelling_match(word, [w for w in pool if len(w) > 2 and w.isalpha()],
+                                   shortest=3)
+            if match is not None:
+                return match, "spelling"
         color = self._color_name(word)  # a curated table before a model's neighbourhood
         if color is not None:
             return color

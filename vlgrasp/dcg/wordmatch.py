@@ -3,10 +3,14 @@
 `lemma_candidates(word)` undoes English plural and verb inflection ("cubes" → "cube",
 "grabbing" → "grab", "placed" → "place"); `spelling_match(word, lexicon)` finds the one known
 word within a small Damerau-Levenshtein distance ("cbue" → "cube", "slooower" → "slower").
-The distance allowed grows with the word's length — a transposition from 4 letters, one edit
-from 5, two from 8 — because short words sit one edit from each other ("cone" is one deletion
-from "one"): an unknown noun must stay unknown so DCG-UPUP-Away can learn it.  A tie between two
-known words matches neither.
+The distance allowed grows with the word's length — a transposition from 4 letters (from 3
+when the caller asks: "teh", "rde"), one edit from 5, two from 8 — because short words sit one
+edit from each other ("cone" is one deletion from "one"): an unknown noun must stay unknown so
+DCG-UPUP-Away can learn it.  A tie between two known words matches neither.
+
+A misspelling is a guess, so it carries a probability (`reading_probability`) that the
+grounders fold into their confidence: a word read with edits is never as sure as one read as
+written.
 """
 
 from __future__ import annotations
@@ -47,10 +51,23 @@ def squeezed(word: str) -> list[str]:
     return [re.sub(r"(.)\1{2,}", r"\1\1", word), re.sub(r"(.)\1{2,}", r"\1", word)]
 
 
-def allowed_distance(word: str) -> float:
-    """Edits tolerated for a word of this length (0.5: one transposition only)."""
+def allowed_distance(word: str, shortest: int = 4) -> float:
+    """Edits tolerated for a word of this length (0.5: one transposition only, for words of
+    `shortest` to 4 letters)."""
     n = len(word)
-    return 2 if n >= 8 else 1 if n >= 5 else 0.5 if n == 4 else 0
+    return 2 if n >= 8 else 1 if n >= 5 else 0.5 if shortest <= n <= 4 else 0
+
+
+def reading_probability(word: str, match: str) -> float:
+    """How likely `word` was meant as `match`: 1 − d / (n + 1), with d the edits between them
+    (a transposition is one) and n the letters of `word`.
+
+    Each of the n letters and the word's end may have been mistyped; d of those n + 1 places
+    were.  "bule" → "blue" reads with 0.8, "rde" → "red" with 0.75, "cylnder" → "cylinder"
+    with 0.875; a word read as written has 1."""
+    if word == match:
+        return 1.0
+    return max(0.0, 1.0 - damerau(word, match) / (len(word) + 1))
 
 
 def damerau(a: str, b: str, cap: int = 3) -> int:
@@ -76,9 +93,10 @@ def is_transposition(a: str, b: str) -> bool:
             and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]])
 
 
-def spelling_match(word: str, candidates) -> str | None:
-    """The one candidate within `allowed_distance(word)` edits, nearest first; None on a tie."""
-    limit = allowed_distance(word)
+def spelling_match(word: str, candidates, shortest: int = 4) -> str | None:
+    """The one candidate within `allowed_distance(word, shortest)` edits, nearest first; None
+    on a tie."""
+    limit = allowed_distance(word, shortest)
     if limit == 0:
         return None
     scored = []

@@ -83,6 +83,14 @@ def _words(spec: str) -> dict[str, dict[str, float]]:
     return out
 
 
+# Nouns of the scene itself and of motion, not of objects on the table: always "there", so a
+# sentence that names them ("left of the table", "nearest the robot") is never refused for them.
+SCENE_NOUN_SPEC = """
+NN | table robot arm gripper hand way path trajectory speed rate motion
+NN | contents water liquid spilling spill bit
+"""
+SCENE_NOUNS = frozenset(_words(SCENE_NOUN_SPEC))
+
 # POS lexicon: a word's tags with relative weights (the parser normalises per word).
 LEXICON = _words("""
 DT | the a an this these those any some each every your my our
@@ -123,10 +131,12 @@ OD | first second third fourth fifth last
 JJ:3 RB | next
 NN | cube box cylinder sphere ball mug cup duck teddy bear lego brick jenga block domino
 NN | object thing one item piece toy can bottle glass banana apple baseball teabox tea
-NN | wine container table robot arm gripper hand way path trajectory speed rate motion
-NN | contents water liquid spilling spill bit
+NN | wine container
 NNS | cubes boxes cylinders spheres balls mugs cups ducks bears blocks bricks dominoes
 NNS | objects things items ones pieces toys
 VBZ | is are was be
 CD | two three four five
 """)
+for _word, _tags_of in _words(SCENE_NOUN_SPEC).items():  # after the lines they followed
+    LEXICON.setdefault(_word, {}).update(_tags_of)
+

@@ -57,7 +57,7 @@ def phrase_info(node: Tree, vocab: Vocabulary, is_root: bool,
     atoms = [f"L:{label}", "ROOT" if is_root else "INNER"]
     unknown_nouns, unknown_other, meant = [], [], []
     for word, tag in node.own_words():
-        resolved = vocab.resolve(word)
+        resolved = word_reading(word, tag, vocab)
         if resolved is not None and resolved[1] == "similar":
             # an unseen word near a known one: its similarity class and meanings, not the
             # known word's own atoms (see vocabulary.resolve); the weights decide the trust
@@ -82,6 +82,17 @@ def phrase_info(node: Tree, vocab: Vocabulary, is_root: bool,
     meanings = vocab.meanings(meant)
     return PhraseInfo(tuple(dict.fromkeys(atoms)), meanings, tuple(unknown_nouns + unknown_other),
                       tuple((p, v) for p, v in meanings.items() if v))
+
+
+def word_reading(word: str, tag: str, vocab: Vocabulary) -> tuple[str, str] | None:
+    """(known word, how) a phrase's own word is read as (`Vocabulary.resolve`), except that a
+    noun is never read as a colour: "banana" names a yellow colour, but "the banana" is not
+    "the yellow" (a colour name before a noun is respelt by the grounder's parse, as an
+    adjective)."""
+    resolved = vocab.resolve(word)
+    if resolved is not None and resolved[1] == "color" and tag in NOUN_TAGS:
+        return None
+    return resolved
 
 
 @dataclass(frozen=True)
