@@ -29,3 +29,11 @@ def test_each_constraint_fails_alone():
 def test_two_objects_and_readable_forms():
     assert check(["con:count:2", "con:type:cube"], ["c", "s"], WORLD, (0, 30), 0).satisfied
     assert readable(["con:count:2"]) == ["|Γ| = 2"]
+
+
+def test_not_moved_fails_on_a_moved_object():
+    still = ["con:action:not_moved", "con:count:1"]
+    assert check(still, ["s"], WORLD, (0.0, 30.0), 0.0).satisfied
+    failed = check(still, ["c"], WORLD, (0.0, 30.0), 0.0)
+    assert not failed.satisfied and "shows a move" in failed.failed[0]
+    assert readable(["con:action:not_moved"]) == ["∀ γ_o ∈ Γ: ¬moved(o)"]

@@ -3,14 +3,15 @@
     vlgrasp ground --resolver lgtap --episode DIR --text "the cube that was moved" [--time t]
     vlgrasp ground --resolver lgtap --batch IN.jsonl --out OUT.jsonl
 
-Prints one JSON object (`loop`'s keys: object_ids, confidence, constraints, satisfied, window,
-iterations, world_objects, frames_perceived, ms).  A batch line is ``{"id", "episode", "text",
-"time"?}`` (`episode` relative to the input file's folder); each input line gets one output
-line in order — a bad line an ``{"id", "line", "error"}`` line — and the exit status is 1 when
-any line failed.  Bad input is an error naming the file or argument: an empty text, a `--time`
-outside the history, an episode of another schema or with no frames; a truncated or missing
-detection line or depth chunk is skipped and counted (`skipped_detection_lines`,
-`frames_skipped`).
+Prints one JSON object (`loop`'s keys: object_ids, confidence, confident, constraints,
+satisfied, window, iterations, world_objects, frames_perceived, ms; and `refusal`, one
+sentence, when the answer is refused: "I do not see a banana here").  A batch line is
+``{"id", "episode", "text", "time"?}`` (`episode` relative to the input file's folder); each
+input line gets one output line in order — a bad line an ``{"id", "line", "error"}`` line — and
+the exit status is 1 when any line failed.  Bad input is an error naming the file or argument:
+an empty text, a `--time` outside the history, an episode of another schema or with no frames;
+a truncated or missing detection line or depth chunk is skipped and counted
+(`skipped_detection_lines`, `frames_skipped`).
 """
 
 from __future__ import annotations

@@ -6,11 +6,15 @@ answer against it in the windowed world:
 * ``con:type:T``   — every answer object is of type T (LG-TAP's ∃! γ_o | type(o) = T);
 * ``con:count:k``  — |Γ| = k;
 * ``con:action:moved`` — every answer object shows a move in the window's history;
+* ``con:action:not_moved`` — no answer object shows a move ("the cube that was not moved");
 * ``con:span:full``    — the window reaches the start of the history ("moved first" cannot be
-  known from a part of it).
+  known from a part of it, nor that something never moved).
 
 With no count constraint (a plural without a number) the answer must still be non-empty.
-`check` returns a `Check`: whether all hold and a readable line per constraint.
+`grammatical` adds what the sentence's grammar says beside GCI's trained symbols: a negated
+relation, a plural without a number ("objects that were moved": all of them), a generic head
+("the object": any type).  `check` returns a `Check`: whether all hold and a readable line per
+constraint.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from vlgrasp.lgtap import relations as rel
+from vlgrasp.lgtap.language.graph import HEAD, REL
 
 
 @dataclass(frozen=True)
@@ -31,10 +36,34 @@ def readable(symbols) -> list[str]:
     out = []
     for s in sorted(symbols):
         _, kind, value = s.split(":", 2)
+        action = "¬moved" if value == "not_moved" else value
         out.append({"type": f"∃ γ_o ∈ Γ | type(o) = {value}", "count": f"|Γ| = {value}",
-                    "action": f"∀ γ_o ∈ Γ: {value}(o)",
+                    "action": f"∀ γ_o ∈ Γ: {action}(o)",
                     "span": "window reaches the history's start"}[kind])
     return out
+
+
+def grammatical(symbols, phrases: dict) -> list[str]:
+    """GCI's `symbols` with the sentence's grammar applied (`phrases`: role → `graph.Phrase`):
+
+    * a negated relation phrase turns ``con:action:moved`` into ``con:action:not_moved`` and
+      needs ``con:span:full`` (that a relation never held is known only from the whole history);
+    * a plural head without a number word asks for every object that fits: no count, and
+      with a relation the whole history (a part of it may hold only some of them);
+    * a generic head ("the object", "things") asks for no type."""
+    out = set(symbols)
+    head, relation = phrases.get(HEAD), phrases.get(REL)
+    if relation is not None and relation.negated:
+        if "con:action:moved" in out:
+            out = (out - {"con:action:moved"}) | {"con:action:not_moved"}
+        out.add("con:span:full")
+    if head is not None and head.plural() and head.number() is None:
+        out = {s for s in out if not s.startswith("con:count:")}
+        if relation is not None:  # "all that were moved" is known from the whole history
+            out.add("con:span:full")
+    if head is not None and head.generic():
+        out = {s for s in out if not s.startswith("con:type:")}
+    return sorted(out)
 
 
 def check(constraints, answer_ids, histories_by_id: dict, window: tuple[float, float],
@@ -54,6 +83,8 @@ def check(constraints, answer_ids, histories_by_id: dict, window: tuple[float, f
             failed.append(f"an answer object is not a {value}")
         elif kind == "action" and value == "moved" and not all(rel.moved(o) for o in objs):
             failed.append("an answer object shows no move")
+        elif kind == "action" and value == "not_moved" and any(rel.moved(o) for o in objs):
+            failed.append("an answer object shows a move")
         elif kind == "span" and window[0] > history_start + 1e-6:
             failed.append("the window does not reach the history's start")
     return Check(not failed, tuple(failed))

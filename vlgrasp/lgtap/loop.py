@@ -14,9 +14,13 @@ full world, no loop.  **Exhaustive + SSP**: the same, with the world's objects p
 perception to the types the sentence names (and containers it names), before NLU.
 
 Every resolver answers with `object_ids` (track ids of the world it grounded in), `objects`
-(their type, colour and position), `confidence`, `constraints`, `satisfied`, `window`,
+(their type, colour and position), `confidence`, `confident` (a non-empty answer that meets
+its constraints at `refusal.THRESHOLD` or above), `constraints`, `satisfied`, `window`,
 `iterations`, `world_objects`, `frames_perceived`, `frames_skipped` and `ms` (perception,
-grounding, total).
+grounding, total).  An empty answer is a refusal (`refusal`): `object_ids` empty, `confident`
+false, `confidence` `refusal.REFUSED_CONFIDENCE`, and `refusal` one sentence saying why ("I do
+not see a banana here").  A refusal the words decide (a type the episode's detectors do not
+know, a noun that is no catalogue type, an unknown word) comes before any perception.
 """
 
 from __future__ import annotations
@@ -26,9 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vlgrasp.lgtap import refusal as refuse
 from vlgrasp.lgtap import relations as rel
-from vlgrasp.lgtap.constraints import check, readable
+from vlgrasp.lgtap.constraints import check, grammatical, readable
 from vlgrasp.lgtap.episodes.reader import Episode
+from vlgrasp.lgtap.episodes.recorder import CLASSES
 from vlgrasp.lgtap.language.graph import HEAD
 from vlgrasp.lgtap.language.models import Models
 from vlgrasp.lgtap.language.spaces import Context
@@ -111,8 +117,22 @@ def _answer(models: Models, text: str, histories, cache) -> tuple[list[str], flo
 
 
 def _constraints(models: Models, text: str) -> list[str]:
+    """GCI's symbols with the sentence's grammar applied (`constraints.grammatical`)."""
     result = models.gci.infer(text)
-    return sorted({s for syms in result.symbols.values() for s in syms})
+    return grammatical({s for syms in result.symbols.values() for s in syms},
+                       models.gci.phrases(text))
+
+
+def _classes(ep: Episode) -> tuple[str, ...]:
+    return ep.classes or CLASSES
+
+
+def _refusal(models: Models, text: str, ids, histories) -> str | None:
+    """Why the answer is refused after grounding, or None (see `refusal`)."""
+    reason = refuse.after_perception(text, models.nlu.phrases(text), histories)
+    if reason is None and not ids:
+        reason = refuse.empty_answer(text)
+    return reason
 
 
 def _detectors(models: Models, text: str) -> tuple[str, ...]:
@@ -121,14 +141,19 @@ def _detectors(models: Models, text: str) -> tuple[str, ...]:
 
 
 def _output(name, ids, confidence, constraints, ok, window, iterations, histories,
-            perceiver, t_start, grounding_s, extra=None) -> dict:
+            perceiver, t_start, grounding_s, extra=None, refusal=None) -> dict:
+    """The answer dict (the module's keys); a `refusal` sentence empties it."""
     by_id = {h.id: h for h in histories}
+    if refusal is not None:
+        ids, confidence, ok = [], refuse.REFUSED_CONFIDENCE, False
     total = (time.perf_counter() - t_start) * 1000.0
+    confident = bool(ids) and bool(ok) and confidence >= refuse.THRESHOLD
     out = {"resolver": name, "object_ids": ids,
            "objects": [{"id": i, "type": by_id[i].type, "color": by_id[i].color,
                         "position": [round(float(v), 4) for v in by_id[i].now]}
                        for i in ids if i in by_id],
-           "confidence": round(float(confidence), 4), "constraints": readable(constraints),
+           "confidence": round(float(confidence), 4), "confident": confident,
+           "constraints": readable(constraints),
            "satisfied": bool(ok), "window": [round(window[0], 3), round(window[1], 3)],
            "iterations": iterations, "world_objects": len(histories),
            "world_span_s": round(float(np.mean([h.times[-1] - h.times[0] for h in histories]))
@@ -138,6 +163,8 @@ def _output(name, ids, confidence, constraints, ok, window, iterations, historie
            "ms": {"perception": round(perceiver.seconds * 1000.0, 3),
                   "grounding": round(grounding_s * 1000.0, 3), "total": round(total, 3)}}
     out.update(extra or {})
+    if refusal is not None:
+        out["refusal"] = refusal
     return out
 
 
@@ -158,8 +185,13 @@ class LGTAP:
         g0 = time.perf_counter()
         detectors = _detectors(self.models, utterance) if self.use_lgp else ep.classes
         constraints = _constraints(self.models, utterance)
+        said = refuse.before_perception(utterance, self.models.nlu.known_words, _classes(ep))
         grounding_s = time.perf_counter() - g0
         perceiver = Perceiver(ep, detectors)
+        if said is not None:  # the words decide: nothing to perceive
+            return _output(self.name, [], 0.0, constraints, False, (t, t), 0, [], perceiver,
+                           t_start, grounding_s, {"detectors": list(detectors),
+                                                  "unsatisfied": []}, said)
         cache = {} if self.use_egu else None
         last = ep.frame_index(t)
         done_from = last + 1  # frames [done_from, last] are perceived
@@ -183,7 +215,8 @@ class LGTAP:
         return _output(self.name, ids, confidence, constraints, result.satisfied,
                        (float(ep.times[first]), t), iterations, histories, perceiver, t_start,
                        grounding_s, {"detectors": list(detectors),
-                                     "unsatisfied": list(result.failed)})
+                                     "unsatisfied": list(result.failed)},
+                       _refusal(self.models, utterance, ids, histories))
 
 
 class Exhaustive:
@@ -218,6 +251,12 @@ class Exhaustive:
     def __call__(self, utterance: str, observation: EpisodeObservation) -> dict:
         ep = observation.episode
         t = ep.check_time(observation.time)
+        said = refuse.before_perception(utterance, self.models.nlu.known_words, _classes(ep))
+        if said is not None:  # the words decide: nothing to perceive
+            t_start = time.perf_counter()
+            return _output(self.name, [], 0.0, _constraints(self.models, utterance), False,
+                           (ep.t0, t), 0, [], Perceiver(ep, None), t_start, 0.0,
+                           {"unsatisfied": []}, said)
         perceiver = self._perceive(ep, t)
         # the total charges the perception's measured time, reused or not
         t_start = time.perf_counter() - perceiver.seconds
@@ -232,7 +271,8 @@ class Exhaustive:
         grounding_s = time.perf_counter() - g0
         return _output(self.name, ids, confidence, constraints, result.satisfied, (ep.t0, t),
                        1, histories, perceiver, t_start, grounding_s,
-                       {"unsatisfied": list(result.failed)})
+                       {"unsatisfied": list(result.failed)},
+                       _refusal(self.models, utterance, ids, histories))
 
 
 # The registry's factories (`vlgrasp.resolvers`: lgtap, exhaustive, exhaustive-ssp); without

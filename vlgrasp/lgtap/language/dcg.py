@@ -44,10 +44,13 @@ class DCGResult:
 
 def children_of(role: str, phs: dict, groundings: dict) -> dict:
     """What a phrase's factor is conditioned on: its children's groundings (and the LM's
-    number word, which a ``has`` relation counts with)."""
+    number word, which a ``has`` relation counts with, and whether the REL child is negated,
+    which turns the relation's answer into its complement)."""
     kids = {c: groundings.get(c, ()) for c in CHILDREN[role] if c in phs}
     if LM in phs and role != LM:
         kids["lm_number"] = phs[LM].number()
+    if role == HEAD and REL in phs and phs[REL].negated:
+        kids["negated"] = True
     return kids
 
 

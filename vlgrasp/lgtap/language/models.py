@@ -26,7 +26,7 @@ CORPORA = Path(__file__).resolve().parents[3] / "data" / "corpora"
 L2 = {"nlu": 0.05, "lgp": 0.1, "gci": 0.1}
 # The code the trained models depend on, relative to vlgrasp/lgtap/.
 _SOURCES = ("language/graph.py", "language/spaces.py", "language/dcg.py", "relations.py",
-            "language/phrasings.py")
+            "language/phrasings.py", "language/nouns.py")
 
 
 @dataclass

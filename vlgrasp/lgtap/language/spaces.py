@@ -3,7 +3,8 @@
 * `NLUSpace` — objects of the windowed world, table regions, and spatial-temporal relations
   (`relations.RELATIONS`).  A head object's atoms include whether it satisfies the relation
   its REL child expresses to the objects / regions its LM child expresses, evaluated on the
-  tracks' histories: these are the only *world-dependent* atoms.
+  tracks' histories (a negated REL phrase asks for the relation to fail): these are the only
+  *world-dependent* atoms.
 * `LGPSpace` — the perception's detectors (object classes) to engage.
 * `GCISpace` — grounding constraints: the answer's type, its size |Γ| = k, the action its
   objects must show (``moved``), and whether the search must reach the history's start.
@@ -91,8 +92,11 @@ class NLUSpace:
         group = [g for g in ctx.histories if match("lt", g.type, p.types()) != "lt-"
                  and match("lc", g.color, p.colors()) != "lc-"]
         atoms, ok = [], True
+        negated = bool(children.get("negated"))
         for r in relations:
-            sat = rel.holds(r, h, landmarks, regions, group, children.get("lm_number"))
+            # "that was not moved": `h` satisfies what the phrase says when the relation fails
+            sat = negated != rel.holds(r, h, landmarks, regions, group,
+                                       children.get("lm_number"))
             atoms.append(f"{'sat' if sat else 'unsat'}:{r}")
             ok = ok and sat
         atoms.append("sat" if ok else "unsat")
