@@ -5,12 +5,17 @@
     python -m sim_grasp.corrections --batch IN.jsonl --out OUT.jsonl
 
 The command is planned (pick, carry, place on optimised trajectories) and executed in PyBullet;
-at `--at` (a fraction of the planned duration, or `--at-s` seconds) the corrections DCG grounds
+at `--at` (a fraction of the planned duration, or `--at-s` seconds, at most the planned
+duration: a later time is an error, exit 2) the corrections DCG grounds
 the correction with the running command as its context, its symbols are applied to the task
 and the optimiser re-plans from the arm's commanded state.  A correction that does not ground
 confidently leaves the plan as it is, and the output says so.  The same episode is also run
 without the correction (`baseline`, unless `--no-baseline`), and the measured properties are
-compared over the same time window to decide whether the correction was `satisfied`.
+compared over the same time window to decide whether the correction was `satisfied`.  "stop"
+(and "halt", "wait", "hold on", "freeze") brings the arm to rest at once and holds it
+(outcome `stopped`, the measured time to standstill in `stop`); "avoid the box" keeps the
+tool and the held object away from it.  A command naming an object the scene does not hold is
+refused and nothing moves (outcome `refused`, `refusal` "I do not see a giraffe here"; exit 1).
 
 Output: one JSON object per episode (stdout, or a line of OUT.jsonl), with the grounded
 symbols, `replanned`, `success`, the properties `before` / `after` the correction and of the
@@ -29,7 +34,13 @@ import json
 import sys
 from pathlib import Path
 
-from sim_grasp.corrections.episode import EpisodeSpec, SpecError, read_batch, run_episode
+from sim_grasp.corrections.episode import (
+    EpisodeSpec,
+    SpecError,
+    TimingError,
+    read_batch,
+    run_episode,
+)
 from vlgrasp.core.io import atomic_write_text, dumps_json
 
 PROG = "python -m sim_grasp.corrections"
@@ -110,13 +121,16 @@ def main(argv: list[str] | None = None) -> int:
             record = {"id": spec.id, "error": str(e)}
             if args.batch is None:
                 print(f"{PROG}: error: {e}", file=sys.stderr)
-                return 1
+                return 2 if isinstance(e, TimingError) else 1
         records.append(record)
     if args.batch is not None:
         atomic_write_text(args.out, "".join(dumps_json(r) for r in records))  # one a line
         print(f"{len(records)} episodes -> {args.out} (paths in {folder}/)", file=sys.stderr)
     else:
         print(json.dumps(records[0], indent=1))
+        if records[0].get("outcome") == "refused":  # nothing moved: say why, and fail
+            print(f"{PROG}: refused: {records[0]['refusal']}", file=sys.stderr)
+            return 1
     return 0
 
 

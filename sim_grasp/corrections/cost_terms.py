@@ -57,6 +57,16 @@ def capsule_clearance(p_world: np.ndarray, base_world: np.ndarray, height: float
     return np.array([radius - d]), -(d_vec / d)[None, :]
 
 
+def keep_away(p_world: np.ndarray, base_world: np.ndarray, height: float, radius: float,
+              clearance: float):
+    """Keep-away from an object ("stay away from the box"): the object is a vertical capsule
+    (axis from `base_world` up `height` m, `radius` m: its half-diagonal, so the capsule holds
+    its box), and the point must stay `clearance` m beyond it: r = max(0, radius + clearance −
+    distance) (1,); J (1, 3).  Zero residual implies at least `clearance` m from every point
+    of the object's box (each lies within `radius` of the axis)."""
+    return capsule_clearance(p_world, base_world, height, radius + clearance)
+
+
 def outside_box(p_world: np.ndarray, lo_world: np.ndarray, hi_world: np.ndarray):
     """Pull into an axis-aligned region: r = p − clip(p, lo, hi) (3,), zero inside; J (3, 3)."""
     p = np.asarray(p_world, float)

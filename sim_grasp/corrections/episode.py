@@ -5,6 +5,11 @@ re-plan → measured properties (the body of `python -m sim_grasp.corrections`).
 `python -m sim_grasp.corrections`) and writes `folder/<id>/trajectory.npz` and `path.png`.
 Everything is a pure function of the spec: scenes are seeded, the optimiser has no randomness,
 PyBullet steps deterministically.
+
+A command naming an object the scene does not hold is refused before anything moves (the
+record's `outcome` is `refused`, with the grounder's `refusal` sentence); a correction time
+past the end of the planned motion is a `TimingError`.  A STOP correction's record carries
+`stop` (the word, the commanded stop and the measured time to standstill, `standstill_s`).
 """
 
 from __future__ import annotations
@@ -17,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim_grasp.corrections.path_measures import measure, satisfied
-from sim_grasp.corrections.pick_place import PHASES, PlanFailure, TaskPlanner
+from sim_grasp.corrections.path_measures import measure, satisfied, standstill_s, tool_clearance
+from sim_grasp.corrections.pick_place import KEEP_AWAY, OPTIMISED, PHASES, PlanFailure, TaskPlanner
 from sim_grasp.corrections.plan_execution import TaskExecutor
 from sim_grasp.corrections.task_terms import TaskError, apply_symbols, task_from_command
 from sim_grasp.robot.engine import TIME_STEP, Engine
@@ -36,6 +41,18 @@ class SpecError(ValueError):
     """A bad episode: its message names the file and line (batch) or the argument."""
 
 
+class TimingError(SpecError):
+    """The correction's time is past the end of the planned motion (a usage error)."""
+
+
+class Refused(Exception):  # noqa: N818 - a refusal is an answer, not a failure
+    """The command names what the scene does not hold; `sentence` says so."""
+
+    def __init__(self, sentence: str):
+        super().__init__(sentence)
+        self.sentence = sentence
+
+
 @dataclass(frozen=True)
 class EpisodeSpec:
     id: str
@@ -47,12 +64,14 @@ class EpisodeSpec:
     world: Path | None = None
     baseline_correction: str | None = None  # the baseline run's correction (None: none)
     at_phase: str | None = None  # `at` is a fraction of this phase (reach, carry …) instead
+    at_s_name: str = "`at_s`"  # how an error names `at_s`: the argument or the batch line's key
 
     @classmethod
     def from_args(cls, args) -> EpisodeSpec:
         spec = cls(args.id or (f"seed{args.seed}" if args.world is None else args.world.stem),
                    args.command, args.correction, args.at, args.at_s,
-                   None if args.world else args.seed, args.world, None, args.at_phase)
+                   None if args.world else args.seed, args.world, None, args.at_phase,
+                   "--at-s")
         spec.check("the arguments")
         return spec
 
@@ -121,7 +140,7 @@ def read_batch(path: Path) -> list[EpisodeSpec]:
             if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
                 raise SpecError(f"{where}: `{key}` must be a number")
         spec = EpisodeSpec(d["id"], d["command"], d["correction"], at, at_s, seed, world,
-                           d.get("baseline_correction"), d.get("at_phase"))
+                           d.get("baseline_correction"), d.get("at_phase"), f"{where}: `at_s`")
         spec.check(where)
         specs.append(spec)
     if not specs:
@@ -171,6 +190,9 @@ def _run(sim: Simulation, spec: EpisodeSpec, grounder, correction: str | None, v
     command alone)."""
     scene, robot = sim.scene(spec)
     world: World = scene.world
+    refusal = grounder.refusal(spec.command, world)
+    if refusal:
+        raise Refused(refusal)
     context = grounder.context_symbols(spec.command, world)
     try:
         task = task_from_command(spec.command, world, context)
@@ -182,6 +204,10 @@ def _run(sim: Simulation, spec: EpisodeSpec, grounder, correction: str | None, v
     except PlanFailure:
         plan = []
     at_s = spec.at_s
+    total = sum(s.duration for s in plan)
+    if at_s is not None and plan and at_s > total:
+        raise TimingError(f"{spec.at_s_name} {at_s:g} s is past the end of the motion: the plan "
+                          f"of {spec.command!r} lasts {total:.2f} s")
     if at_s is None:
         start, span = 0.0, sum(s.duration for s in plan)
         if spec.at_phase is not None:
@@ -202,7 +228,8 @@ def _run(sim: Simulation, spec: EpisodeSpec, grounder, correction: str | None, v
                 "heard_s": round(sim.engine.t, 3), **c.to_dict()}
         info.pop("phrases", None)
         if not c.confident or not c.symbols:
-            info["message"] = (c.message or "no planner symbol") + "; the arm keeps its plan"
+            info["message"] = ((c.message or "no planner symbol").removesuffix(
+                "; the prior command stands") + "; the arm keeps its plan")
             info["replanned"] = False
             return None, info
         return apply_symbols(running, c.symbols), info
@@ -210,6 +237,44 @@ def _run(sim: Simulation, spec: EpisodeSpec, grounder, correction: str | None, v
     boxes = _boxes(scene)
     episode = executor.run(task, at_s, correct if correction else None)
     return episode, scene, task, at_s, boxes
+
+
+def refused_record(spec: EpisodeSpec, sentence: str) -> dict:
+    """The record of a refused command: nothing planned, nothing executed (the resolvers'
+    refusal keys: no objects, not confident, confidence 0, the sentence)."""
+    return {"id": spec.id, "command": spec.command, "correction": spec.correction,
+            "scene_seed": spec.scene_seed,
+            "world": None if spec.world is None else str(spec.world),
+            "object_ids": [], "confident": False, "confidence": 0.0, "refusal": sentence,
+            "executed": False, "replanned": False, "success": False, "outcome": "refused",
+            "detail": sentence}
+
+
+def stop_record(arrays: dict, correction: dict, at_s: float) -> dict:
+    """The stop of a STOP correction: when the word came and was heard, the commanded
+    deceleration's length, and the measured seconds from the word to standstill."""
+    return {"word_s": round(at_s, 4), "heard_s": correction.get("heard_s"),
+            "commanded_stop_s": correction.get("stop_commanded_s"),
+            "standstill_s": (None if (s := standstill_s(arrays["t"], arrays["qd"], at_s)) is None
+                             else round(s, 4))}
+
+
+def keep_away_record(arrays, split, base_arrays, base_start, boxes, away) -> dict:
+    """Per object kept away from: the tool's smallest distance to its box after the correction,
+    over the whole rest of the path (`path`) and over the optimised motions the keep-away term
+    shapes (`optimised`; the Cartesian lines to the grasp and the place keep their paths), and
+    the same of the uncorrected run from the same time (`baseline_*`) when there is one."""
+    out = {}
+    for oid in away:
+        lo, hi = boxes[oid]
+        d = {"path": tool_clearance(arrays, slice(split, None), lo, hi),
+             "optimised": tool_clearance(arrays, slice(split, None), lo, hi, OPTIMISED)}
+        if base_arrays is not None:
+            d["baseline_path"] = tool_clearance(base_arrays, slice(base_start, None), lo, hi)
+            d["baseline_optimised"] = tool_clearance(base_arrays, slice(base_start, None), lo,
+                                                     hi, OPTIMISED)
+        out[oid] = d
+    return out
 
 
 def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True,
@@ -226,7 +291,10 @@ def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True
     sim = sim or Simulation(gui)
     try:
         recorder = VideoRecorder(sim.engine.client) if video else None
-        ep, scene, task, at_s, boxes = _run(sim, spec, grounder, spec.correction, recorder)
+        try:
+            ep, scene, task, at_s, boxes = _run(sim, spec, grounder, spec.correction, recorder)
+        except Refused as r:
+            return refused_record(spec, r.sentence)
         base = None
         if baseline and (ep.correction.get("replanned") or spec.baseline_correction):
             key = (spec.scene_seed, str(spec.world), spec.command, spec.baseline_correction)
@@ -264,6 +332,7 @@ def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True
                          if "replan_ms" in ep.correction else None),
            "plan_ms": round(ep.plan_ms, 2),
            "motion_s": _phase_seconds(base.log.arrays() if base is not None else arrays)}
+    b, start = None, 0
     if base is not None:
         b = base.log.arrays()
         start = int(np.searchsorted(b["t"], arrays["t"][split] if split < len(arrays["t"])
@@ -276,10 +345,17 @@ def run_episode(spec: EpisodeSpec, grounder, folder: Path, baseline: bool = True
         rec["satisfied"] = (satisfied("", rec["symbols"], rec["after"],
                                       rec["baseline"]["after"], ep.grasp)
                             if rec["replanned"] else None)
+    if ep.correction.get("stopped"):
+        rec["stop"] = stop_record(arrays, ep.correction, at_s)
+        rec["after"]["standstill_s"] = rec["stop"]["standstill_s"]
+        rec["satisfied"] = satisfied("", rec["symbols"], rec["after"], {}, ep.grasp)
+    away = [oid for oid, region in ep.task.penalties if region in KEEP_AWAY and oid in boxes]
+    if away:
+        rec["keep_away"] = keep_away_record(arrays, split, b, start, boxes, away)
     out = Path(folder) / spec.id
     out.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
-    np.savez_compressed(buf, t=arrays["t"], q=arrays["q"], q_cmd=arrays["q_cmd"],
+    np.savez_compressed(buf, t=arrays["t"], q=arrays["q"], qd=arrays["qd"], q_cmd=arrays["q_cmd"],
                         ee_pose=arrays["ee_pose"], object_pose=arrays["object_pose"],
                         phase=arrays["phase"], correction_index=np.int64(ci))
     atomic_write_bytes(out / "trajectory.npz", buf.getvalue())

@@ -12,6 +12,11 @@ it travels (from the path's first to its last point).  A path that never comes l
 (it turns back, or ends short of it) is given the direction to its point nearest the object.
 Going past, not the nearest point, decides: a carry that starts or ends beside the object is
 nearest it at that end, whichever side it passed on.
+
+Safety corrections: `standstill_s` is the time from a stop word to the step from which every
+measured joint velocity stays below `STANDSTILL_SPEED` (the target is `STOP_TARGET_S`); the
+keep-away clearance is `min_clearance` of the tool path after the correction (target
+`KEEP_AWAY_TARGET` m from the object's box).
 """
 
 from __future__ import annotations
@@ -23,6 +28,24 @@ from vlgrasp.core.geometry import quat_to_matrix
 MOVING = ("reach", "descend", "lift", "carry", "lower", "retreat")
 CARRIED = ("lift", "carry", "lower")
 FOOTPRINT_MARGIN = 0.01  # m around an object's footprint that still counts as over it
+STANDSTILL_SPEED = 0.005  # rad/s: every joint slower than this counts as at rest
+STOP_TARGET_S = 0.5  # s from the stop word to standstill
+KEEP_AWAY_TARGET = 0.05  # m between the tool path and an object to keep away from
+
+
+def standstill_s(t: np.ndarray, qd: np.ndarray, t_word: float,
+                 speed: float = STANDSTILL_SPEED) -> float | None:
+    """Seconds from `t_word` to the first logged step (t (N,), measured joint velocities qd
+    (N, 7)) after it from which every joint stays below `speed` to the log's end; None when
+    the arm is still moving at the end."""
+    after = np.asarray(t) >= t_word
+    moving = np.abs(np.asarray(qd)).max(axis=1) >= speed  # (N,)
+    idx = np.flatnonzero(after)
+    if len(idx) == 0 or moving[-1]:
+        return None
+    last_moving = np.flatnonzero(moving & after)
+    k = idx[0] if len(last_moving) == 0 else last_moving[-1] + 1
+    return float(t[k] - t_word)
 
 
 def box_distance(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -58,6 +81,16 @@ def _side(axis: int, offset: float) -> str:
     if axis == 0:
         return "back" if offset > 0 else "front"
     return "left" if offset > 0 else "right"
+
+
+def tool_clearance(arrays: dict, window: slice, lo: np.ndarray, hi: np.ndarray,
+                   phases: tuple[str, ...] | None = None) -> float | None:
+    """Smallest distance (m) from the logged tool positions in `window` (only the steps of
+    `phases`, when given) to the box (lo, hi); None when no step is left."""
+    p = arrays["ee_pose"][window, :3]
+    if phases is not None:
+        p = p[np.isin(arrays["phase"][window], phases)]
+    return round(float(box_distance(p, lo, hi).min()), 4) if len(p) else None
 
 
 def tilt_deg(object_pose: np.ndarray, R_world_obj_rest: np.ndarray) -> np.ndarray:
@@ -103,11 +136,19 @@ def satisfied(kind: str, symbols: list[dict], corrected: dict, baseline: dict,
     the uncorrected run over the same window; None when the correction asks nothing measured.
 
     speed: peak ≤ 0.7 × (slower) or ≥ 1.2 × (faster) the uncorrected; upright: largest tilt
-    ≤ 10°; a reward region: the path passed on that side of the landmark ("around": beside
-    it, not above); a grasp part: the grasp closed on that part."""
+    ≤ 10°; stop: at rest within `STOP_TARGET_S` of the word (`corrected["standstill_s"]`); a
+    reward region: the path passed on that side of the landmark ("around": beside it, not
+    above); keep away (a penalty around the object): the tool path at least
+    `KEEP_AWAY_TARGET` from it; a grasp part: the grasp closed on that part."""
     verdicts = []
     for s in symbols:
-        if s["symbol"] == "constraint" and s["type"] == "velocity":
+        if s["symbol"] == "constraint" and s["type"] == "stop":
+            stop = corrected.get("standstill_s")
+            verdicts.append(stop is not None and stop <= STOP_TARGET_S)
+        elif s["symbol"] == "cost" and s["type"] == "penalty" and s.get("landmark") == "around":
+            gap = corrected["min_clearance"].get(s["object"])
+            verdicts.append(gap is not None and gap >= KEEP_AWAY_TARGET)
+        elif s["symbol"] == "constraint" and s["type"] == "velocity":
             ratio = corrected["peak_speed"] / max(baseline["peak_speed"], 1e-9)
             verdicts.append(ratio <= 0.7 if s["value"] == "low" else ratio >= 1.2)
         elif s["symbol"] == "constraint" and s["type"] == "orientation":

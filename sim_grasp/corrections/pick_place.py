@@ -9,10 +9,14 @@ a gripper action:
 `reach` and `carry` are optimised (`sim_grasp.corrections.trajopt`) with the task's terms:
 clearance from the table and from the other objects (for the carry, also of the held object's
 lowest point), the held object upright when asked, and the language's reward / penalty regions
-(on the carry, or on the reach when the task is a grasp).  `descend`, `lift`, `lower` and
-`retreat` are short Cartesian lines through IK (`sim_grasp.robot.motion.plan_line`).  Every
-motion's duration is its nominal one (`trajopt.nominal_duration`) divided by the task's speed
-factor and capped at the URDF velocity limits.
+(on the carry, or on the reach when the task is a grasp).  A penalty `around` an object is a
+keep-away ("avoid the box"): on every optimised motion the tool and the held object keep
+`KEEP_AWAY_CLEARANCE` beyond it (the Cartesian lines keep their straight paths).
+
+`descend`, `lift`, `lower` and `retreat` are short Cartesian lines through IK
+(`sim_grasp.robot.motion.plan_line`).  Every motion's duration is its nominal one
+(`trajopt.nominal_duration`) divided by the task's speed factor and capped at the URDF
+velocity limits.
 
 `TaskPlanner.plan(task, phase, q, v, held)` plans from any phase and any state, which is how a
 correction re-plans from where the arm is; `PlanFailure` says why no plan exists.
@@ -57,6 +61,8 @@ OPTIMISED = ("reach", "carry")
 BESIDE = ("back", "front", "left", "right", "around")
 OVER_TOP_RADIUS = 0.08  # m beyond its footprint: the ball over a landmark a path beside avoids
 SHIFT = 0.15  # m a place without a landmark ("to the left") moves the object
+KEEP_AWAY = ("around", "near", "away")  # a penalty on these regions keeps away from the object
+KEEP_AWAY_CLEARANCE = 0.08  # m: the 5 cm measured target plus the spline's and tracking's slack
 
 
 def target_point(scene: TaskScene, task: TaskSettings) -> np.ndarray:
@@ -138,12 +144,19 @@ class TaskPlanner:
                                         g.radius_xy + OBSTACLE_MARGIN))
         return out
 
+    def keep_away(self, task: TaskSettings) -> list[trajopt.Obstacle]:
+        """The objects' own capsules (no margin) the task keeps away from; never the held one."""
+        ids = {oid for oid, region in task.penalties if region in KEEP_AWAY}
+        return [trajopt.Obstacle(ob.name, ob.base_world, ob.height, ob.radius - OBSTACLE_MARGIN)
+                for ob in self.obstacles((task.object_id,)) if ob.name in ids]
+
     def regions(self, task: TaskSettings, p_from: np.ndarray, p_to: np.ndarray):
-        """(reward boxes, penalty balls) of the task's regions for a path from p_from to p_to."""
+        """(reward boxes, penalty balls) of the task's regions for a path from p_from to p_to
+        (keep-away penalties are `keep_away`'s capsules instead)."""
         rewards, penalties = [], []
         for items, out in ((task.rewards, rewards), (task.penalties, penalties)):
             for oid, region in items:
-                if oid not in self.scene.bodies:
+                if oid not in self.scene.bodies or (out is penalties and region in KEEP_AWAY):
                     continue
                 g = self.scene.geometry(oid)
                 box = self._region(g, region, p_from, p_to)
@@ -211,7 +224,8 @@ class TaskPlanner:
             q_start=np.asarray(q_start, float), T_world_goal=T_goal,
             duration=trajopt.nominal_duration(self.kin, guess), v_start=v_start,
             obstacles=self.obstacles(skip), floor_z=TOOL_FLOOR, q_guess=guess,
-            rewards=rewards, penalties=penalties)
+            rewards=rewards, penalties=penalties, keep_away=self.keep_away(task),
+            keep_clearance=KEEP_AWAY_CLEARANCE)
         if held is not None:
             g = self.scene.geometry(task.object_id)
             T_ee_rest = held.T_ee_obj @ invert_transform(held.T_world_obj_rest)

@@ -8,6 +8,10 @@ optimised motion (reach, carry) the task is re-planned at once from the *command
 joint positions and velocities — so the targets continue without a jump; during a line or a
 gripper action the re-plan waits for that segment's end.  When no plan exists after the
 correction the arm stops where it is, holding what it holds (`outcome` names the reason).
+A STOP correction ("stop!", `task.stop`) is obeyed at once in any phase: the commanded joints
+decelerate to rest within the acceleration limits (`stopping.stop_profile`) and are held there
+(phase `halt`); the episode ends with outcome `stopped`.  The log also keeps the measured joint
+velocities `qd`, from which the time to standstill is measured (`path_measures.standstill_s`).
 
 Grasps are friction grasps only: the fingers close on the object and the physics holds it.
 """
@@ -21,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim_grasp.corrections import pick_place as pp
+from sim_grasp.corrections import stopping
 from sim_grasp.corrections.task_terms import TaskSettings
 from sim_grasp.robot.engine import TIME_STEP, Engine
 from sim_grasp.robot.panda import Q_HOME, PandaBody, PandaKinematics
@@ -40,10 +45,12 @@ PLACED_TILT = np.deg2rad(20.0)
 
 @dataclass
 class StepLog:
-    """Per control step: t (s), q and q_cmd (7,), ee and object poses (x y z qx qy qz qw)."""
+    """Per control step: t (s), q, qd (measured, rad/s) and q_cmd (7,), ee and object poses
+    (x y z qx qy qz qw)."""
 
     t: list = field(default_factory=list)
     q: list = field(default_factory=list)
+    qd: list = field(default_factory=list)
     q_cmd: list = field(default_factory=list)
     ee_pose: list = field(default_factory=list)
     object_pose: list = field(default_factory=list)
@@ -51,6 +58,7 @@ class StepLog:
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {"t": np.asarray(self.t, float), "q": np.asarray(self.q, float).reshape(-1, 7),
+                "qd": np.asarray(self.qd, float).reshape(-1, 7),
                 "q_cmd": np.asarray(self.q_cmd, float).reshape(-1, 7),
                 "ee_pose": np.asarray(self.ee_pose, float).reshape(-1, 7),
                 "object_pose": np.asarray(self.object_pose, float).reshape(-1, 7),
@@ -88,8 +96,11 @@ class TaskExecutor:
         return self.scene.geometry(task.object_id).T_world_obj
 
     def _log(self, log: StepLog, task, q_cmd, phase) -> None:
+        states = pb.getJointStates(self.robot.body, self.robot.arm,
+                                   physicsClientId=self.engine.client)
         log.t.append(self.engine.t)
-        log.q.append(self.robot.q().tolist())
+        log.q.append([s[0] for s in states])
+        log.qd.append([s[1] for s in states])
         log.q_cmd.append(np.asarray(q_cmd, float).tolist())
         log.ee_pose.append(pose7(self.robot.T_world_ee()))
         log.object_pose.append(pose7(self._object_T(task)))
@@ -133,6 +144,10 @@ class TaskExecutor:
                     episode.correction = info
                     if new_task is None:
                         continue
+                    if new_task.stop:
+                        v_cmd = spline((k + 1) * TIME_STEP, 1) if spline is not None else None
+                        self._halt(episode, new_task, q_cmd, v_cmd)
+                        return episode
                     planned_part = task.part
                     task = new_task
                     episode.task = task
@@ -185,6 +200,29 @@ class TaskExecutor:
                                   replan_phase=phase)
         episode.correction_index = len(episode.log.t)
         return new
+
+    def _halt(self, episode: Episode, task, q_cmd, v_cmd) -> None:
+        """Decelerate the commanded joints from (q_cmd, v_cmd) to rest, then hold them there
+        for `stopping.HOLD_TIME` (the gripper keeps its command: a held object stays held)."""
+        log = episode.log
+        v = np.zeros(7) if v_cmd is None else np.asarray(v_cmd, float)
+        episode.correction_index = len(log.t)  # the first step of the halt
+        episode.correction.update(replanned=False, stopped=True,
+                                  stop_commanded_s=round(stopping.stop_duration(
+                                      v, stopping.STOP_DECEL_FRACTION
+                                      * stopping.ACCEL_LIMIT), 4))
+        profile = stopping.stop_profile(q_cmd, v, TIME_STEP)  # (N, 7)
+        hold = np.repeat(profile[-1:], int(round(stopping.HOLD_TIME / TIME_STEP)), axis=0)
+        for q in np.vstack([profile, hold]):
+            self.robot.command_arm(q)
+            self.engine.step()
+            self._log(log, task, q, "halt")
+        episode.task = task
+        q_rest = profile[-1]
+        episode.outcome = "stopped"
+        episode.detail = (f"stopped on the word at {episode.correction.get('heard_s', 0):.2f} s"
+                          f"; held at rest, {np.abs(self.robot.q() - q_rest).max():.4f} rad "
+                          "from the commanded rest")
 
     def _settle(self, log, task, q_cmd, phase) -> None:
         for _ in range(int(round(SETTLE_TIME / TIME_STEP))):

@@ -15,8 +15,10 @@ is the command's last place word ("to the right of the box": right; "on the plat
 | --- | --- |
 | `constraint velocity low` / `high` | speed factor `SLOW_FACTOR` / `FAST_FACTOR` (re-timing) |
 | `constraint orientation upright` | the held object's up axis within 10° of vertical |
+| `constraint stop hold` (STOP) | the arm decelerates to rest at once and holds there |
 | `cost reward <obj> <region>` | the path's nearest knot pulled into the region of obj |
 | `cost penalty <obj> <region>` | every knot pushed out of that region |
+| `cost penalty <obj> around` | keep away: tool and held object ≥ the clearance from obj |
 | `goal grasp <obj> <part>` | grasp on that part (top, side, handle, bottom) |
 | `goal place <obj> <relation>` | place at that relation (of the landmark) |
 """
@@ -57,6 +59,7 @@ class TaskSettings:
     part: str = "top"
     speed: float = 1.0
     upright: bool = False
+    stop: bool = False  # a STOP correction: decelerate to rest and hold
     start_xy: tuple[float, float] | None = None  # where a place without a landmark counts from
     rewards: tuple[tuple[str, str], ...] = field(default_factory=tuple)  # (object, region)
     penalties: tuple[tuple[str, str], ...] = field(default_factory=tuple)
@@ -64,7 +67,7 @@ class TaskSettings:
     def to_dict(self) -> dict:
         return {"object": self.object_id, "goal": self.goal, "landmark": self.landmark_id,
                 "relation": self.relation, "start_xy": self.start_xy, "part": self.part,
-                "speed": self.speed,
+                "speed": self.speed, "stop": self.stop,
                 "upright": self.upright, "rewards": [list(r) for r in self.rewards],
                 "penalties": [list(p) for p in self.penalties]}
 
@@ -114,6 +117,8 @@ def apply_symbols(task: TaskSettings, symbols) -> TaskSettings:
             out = replace(out, speed=SLOW_FACTOR if s.value == "low" else FAST_FACTOR)
         elif s.kind == "constraint" and s.type == "orientation":
             out = replace(out, upright=True)
+        elif s.kind == "constraint" and s.type == "stop":
+            out = replace(out, stop=True)
         elif s.kind == "cost" and getattr(s, "landmark", None) in REGIONS:
             entry = ((s.object, s.landmark),)
             if s.type == "reward" and entry[0] not in out.rewards:

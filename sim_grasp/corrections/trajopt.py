@@ -15,9 +15,10 @@ Gauss–Newton steps on the stacked residuals, the sum of
   clearance of the tool point and of the held object's lowest point from the table and from the
   other objects (vertical capsules), the held object's tilt (`upright`);
 * the language's task-space costs: reward regions pull the path's nearest knot into a box,
-  penalty regions push every knot out of a ball, both weighted up with the constraints while
-  a knot is still on the wrong side (a detour behind a box must not clip its top on the way
-  back).
+  penalty regions push every knot out of a ball, keep-away objects ("avoid the box") push the
+  tool point and the held object's lowest point of every knot `keep_clearance` m beyond the
+  object's capsule, all weighted up with the constraints while a knot is still on the wrong
+  side (a detour behind a box must not clip its top on the way back).
 
 Task-space terms are the pure functions of `sim_grasp.corrections.cost_terms`, chained with
 Pinocchio's frame Jacobian.  `OptimisedMotion.feasible` is False when, after the last continuation
@@ -90,6 +91,8 @@ class MotionProblem:
     max_tilt: float = np.deg2rad(10.0)
     rewards: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (lo, hi)
     penalties: list[tuple[np.ndarray, float]] = field(default_factory=list)  # (centre, r)
+    keep_away: list[Obstacle] = field(default_factory=list)  # objects' own capsules
+    keep_clearance: float = 0.08  # m beyond a keep-away object's capsule
     axis_only: bool = False
     q_guess: np.ndarray | None = None  # (KNOTS, 7) initial knots
     knots: int = KNOTS
@@ -221,6 +224,11 @@ class _Residuals:
                 r, Ju = ct.tilt_excess(u, pb.max_tilt - TILT_TOL)
                 add("tilt", r, [(k, Ju @ ct.rotated_direction_jacobian(R, pb.held_up_ee)
                                  @ Jw[3:])], w_ineq)
+            for ob in pb.keep_away:
+                for pt, Jpt, _ in points:
+                    r, Jp = ct.keep_away(pt, ob.base_world, ob.height, ob.radius,
+                                         pb.keep_clearance)
+                    add("keep_away", r, [(k, Jp @ Jpt)], W_REGION * w_ineq / W_INEQ0)
             for centre, radius in pb.penalties:
                 r, Jp = ct.inside_sphere(p, centre, radius)
                 add("penalty", r, [(k, Jp @ Jw[:3])], W_REGION * w_ineq / W_INEQ0)
@@ -293,7 +301,8 @@ def _optimise(kin: PandaKinematics, problem: MotionProblem) -> OptimisedMotion:
                     break
         # a region is a cost, never infeasible, but an unmet one is weighted up too
         if (_violations(parts, problem.max_tilt) == {} and parts.get("reward", 0.0) < REWARD_TOL
-                and parts.get("penalty", 0.0) < REWARD_TOL):
+                and parts.get("penalty", 0.0) < REWARD_TOL
+                and parts.get("keep_away", 0.0) < CLEARANCE_TOL):
             break
         w_ineq *= W_INEQ_GROWTH
     violations = _violations(parts, problem.max_tilt)

@@ -5,8 +5,11 @@
 
 Prints one JSON object: `symbols` — the correction's planner symbols (`constraint {type:
 velocity|orientation, value}`, `cost {type: reward|penalty, object, landmark}`, `goal {type:
-grasp|place, object, landmark}`) — the prior command's `context` symbols, the `merged` plan,
-`confidence`, the phrase groundings and `ms`.
+grasp|place, object, landmark}`; "stop" / "halt" / "hold on" is `constraint {type: stop}`,
+"avoid the box" a penalty `around` it) — the prior command's `context` symbols, the `merged`
+plan, `confidence`, the phrase groundings and `ms`.  A correction that grounds to no planner
+symbol is not `confident` and says it was not understood; one naming an object the world does
+not hold is refused (`object_ids` [], `refusal` "I do not see a giraffe here").
 """
 
 from __future__ import annotations

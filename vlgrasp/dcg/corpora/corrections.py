@@ -23,7 +23,8 @@ from vlgrasp.language.parser import parse
 
 LEXICON = Lexicon(nouns={"banana": "banana", "baseball": "baseball", "ball": "baseball",
                          "apple": "apple", "cup": "cup", "mug": "cup", "glass": "glass",
-                         "wine": "glass", "box": "box", "teabox": "teabox"})
+                         "wine": "glass", "box": "box", "teabox": "teabox",
+                         "cube": "cube", "block": "cube"})
 
 # world name → [(id, type, colour, (x, y) on the table, extent)]
 _RIGHT, _MIDDLE = (0.5, -0.14), (0.5, 0.0)
@@ -60,7 +61,8 @@ def _c(world, dimension, expected, *texts):
     return [CorrectionSpec(world, t, dimension, tuple(expected.split())) for t in texts]
 
 
-# Short forms: velocity:high | orientation:upright | reward:obj1:above | grasp:handle
+# Short forms: velocity:high | orientation:upright | stop:hold | reward:obj1:above |
+# penalty:obj1:around | grasp:handle
 SPECS = (
     _c("banana", "speed_up", "velocity:high", "go faster", "speed up", "move faster please",
        "faster", "move more quickly")
@@ -102,7 +104,7 @@ def expected_symbols(short: tuple[str, ...], context_goal: sym.Symbol) -> tuple:
     out = []
     for s in short:
         head, *rest = s.split(":")
-        if head in ("velocity", "orientation"):
+        if head in ("velocity", "orientation", "stop"):
             out.append(sym.constraint(head, rest[0], target))
         elif head in ("reward", "penalty"):
             out.append(sym.cost(head, rest[0], rest[1]))
@@ -129,10 +131,10 @@ def generate_corrections() -> Corpus:
 
 
 def build_corpus(name: str, specs, prefix: str, desc: str, worlds_spec=None,
-                 contexts=None) -> Corpus:
+                 contexts=None, annotator=Annotator) -> Corpus:
     """A corrections corpus of `specs` in the corrections paper's worlds and prior commands (see
     the module), or in `worlds_spec` (name → objects, as `WORLDS`) with `contexts` (name →
-    command)."""
+    command); `annotator` (an `Annotator` class) labels the corrections' phrases."""
     contexts = CONTEXTS if contexts is None else contexts
     worlds = build_worlds(worlds_spec)
     examples = []
@@ -143,7 +145,7 @@ def build_corpus(name: str, specs, prefix: str, desc: str, worlds_spec=None,
         cgold = Annotator(LEXICON, scene).annotate(ctree)
         context = tuple(s for s in cgold[id(ctree)] if s.is_planner)
         tree = parse(spec.text)
-        gold = Annotator(LEXICON, scene, context).annotate(tree)
+        gold = annotator(LEXICON, scene, context).annotate(tree)
         got = tuple(sorted(s for s in gold[id(tree)] if s.is_planner))
         want = expected_symbols(spec.expected, context[0])
         if got != want:

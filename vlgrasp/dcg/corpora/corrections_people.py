@@ -5,13 +5,22 @@ People name the speed as a thing ("drop the speed", "raise your speed"), say "he
 for the motion and the grasp, and add "while moving", "for me".  The lists here share no template
 with either held-out split (`paraphrase.py`, `heldout_b.py`); the worlds and prior commands are that
 corpus's (`corrections.WORLDS`, `CONTEXTS`), and each phrase is annotated by the same `Annotator`
-and checked against the symbols written here.  The file is `data/corpora/corrections_people.json`;
-the paper's leave-one-out protocol stays on its corpus.
+(with the stop and keep-away rules of `safety.SafetyAnnotator`) and checked against the symbols
+written here; `SAFETY_SPECS` teach the STOP constraint and the keep-away costs.  The file is
+`data/corpora/corrections_people.json`; the paper's leave-one-out protocol stays on its corpus.
 """
 
 from __future__ import annotations
 
-from vlgrasp.dcg.corpora.corrections import _MIDDLE, CONTEXTS, WORLDS, _c, build_corpus
+from vlgrasp.dcg.corpora.corrections import (
+    _MIDDLE,
+    CONTEXTS,
+    WORLDS,
+    _c,
+    build_corpus,
+)
+from vlgrasp.dcg.corpora.corrections import _RIGHT as _START
+from vlgrasp.dcg.corpora.safety import SafetyAnnotator
 
 # The paper's grasp-point worlds hold the grasped object alone, so nothing teaches that "by the
 # handle" acts on the prior command's object rather than on a neighbour: these put it among
@@ -25,9 +34,45 @@ PEOPLE_WORLDS = {
     "teabox_among": [("obj0", "cup", "blue", _LEFT, (0.08, 0.11, 0.10)),
                      ("obj1", "teabox", "green", _MIDDLE, (0.06, 0.12, 0.08)),
                      ("obj2", "baseball", "white", _RIGHT, (0.07, 0.07, 0.07))],
+    # keep-away: the moved object first, the one to keep off beside its path
+    "cup_box": [("obj0", "cup", "white", _START, (0.08, 0.11, 0.10)),
+                ("obj1", "box", "brown", _MIDDLE, (0.12, 0.12, 0.10))],
+    "apple_cup": [("obj0", "apple", "red", _START, (0.07, 0.07, 0.07)),
+                  ("obj1", "cup", "blue", _MIDDLE, (0.08, 0.11, 0.10))],
+    "cup_cube": [("obj0", "cup", "red", _START, (0.08, 0.11, 0.10)),
+                 ("obj1", "cube", "green", _MIDDLE, (0.05, 0.05, 0.05))],
 }
 PEOPLE_CONTEXTS = {**CONTEXTS, "cup_among": "pick up the cup",
-                   "teabox_among": "pick up the teabox"}
+                   "teabox_among": "pick up the teabox", "cup_box": "move the cup to the left",
+                   "apple_cup": "move the apple to the left",
+                   "cup_cube": "move the cup to the left"}
+
+# Safety (`safety.py`): a stop word in any running motion, and keep-away from a named object.
+SAFETY_SPECS = (
+    _c("banana", "stop", "stop:hold", "stop", "stop now", "please stop", "halt", "wait")
+    + _c("baseball", "stop", "stop:hold", "hold on", "freeze", "stop moving", "pause",
+         "wait a second")
+    + _c("cup", "stop", "stop:hold", "stop", "halt right there", "wait a moment")
+    + _c("apple_box", "stop", "stop:hold", "stop", "hold on please", "freeze", "halt",
+         "hold on a second")
+    + _c("cup_among", "stop", "stop:hold", "stop moving", "wait", "hold on",
+         "wait a second")
+    + _c("teabox", "stop", "stop:hold", "stop", "pause", "halt", "stop right there")
+    + _c("cup_cube", "stop", "stop:hold", "halt now", "freeze right there")
+    + _c("apple_box", "keep_away", "penalty:obj1:around", "avoid the box",
+         "stay away from the box", "don't touch the box", "keep clear of the box")
+    + _c("baseball_box", "keep_away", "penalty:obj1:around", "keep away from the box",
+         "do not touch the box", "avoid the box")
+    + _c("cup_box", "keep_away", "penalty:obj1:around", "stay away from the box",
+         "avoid the box", "stay clear of the box")
+    + _c("apple_cup", "keep_away", "penalty:obj1:around", "avoid the mug",
+         "stay away from the cup", "don't touch the mug", "keep away from the mug")
+    + _c("cup_cube", "keep_away", "penalty:obj1:around", "avoid the cube",
+         "stay away from the cube", "don't touch the block", "keep clear of the cube")
+    + _c("cup_among", "keep_away", "penalty:obj0:around", "avoid the box",
+         "stay away from the box")
+    + _c("cup_among", "keep_away", "penalty:obj2:around", "don't touch the apple")
+)
 
 SPECS = (
     _c("banana", "speed_up", "velocity:high", "raise the speed", "boost your speed",
@@ -60,8 +105,9 @@ SPECS = (
 def generate_corrections_people():
     """The corpus; `ValueError` names a phrasing whose annotation disagrees with its spec."""
     return build_corpus(
-        "corrections_people", SPECS, "corp",
+        "corrections_people", SPECS + SAFETY_SPECS, "corp",
         "Corrections as people phrase them (speed as a noun, other verbs), in the corrections "
-        "paper's worlds with its prior commands; training only. Rebuild: "
+        "paper's worlds with its prior commands, and the safety corrections (stop words, keep away "
+        "from an object); training only. Rebuild: "
         "python -m vlgrasp.dcg.corpora --out data/corpora",
-        PEOPLE_WORLDS, PEOPLE_CONTEXTS)
+        PEOPLE_WORLDS, PEOPLE_CONTEXTS, SafetyAnnotator)
