@@ -49,6 +49,7 @@ PUSH_DISTANCE = 0.08  # m the hand moves through the object
 PUSH_MIN = 0.03  # m an object must move in the push direction
 # image-relative places (docs/design.md: left = smaller column = world +y; front = nearer the
 # robot = world -x for the dataset camera)
+HERE = "here"  # the place "down where the hand holds it" (`vlgrasp.teaching.commands.HERE`)
 DIRECTIONS = {"left": (0.0, 1.0), "right": (0.0, -1.0), "front": (-1.0, 0.0),
               "back": (1.0, 0.0), "middle": (0.0, 0.0)}
 # the home posture turned about the base axis: the arm out of the camera's view while it looks
@@ -253,11 +254,15 @@ class PrimitiveRunner:
         return max(spots, key=lambda p: min(float(np.hypot(*(p - m))) for m in inside))
 
     def place(self, oid: str, place: str) -> StepOutcome:
-        """Put `oid` down on the table at a place ("the left", …) and let go."""
+        """Put `oid` down on the table at a place ("the left", …) and let go; `HERE`: right
+        below where the hand holds it (picked up first when it is not held)."""
         if self.holding != oid:
             got = self.pick_up(oid)
             if got.outcome != SUCCESS:
                 return got
+        if place == HERE:
+            lo, hi = self._aabb(oid)
+            return self.place_at(oid, (lo + hi)[:2] / 2.0, "where it was held")
         d = np.asarray(DIRECTIONS.get(place, (0.0, 0.0)))
         return self.place_at(oid, np.asarray(WORKSPACE_CENTER) + PLACE_OFFSET * d,
                              f"the {place}")

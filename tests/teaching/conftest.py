@@ -56,3 +56,21 @@ def session_factory(tiny_embedder, tmp_path):
                                       embedder=tiny_embedder)
     return make
 
+
+
+@pytest.fixture
+def scene_files(two_layouts, tiny_embedder, tmp_path):
+    """[(batch line's scene dict, {spec index: object id})] of the two layouts written into
+    `tmp_path` (s0.*, s1.*; paths relative to it), and the tiny network as appearance.pt."""
+    from vlgrasp.core.world import save_world
+    from vlgrasp.data.datasets.image_io import write_depth, write_rgb
+
+    _, layouts = two_layouts
+    out = []
+    for k, (rgb, depth, world, ids) in enumerate(layouts):
+        write_rgb(tmp_path / f"s{k}.png", rgb)
+        write_depth(tmp_path / f"s{k}.tiff", depth)
+        save_world(tmp_path / f"s{k}.json", world)
+        out.append(({"rgb": f"s{k}.png", "depth": f"s{k}.tiff", "world": f"s{k}.json"}, ids))
+    tiny_embedder.save(tmp_path / "appearance.pt")
+    return out

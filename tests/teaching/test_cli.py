@@ -7,25 +7,10 @@ import json
 import pytest
 
 from vlgrasp.cli.main import main
-from vlgrasp.core.world import save_world
-from vlgrasp.data.datasets.image_io import write_depth, write_rgb
 from vlgrasp.teaching.memory import SCHEMA
 
 # the tiny appearance network is trained once for these (about 30 s)
 pytestmark = pytest.mark.slow
-
-
-@pytest.fixture
-def scene_files(two_layouts, tiny_embedder, tmp_path):
-    _, layouts = two_layouts
-    out = []
-    for k, (rgb, depth, world, ids) in enumerate(layouts):
-        write_rgb(tmp_path / f"s{k}.png", rgb)
-        write_depth(tmp_path / f"s{k}.tiff", depth)
-        save_world(tmp_path / f"s{k}.json", world)
-        out.append(({"rgb": f"s{k}.png", "depth": f"s{k}.tiff", "world": f"s{k}.json"}, ids))
-    tiny_embedder.save(tmp_path / "appearance.pt")
-    return out
 
 
 def _run(tmp_path, lines, memory="memory.json"):

@@ -81,3 +81,18 @@ def test_compound_command_and_pronoun_in_first_step():
     _teach(taught, "to pack the blick, first pick it up and then put it in the box")
     assert _flat("pack the wug", taught) == [("pick_up", "the wug"),
                                              ("put_in", "the wug", "the box")]
+
+
+def test_put_it_down_is_a_place_below_the_hand_and_keeps_the_definition():
+    from vlgrasp.teaching.commands import HERE
+    assert parse_command("put it down", {}).to_dict() == {"verb": "place", "args": ["it"],
+                                                          "place": HERE}
+    assert parse_command("set the mug down on the left", {}).place == "left"
+    assert parse_command("put the cube down in the box", {}).verb == "put_in"
+    taught = {}
+    _teach(taught, "to stash the X: step 1 pick up the X, step 2 lift it, step 3 put it down")
+    assert [(c.verb, *c.args, c.place) for c in expand(parse_command("stash the cube", taught),
+                                                       taught)] == [
+        ("pick_up", "the cube", None), ("lift", "the cube", None), ("place", "the cube", HERE)]
+    with pytest.raises(ValueError, match="where should I put it"):
+        parse_command("put the cube", {})

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+from pathlib import Path
 
 import pytest
 
@@ -58,15 +59,36 @@ def _writer(path: str, names: list[str]) -> None:
         mf.update(lambda m, n=n: _add_name(m, n))
 
 
-def test_two_writers_lose_nothing(tmp_path):
+@pytest.mark.parametrize("writers", [2, 4])
+def test_writers_at_once_lose_nothing_and_count_every_write(tmp_path, writers):
     path = str(tmp_path / "m.json")
     ctx = mp.get_context("fork")
-    a = ctx.Process(target=_writer, args=(path, [f"a{i}" for i in range(15)]))
-    b = ctx.Process(target=_writer, args=(path, [f"b{i}" for i in range(15)]))
-    a.start(), b.start()
-    a.join(30), b.join(30)
+    procs = [ctx.Process(target=_writer, args=(path, [f"w{k}n{i}" for i in range(15)]))
+             for k in range(writers)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(60)
+    assert [p.exitcode for p in procs] == [0] * writers
     names = set(MemoryFile(path).memory.names)
-    assert names == {f"a{i}" for i in range(15)} | {f"b{i}" for i in range(15)}
+    assert names == {f"w{k}n{i}" for k in range(writers) for i in range(15)}
+    d = json.loads(Path(path).read_text())
+    assert (d["version"], d["revision"]) == (1, 15 * writers)  # version: the format
+
+
+def test_revision_counts_writes_and_a_bad_one_is_refused(tmp_path):
+    path = tmp_path / "m.json"
+    mf = MemoryFile(path)
+    for n in ("flurb", "dax", "wug"):
+        mf.update(lambda m, n=n: _add_name(m, n))
+    assert mf.memory.revision == 3 == MemoryFile(path).memory.revision
+    old = {"schema": SCHEMA, "version": 1, "names": {}}  # a file from before revisions
+    path.write_text(json.dumps(old))
+    MemoryFile(path).update(lambda m: _add_name(m, "flurb"))
+    assert json.loads(path.read_text())["revision"] == 1
+    path.write_text(json.dumps({**old, "revision": -2}))
+    with pytest.raises(MemoryError_, match="'revision' must be a non-negative integer"):
+        MemoryFile(path)
 
 
 def test_newer_version_refused_and_untouched(tmp_path):

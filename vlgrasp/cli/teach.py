@@ -9,7 +9,8 @@ lines ``{"id", "say", "point": id | [x, y] | [x, y, w, h] | null, "scene": {"rgb
 "world"}}`` (the scene is optional: the previous line's stays; paths relative to the input
 file's folder) → output lines, in order, ``{"id", "reply", "object_ids", "plan", "learned",
 "ms"}``, or ``{"id", "line", "error"}`` for a bad line (the batch goes on).  What is taught is
-kept in --memory (created when missing; locked, written atomically, versioned).  With
+kept in --memory (created when missing; locked, written atomically, versioned, its `revision`
+counting the writes; several `vlgrasp teach` on one file at once all keep their lessons).  With
 --execute each scene is rebuilt in the simulator from its world (with a tray, the "box") and
 plans run on the simulated Panda, each step's outcome in the line; the session then sees the
 simulator's own rendering of the scene.  Recognition uses the appearance network --appearance

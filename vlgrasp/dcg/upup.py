@@ -19,7 +19,6 @@ leaves the previous file), so the next call — or the next line of a batch — 
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 import time
@@ -230,17 +229,32 @@ def save_memory(path: str | os.PathLike, memory: Memory) -> tuple[Memory, bool]:
     """Merge `memory` into the file at `path` under an exclusive lock and write the result
     atomically (temporary file + rename: an interrupted write keeps the previous memory).
 
-    Two processes learning into one file both keep their symbols: each re-reads the file while
-    holding ``<path>.lock`` (`fcntl.flock`) and writes the union.  Returns (the merged memory,
-    whether the file held something `memory` did not)."""
+    Two or more processes learning into one file all keep their symbols: each re-reads the
+    file while holding ``<path>.lock`` (the `filelock` library) and writes the union.  The
+    file's ``revision`` counts the writes (absent in older files: 0).  Returns (the merged
+    memory, whether the file held something `memory` did not); `ValueError` naming the lock
+    when another writer holds it for over a minute."""
+    from filelock import FileLock, Timeout
+
     path = Path(path)
     check_memory_path(path)
-    with open(f"{path}.lock", "a") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        on_disk = (Memory.from_dict(read_json(path), str(path)) if path.exists()
-                   else Memory())
+    lock = FileLock(f"{path}.lock", timeout=60.0)
+    try:
+        lock.acquire()
+    except Timeout:
+        raise ValueError(f"{path}: another program has held {lock.lock_file} for over 60 s; "
+                         f"try again when it is done") from None
+    try:
+        doc = read_json(path) if path.exists() else {}
+        on_disk = Memory.from_dict(doc, str(path)) if path.exists() else Memory()
+        revision = doc.get("revision", 0)
+        if not isinstance(revision, int) or isinstance(revision, bool) or revision < 0:
+            raise ValueError(f"{path}: 'revision' must be a non-negative integer, "
+                             f"got {revision!r}")
         merged, added = memory.merged_with(on_disk)
-        atomic_write_json(path, merged.to_dict())
+        atomic_write_json(path, {**merged.to_dict(), "revision": revision + 1})
+    finally:
+        lock.release()
     return merged, added
 
 

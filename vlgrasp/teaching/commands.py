@@ -28,6 +28,7 @@ _PRIMITIVE_VERBS: tuple[tuple[str, str], ...] = (
 _IN = ("into", "inside", "in")
 _ON = ("on top of", "onto", "on")
 _AT = ("to the", "at the", "to", "at", "towards")
+HERE = "here"  # "put it down": on the table right below where the hand holds it
 PLACES = {"left": "left", "right": "right", "front": "front", "back": "back", "middle": "middle",
           "centre": "middle", "center": "middle", "forward": "front", "backward": "back",
           "away": "back"}
@@ -47,7 +48,8 @@ class DefinitionError(ValueError):
 @dataclass
 class Command:
     """`verb` is a primitive or a taught verb; `args` the object phrases (``$k`` for a
-    parameter inside a definition), `place` a table place for ``place`` / ``push``."""
+    parameter inside a definition), `place` a table place for ``place`` / ``push``
+    (`HERE` for ``place``: down on the table below the hand)."""
 
     verb: str
     args: list[str] = field(default_factory=list)
@@ -129,11 +131,14 @@ def _split(rest: str, preps) -> tuple[str, str] | None:
     return None
 
 
+def _place_word(phrase: str) -> str | None:
+    """The first word of `phrase` that names a table place ("left", "centre"), if any."""
+    return next((w for w in phrase.split() if w in PLACES), None)
+
+
 def _place_of(phrase: str) -> str | None:
-    for w in phrase.split():
-        if w in PLACES:
-            return PLACES[w]
-    return None
+    word = _place_word(phrase)
+    return PLACES[word] if word else None
 
 
 def _primitive(prim: str, rest: str, text: str) -> Command:
@@ -144,18 +149,22 @@ def _primitive(prim: str, rest: str, text: str) -> Command:
         place = _place_of(rest)
         obj = re.split(r"\b(?:to|towards|forward|backward|left|right|away)\b", rest)[0].strip()
         return Command("push", [obj or "it"], place or "front", text)
-    # put / place / move: in, on, or at a place
+    # put / place / move: in, on, or at a place; "down" alone: where the hand holds it
+    down = bool(re.search(r"\bdown\b", rest))
+    rest = re.sub(r"\s*\bdown\b\s*", " ", rest).strip()
     for preps, verb in ((_IN, "put_in"), (_ON, "put_on")):
         parts = _split(rest, preps)
         if parts and not _place_of(parts[1]):
             return Command(verb, [parts[0] or "it", parts[1]], None, text)
     parts = _split(rest, _AT + _ON)
-    place = _place_of(parts[1]) if parts else _place_of(rest)
-    if place is None:
-        raise ValueError(f"where should I put it? (\"{text}\": say in / on what, or a place "
-                         f"such as the left)")
-    obj = parts[0] if parts else rest.split(place)[0]
-    return Command("place", [obj.strip() or "it"], place, text)
+    word = _place_word(parts[1]) if parts else _place_word(rest)
+    if word is None and down:
+        return Command("place", [rest or "it"], HERE, text)
+    if word is None:
+        raise ValueError(f"where should I put it? (\"{text}\": say in / on what, a place "
+                         f"such as the left, or put it down)")
+    obj = parts[0] if parts else rest.split(word)[0]
+    return Command("place", [obj.strip() or "it"], PLACES[word], text)
 
 
 def split_steps(body: str) -> list[tuple[int | None, str]]:

@@ -2,35 +2,39 @@
 
 Schema ``vlgrasp.teaching_memory/1``::
 
-    {"schema": "vlgrasp.teaching_memory/1", "version": 1, "embedder": "<id>",
+    {"schema": "vlgrasp.teaching_memory/1", "version": 1, "revision": 14, "embedder": "<id>",
      "names":      {"flurb": {"views": [[...unit vector...], ...]}},
      "categories": {"flurb": ["tool"], "tool": ["thing"]},
      "actions":    {"clear": {"params": ["cube"], "steps": [{"verb": "pick up",
                               "args": ["cube"]}, ...], "text": "to clear the cube: ..."}}}
 
-`names` hold appearance embeddings of pointed objects (never the world's ``type``); `embedder`
-identifies the network that computed them, because views of another network cannot be
-compared.  Every change goes through `MemoryFile.update`: under an exclusive ``<path>.lock``
-(`fcntl.flock`) it re-reads the file, applies the change to what is on disk now (so a second
-writer's changes are kept), and writes the result atomically (temporary file + rename: an
-interrupted write keeps the previous file).  A file of a newer version, or one that does not
-parse, is refused with a message naming it, and is never overwritten.
+`version` is the file *format* (1); `revision` counts the writes (each `MemoryFile.update`
+adds one; older files without it read as 0).  `names` hold appearance embeddings of pointed objects
+(never the world's ``type``); `embedder` identifies the network that computed them, because
+views of another network cannot be compared.  Every change goes through `MemoryFile.update`:
+under an exclusive ``<path>.lock`` (the `filelock` library) it re-reads the file, applies the
+change to what is on disk now (so a second writer's changes are kept), counts the write and
+writes the result atomically (temporary file + rename: an interrupted write keeps the
+previous file).  A file of a newer version, or one that does not parse, is refused with a
+message naming it, and is never overwritten.
 """
 
 from __future__ import annotations
 
 import copy
-import fcntl
 import os
 from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from filelock import FileLock, Timeout
+
 from vlgrasp.core.io import atomic_write_json, read_json
 
 SCHEMA = "vlgrasp.teaching_memory/1"
 VERSION = 1
+LOCK_TIMEOUT = 60.0  # s to wait for another writer before giving up with a clear error
 
 
 class MemoryError_(ValueError):
@@ -45,10 +49,12 @@ class Memory:
     categories: dict[str, list[str]] = field(default_factory=dict)
     actions: dict[str, dict] = field(default_factory=dict)
     embedder: str = ""
+    revision: int = 0  # writes so far (`MemoryFile.update` counts them)
 
     def to_dict(self) -> dict:
-        return {"schema": SCHEMA, "version": VERSION, "embedder": self.embedder,
-                "names": self.names, "categories": self.categories, "actions": self.actions}
+        return {"schema": SCHEMA, "version": VERSION, "revision": self.revision,
+                "embedder": self.embedder, "names": self.names,
+                "categories": self.categories, "actions": self.actions}
 
     @classmethod
     def from_dict(cls, d, source: str = "memory") -> Memory:
@@ -63,6 +69,7 @@ class Memory:
             raise MemoryError_(f"{source}: memory version {version} is newer than this "
                                f"program reads ({VERSION}); upgrade vlgrasp, the file is "
                                f"left untouched")
+        revision = _count(d, "revision", source)
         names = _mapping(d, "names", source)
         for name, entry in names.items():
             views = entry.get("views") if isinstance(entry, dict) else None
@@ -87,7 +94,7 @@ class Memory:
         if not isinstance(embedder, str):
             raise MemoryError_(f"{source}: 'embedder' must be text")
         return cls(copy.deepcopy(names), copy.deepcopy(categories), copy.deepcopy(actions),
-                   embedder)
+                   embedder, revision)
 
     def forget(self, word: str) -> list[str]:
         """Remove everything taught about `word` (a name, a category, an action); returns what
@@ -106,6 +113,14 @@ class Memory:
                 if not cats:
                     del self.categories[name]
         return removed
+
+
+def _count(d: dict, key: str, source: str) -> int:
+    """The non-negative integer `d[key]` (0 when absent)."""
+    value = d.get(key, 0)
+    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+        raise MemoryError_(f"{source}: {key!r} must be a non-negative integer, got {value!r}")
+    return value
 
 
 def _mapping(d: dict, key: str, source: str) -> dict:
@@ -136,29 +151,36 @@ class MemoryFile:
         return self._memory
 
     def update(self, change: Callable[[Memory], object]):
-        """Apply `change` to the current memory under the lock and save; returns its result.
+        """Apply `change` to the memory as it is on disk now, under the lock, count the write
+        (`Memory.revision`) and save; returns `change`'s result.
 
         When `change` raises, nothing is written and the memory stays as it was."""
         if self.path is None:
             trial = copy.deepcopy(self._memory)
             result = change(trial)
+            trial.revision += 1
             self._memory = trial
             return result
         with self._locked():
             trial = self._read()
             result = change(trial)
+            trial.revision += 1
             atomic_write_json(self.path, trial.to_dict())
             self._memory = trial
         return result
 
     @contextmanager
     def _locked(self):
-        with open(f"{self.path}.lock", "a") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)
-            try:
-                yield
-            finally:
-                fcntl.flock(lock, fcntl.LOCK_UN)
+        lock = FileLock(f"{self.path}.lock", timeout=LOCK_TIMEOUT)
+        try:
+            lock.acquire()
+        except Timeout:
+            raise MemoryError_(f"{self.path}: another program has held {lock.lock_file} for "
+                               f"over {LOCK_TIMEOUT:.0f} s; try again when it is done") from None
+        try:
+            yield
+        finally:
+            lock.release()
 
     def _read(self) -> Memory:
         if not self.path.exists():

@@ -54,6 +54,22 @@ def _select(words: list[str], objects, names: dict[str, str | None]):
     return out
 
 
+def object_nouns(phrase: str) -> list[str]:
+    """The nouns that say what kind of thing a phrase refers to — the head's and the
+    landmark's ("the red flurb left of the mug" → flurb, mug): the last word of each part
+    that is no colour, size or relation word.  A phrase without them ("it", "the red one")
+    has none."""
+    words = content_words(phrase)
+    cut = next((i for i, w in enumerate(words) if w in _RELATIONS), None)
+    parts = [words] if cut is None else [words[:cut], words[cut + 1:]]
+    out = []
+    for part in parts:
+        heads = [w for w in part if w not in COLORS and w not in SIZES and w not in _RELATIONS]
+        if heads:
+            out.append(heads[-1])
+    return out
+
+
 def ground_phrase(phrase: str, world, names: dict[str, str | None],
                   previous: str | None = None) -> str:
     """The id of the one object `phrase` refers to; `GroundingError` otherwise."""

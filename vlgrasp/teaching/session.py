@@ -10,6 +10,11 @@ the line teaches something.  Replies are dicts ``{"reply", "object_ids", "plan",
   says so — unless an object in the scene looks more like the old name (then they are two
   things, and both names stay); teaching a known name on an object of *another* look
   replaces that name's views (also said); teaching it again on the same look adds a view;
+* only a lesson this session's user knows of is replaced so: a name this session taught,
+  or answered with ("what is this?" → "a flurb").  A name taught elsewhere — by another
+  writer into the same file at the same time, or in an earlier session and never shown
+  here — is kept beside the new one (both names, or both looks), and the reply says so:
+  two teachers at once both keep every lesson, and "forget the X" drops one on purpose;
 * pointing at nothing, or at two objects, is answered with a question; nothing is learnt;
 * a definition with a gap or an unknown step is refused with the reason; nothing is learnt.
 """
@@ -22,6 +27,7 @@ import numpy as np
 
 from vlgrasp.teaching.appearance.recognition import Recogniser, Scene, best_name
 from vlgrasp.teaching.commands import (
+    HERE,
     DefinitionError,
     UnknownVerb,
     expand,
@@ -31,7 +37,7 @@ from vlgrasp.teaching.commands import (
 )
 from vlgrasp.teaching.dialogue import Act, lemma, read_line
 from vlgrasp.teaching.memory import MemoryFile
-from vlgrasp.teaching.phrases import GroundingError, ground_phrase
+from vlgrasp.teaching.phrases import GroundingError, ground_phrase, object_nouns
 from vlgrasp.teaching.pointing import PointingError, pointed_object
 
 Executor = Callable[[list[dict], Scene], list[dict]]
@@ -73,6 +79,7 @@ class TeachingSession:
                              f"network or a new memory file")
         self.scene: Scene | None = None
         self.last_object: str | None = None
+        self.told: set[str] = set()  # names taught or answered here: the user knows them
 
     # -- the loop ------------------------------------------------------------------------
     def set_scene(self, scene: Scene) -> None:
@@ -105,6 +112,11 @@ class TeachingSession:
         self.last_object = obj.id
         return obj, vec
 
+    def _replaceable(self, name: str) -> bool:
+        """Whether a new lesson may replace the taught `name`: this session taught it or
+        answered with it, so its user knows what is replaced (see the module docstring)."""
+        return name in self.told
+
     def _known(self, word: str, table: dict) -> str | None:
         for k in table:
             if word == k or lemma(word) == lemma(k):
@@ -131,6 +143,19 @@ class TeachingSession:
         words = set(m.names) | set(m.categories) | set(TYPES)
         words |= {c for cats in m.categories.values() for c in cats}
         return {lemma(w) for w in words}
+
+    def _knows(self, noun: str) -> bool:
+        """Whether `noun` names a kind of thing the session knows: a taught name or
+        category, a catalogue type, a generic noun ("block", "item"), or a type word of the
+        grounder (its ``known_words``, e.g. the DCG's "ball")."""
+        from vlgrasp.dcg.wordmatch import BASE_FORMS
+        known = self._vocabulary() | {lemma(w) for w in BASE_FORMS}
+        return lemma(noun) in known or noun in getattr(self.ground, "known_words", ())
+
+    def _unknown_noun(self, phrases: list[str]) -> str | None:
+        """The first noun of `phrases` (`phrases.object_nouns`) the session does not know."""
+        return next((noun for phrase in phrases for noun in object_nouns(phrase)
+                     if not self._knows(noun)), None)
 
     def _known_only(self, words: list[str]) -> list[str]:
         """The known words of `words` (all of them when none is known): a question's other
@@ -171,16 +196,25 @@ class TeachingSession:
                 if any(float((views @ v).max()) > mine for v in others_here):
                     continue  # the other is here too, and looks more like it: two things
                 keep = [v for v in entry["views"] if float(np.dot(v, vec)) < known]
-                if len(keep) < len(entry["views"]):
-                    notes.append(f"it was the {other}: it is the {name} now")
-                    if keep:
-                        entry["views"] = keep
-                    else:
-                        del m.names[other]
+                if len(keep) == len(entry["views"]):
+                    continue
+                if not self._replaceable(other):
+                    notes.append(f"it is also the {other}, a lesson from elsewhere (kept)")
+                    continue
+                notes.append(f"it was the {other}: it is the {name} now")
+                if keep:
+                    entry["views"] = keep
+                else:
+                    del m.names[other]
             entry = m.names.get(name)
             if entry and best_name(vec, {name: entry})[1] < known:
-                notes.append(f"the {name} I knew looked different: the {name} is this one now")
-                entry = None
+                if self._replaceable(name):
+                    notes.append(f"the {name} I knew looked different: the {name} is this "
+                                 f"one now")
+                    entry = None
+                else:
+                    notes.append(f"a {name} of another look was taught elsewhere: both "
+                                 f"looks are the {name}")
             entry = entry or {"views": []}
             entry["views"].append([round(float(x), 6) for x in vec])
             m.names[name] = entry
@@ -188,6 +222,7 @@ class TeachingSession:
             return notes, len(entry["views"])
 
         notes, n = self.memory.update(teach)
+        self.told.add(name)
         views = f" ({n} views)" if n > 1 else ""
         text = f"OK, this is a {name}{views}" + (f"; {'; '.join(notes)}" if notes else "")
         return _reply(text, [obj.id], learned=[f"name:{name}"])
@@ -211,11 +246,14 @@ class TeachingSession:
         name, _ = self._recogniser().name_of(vec)
         if name is None:
             return _reply("I do not know this", [obj.id])
+        self.told.add(name)
         cats = self._categories_of(name)
         return _reply(f"a {name}" + (f", a {cats[0]}" if cats else ""), [obj.id])
 
     def _ask_category(self, act: Act, point) -> dict:
         words = self._known_only(act.words)
+        if point is not None and len(words) < 2:
+            return self._ask_pointed(act, point)  # "is this a flurb?"
         if len(words) < 2:
             return self._ask_kind(act, point)
         thing, category = words[0], words[-1]
@@ -224,6 +262,27 @@ class TeachingSession:
         if not self._categories_of(thing):
             return _reply(f"I do not know what kind of thing a {thing} is")
         return _reply(f"no, a {thing} is a {self._categories_of(thing)[0]}")
+
+    def _ask_pointed(self, act: Act, point) -> dict:
+        """"is this a flurb?" with a point: yes or no about the pointed object (its taught
+        name, else its perceived type, and their categories); a word never taught is not
+        known."""
+        if not act.words:
+            return _reply("is it a what? I heard no word")
+        word = act.words[-1]
+        if not self._knows(word):
+            return _reply(f"I do not know '{word}'")
+        obj, _ = self._pointed(point)
+        name = self._scene_names().get(obj.id)
+        if name is not None and self._is_a(name, word):
+            self.told.add(name)
+            same = lemma(name) == lemma(word)
+            return _reply(f"yes, this is a {name}" + ("" if same else f", a {lemma(word)}"),
+                          [obj.id])
+        if name is None:
+            return _reply(f"no, this is not a {lemma(word)} (I do not know this one)", [obj.id])
+        self.told.add(name)
+        return _reply(f"no, this is a {name}, not a {lemma(word)}", [obj.id])
 
     def _ask_kind(self, act: Act, point) -> dict:
         if not act.words:
@@ -254,6 +313,7 @@ class TeachingSession:
                    if n and any(lemma(n) == lemma(c) for c in fits)]
             return _reply(f"the {_and(fits)}", ids)
         ids = [oid for oid, n in names.items() if n and self._is_a(n, target)]
+        self.told |= {names[oid] for oid in ids}
         if not ids:
             if not (self._known(target, self.memory.memory.names) or self._categories_of(target)
                     or any(self._is_a(n, target) for n in self.memory.memory.names)):
@@ -288,6 +348,8 @@ class TeachingSession:
             verb = step["verb"]
             if verb in ("put_in", "put_on") and len(args) == 2:
                 return f"put {args[0]} {verb[4:]} {args[1]}"
+            if step.get("place") == HERE:
+                return f"put {' '.join(args)} down"
             return " ".join([verb.replace("_", " "), *args]
                             + ([f"to the {step['place']}"] if step.get("place") else []))
 
@@ -304,6 +366,9 @@ class TeachingSession:
             return _reply(str(e))
         except ValueError as e:
             return _reply(str(e))
+        unknown = self._unknown_noun([a for step in steps for a in step.args])
+        if unknown is not None:  # the refusal convention: nothing is grounded or run
+            return _reply(f"I do not know '{unknown}'")
         scene = self._need_scene()
         names = self._scene_names()
         plan, previous = [], self.last_object
@@ -339,9 +404,14 @@ class TeachingSession:
 
     @staticmethod
     def _plan_text(plan: list[dict]) -> str:
+        def place(p: dict) -> str:
+            if "place" not in p:
+                return ""
+            return " down where it is" if p["place"] == HERE else f" at the {p['place']}"
+
         return "; ".join(f"{p['primitive'].replace('_', ' ')} {p['object_id']}"
-                         + (f" → {p['target_id']}" if "target_id" in p else "")
-                         + (f" at the {p['place']}" if "place" in p else "") for p in plan)
+                         + (f" → {p['target_id']}" if "target_id" in p else "") + place(p)
+                         for p in plan)
 
     def _forget(self, act: Act, point) -> dict:
         text = act.text.lower()

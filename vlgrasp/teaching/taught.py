@@ -216,12 +216,15 @@ def _object_phrase(utterance: str) -> str:
 def phrase_grounder(kind: str, dcg_base=None, checkpoint: str | None = None):
     """A session's object-phrase grounder `(phrase, scene, names, previous) -> id` by the
     taught DCG (`dcg`) or the taught neural resolver (`neural`); a pronoun, or a phrase with
-    no content word, is the previous object."""
+    no content word, is the previous object.  Its ``known_words`` are the words its model
+    knows as types (the DCG's lexicon), beside the session's own."""
     from vlgrasp.core.grounding import Observation
     from vlgrasp.teaching.phrases import PRONOUNS
 
+    known_words: frozenset[str] = frozenset()
     if kind == "dcg":
         dcg = TaughtDCG(dcg_base)
+        known_words = frozenset(w for w, m in dcg.base.vocab.lexicon.items() if "type" in m)
 
         def answer(phrase, scene, names, taught):
             return dcg.ground(phrase, scene.world, names, taught)
@@ -248,4 +251,5 @@ def phrase_grounder(kind: str, dcg_base=None, checkpoint: str | None = None):
                 f"{phrase.strip()!r} fits {fits} objects; which one?"))
         return ids[0]
 
+    ground.known_words = known_words  # the type words the grounder knows (a session asks)
     return ground
