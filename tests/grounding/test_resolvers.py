@@ -44,7 +44,7 @@ def test_the_neural_resolver_answers_through_load_predictor(monkeypatch, example
                     "unknown_words": []}
 
     fake = types.ModuleType("vlgrasp.langgrasp.predictor")
-    fake.load_predictor = lambda ckpt: seen.setdefault("ckpt", ckpt) and FakePredictor()
+    fake.load_predictor = lambda ckpt, **_: seen.setdefault("ckpt", ckpt) and FakePredictor()
     monkeypatch.setitem(sys.modules, "vlgrasp.langgrasp.predictor", fake)
     resolve = build_resolver("neural", checkpoint="model.ckpt")
     obs = Observation(world, np.zeros((224, 224, 3), np.uint8), np.ones((224, 224), np.float32))

@@ -1,6 +1,6 @@
 """How far to trust a grounding: a confidence in [0, 1] for each answered sentence.
 
-Two signals, kept apart because one is learnt and one is a rule:
+Three signals, kept apart because each is learnt or ruled differently:
 
 - **peak mass** (learnt calibration): the share of the box head's token weights within one
   cell of its top token — a grounding that has found its object puts its weight there.  It is
@@ -10,11 +10,22 @@ Two signals, kept apart because one is learnt and one is a rule:
 - **known words** (a rule): the share of the sentence's words that occur in the training
   sentences (the checkpoint keeps their vocabulary).  A sentence made of words the model never
   read is trusted proportionally less, whatever its peak: the calibration was fitted on
-  sentences of the training vocabulary and says nothing about the others.
+  sentences of the training vocabulary and says nothing about the others.  Words are runs of
+  letters or digits in any script, each CJK character, and runs of other symbols (emoji):
+  text the training sentences never held counts as unknown, not as nothing.
+- **type presence** (learnt, given by the caller): the token attribute head's probability that
+  the answered place shows the catalogue type the sentence names ("the red *mug* …", its
+  first noun; generic nouns — "thing", "object" — name none).  The box head is trained on
+  sentences whose object is always there, so its peak is as sharp on a cube for "the duck"
+  when no duck is in the image; the attribute head was trained to say what each token lies on
+  and does not read the sentence.  Its factor is min(1, p / `presence_floor`).
 
-confidence = calibrated peak mass × known share; `confident` when it reaches `threshold`.
-A checkpoint without these (older, or trained without validation) answers with the raw peak
-mass, and `calibrated: false`.
+confidence = calibrated peak mass × known share × presence factor; `confident` when it reaches
+`threshold`.  An unconfident answer gets a `refusal` for people where a reason is known: the
+named type not seen at the answer, its factor alone below `threshold` ("I do not see a mug
+here"), or words never read ("I do not know 'zorble'").  A checkpoint without a calibration
+(older, or trained without validation) answers with the raw peak mass, and `calibrated:
+false`; without type probabilities (the caller has no attribute head) the factor is 1.
 """
 
 from __future__ import annotations
@@ -27,14 +38,53 @@ import numpy as np
 import torch
 
 from vlgrasp.core.geometry import box_iou, xywh_to_xyxy
+from vlgrasp.data.synthetic.template import NOUNS
+from vlgrasp.tabletop.catalog import TYPES, UNKNOWN
 
 THRESHOLD = 0.5
-_WORD = re.compile(r"[a-z0-9]+")
+# At and above this attribute-head probability of the named type the answer keeps its whole
+# confidence.  The head mistakes look-alikes (cube / lego, duck / teddy, box / domino) on a
+# quarter of the object tokens, so an absent type often reaches 0.3-0.6 on one of them.
+# Chosen on the validation split (benchmarks/refusals.py's `floor_sweep`, 30 scenes, 136
+# absent sentences, demo checkpoint): 0.9 puts as many absent sentences below the threshold
+# as 1.0 (96 %) and keeps more present answers confident and right (75 % against 70 %).
+PRESENCE_FLOOR = 0.9
+# The attribute head's category classes of the synthetic layout: sorted COCO ids (the export's
+# `CATEGORY_IDS`), then the background class.  A checkpoint records no names of its own.
+SYNTHETIC_CATEGORIES = TYPES + (UNKNOWN,)
+_CJK = "\u3040-\u30ff\u3400-\u4dbf\u4e00-\u9fff\uf900-\ufaff\uac00-\ud7af"
+_ASCII_PUNCT = "!-/:-@\\[-`{-~"
+# A CJK character alone (those scripts put no spaces between words), a run of letters or
+# digits of any other script, or a run of other symbols (emoji); ASCII punctuation and "_" are
+# dropped, so an ASCII sentence splits as the training sentences always did ([a-z0-9]+).
+_WORD = re.compile(f"[{_CJK}]|[^\\W_{_CJK}]+|[^\\w\\s{_ASCII_PUNCT}]+")
+_NOUN_OF = {w: t for t, ws in NOUNS.items() for w in ws}  # "teddy bear" → "teddy"; "thing" → None
+_LONGEST_NOUN = max(len(w.split()) for w in _NOUN_OF)
 
 
 def words_of(sentence: str) -> list[str]:
-    """Lower-case alphanumeric words, as the training sentences are compared."""
+    """Lower-case words (see `_WORD`), as the training sentences are compared."""
     return _WORD.findall(sentence.lower())
+
+
+def named_type(sentence: str) -> tuple[str, str] | None:
+    """(catalogue type, the noun as said) of the sentence's first noun — the referred object's
+    in every phrasing the generator writes ("the cube left of the mug" → ("cube", "cube")) —
+    or None when that noun is generic ("the thing left of the mug") or there is none."""
+    words = words_of(sentence)
+    for i in range(len(words)):
+        for n in range(_LONGEST_NOUN, 0, -1):
+            noun = " ".join(words[i:i + n])
+            if noun in _NOUN_OF:
+                kind = _NOUN_OF[noun]
+                return None if kind is None else (kind, noun)
+    return None
+
+
+def categories_for(num_classes: int) -> tuple[str, ...] | None:
+    """The category names of an attribute head with `num_classes` classes (background
+    included): the synthetic layout's when the count fits it, else None (unknown names)."""
+    return SYNTHETIC_CATEGORIES if num_classes == len(SYNTHETIC_CATEGORIES) + 1 else None
 
 
 def vocabulary_of(sentences) -> list[str]:
@@ -54,6 +104,25 @@ def peak_mass(box_attention: torch.Tensor, grid: tuple[int, int], radius: int = 
     near = ((rows - r[:, None, None]).abs() <= radius) & ((cols - c[:, None, None]).abs()
                                                           <= radius)
     return (weights * near).flatten(1).sum(dim=1)
+
+
+def type_probs_at(category_logits: torch.Tensor, grid: tuple[int, int], box_xywh,
+                  image_size: tuple[int, int], categories: tuple[str, ...],
+                  radius: int = 1) -> dict[str, float]:
+    """{category name: probability} at an answer: the attribute head's softmax over its
+    classes (N, C) logits on an (Hz, Wz) grid, each category's highest probability on the
+    cells within `radius` (Chebyshev) of the cell holding the centre of `box_xywh` (px, in an
+    image of `image_size` = (H, W)).  The window, not the one cell, because a small object's
+    centre may fall on a cell that mostly shows the table (the head's background class)."""
+    Hz, Wz = grid
+    H, W = image_size
+    x, y, w, h = (float(v) for v in box_xywh)
+    row = min(max(int((y + h / 2) * Hz / H), 0), Hz - 1)
+    col = min(max(int((x + w / 2) * Wz / W), 0), Wz - 1)
+    probs = category_logits.float().softmax(dim=-1).reshape(Hz, Wz, -1)  # (Hz, Wz, C)
+    window = probs[max(row - radius, 0):row + radius + 1, max(col - radius, 0):col + radius + 1]
+    best = window.flatten(0, 1).max(dim=0).values  # (C,)
+    return {name: float(best[i]) for i, name in enumerate(categories)}
 
 
 def _logit(p: np.ndarray) -> np.ndarray:
@@ -82,11 +151,13 @@ def fit_platt(mass, correct) -> tuple[float, float]:
 @dataclass
 class GroundingConfidence:
     """The trust of one grounding; see the module docstring.  `vocabulary` None: every word
-    counts as known; `platt` None: the raw peak mass (uncalibrated)."""
+    counts as known; `platt` None: the raw peak mass (uncalibrated); `presence_floor`: the
+    type probability that keeps the whole confidence."""
 
     vocabulary: frozenset[str] | None = None
     platt: tuple[float, float] | None = None
     threshold: float = THRESHOLD
+    presence_floor: float = PRESENCE_FLOOR
 
     def known(self, sentence: str) -> tuple[float, list[str]]:
         """(share of known words, the unknown ones)."""
@@ -96,7 +167,14 @@ class GroundingConfidence:
         unknown = [w for w in words if w not in self.vocabulary]
         return 1.0 - len(unknown) / len(words), unknown
 
-    def __call__(self, sentence: str, mass: float) -> dict:
+    def __call__(self, sentence: str, mass: float, type_probs: dict[str, float] | None = None
+                 ) -> dict:
+        """The confidence of an answer with peak mass `mass`.  `type_probs`: the attribute
+        head's probability of each category name at the answered place, or None (no factor).
+
+        Keys: `confidence`, `confident`, `peak_mass`, `known_words`, `unknown_words`,
+        `calibrated`; with `type_probs` and a catalogue noun, `named_type` and
+        `type_presence` (its probability); when unconfident for a known reason, `refusal`."""
         share, unknown = self.known(sentence)
         if self.platt is None:
             p = float(mass)
@@ -104,15 +182,29 @@ class GroundingConfidence:
             a, b = self.platt
             p = 1.0 / (1.0 + math.exp(-(a * float(_logit(np.array([mass]))[0]) + b)))
         confidence = p * share
-        return {"confidence": round(confidence, 4), "confident": confidence >= self.threshold,
-                "peak_mass": round(float(mass), 4), "known_words": round(share, 4),
-                "unknown_words": unknown, "calibrated": self.platt is not None}
+        result = {"peak_mass": round(float(mass), 4), "known_words": round(share, 4),
+                  "unknown_words": unknown, "calibrated": self.platt is not None}
+        named = named_type(sentence) if type_probs is not None else None
+        seen = True
+        if named is not None and named[0] in type_probs:
+            presence = float(type_probs[named[0]])
+            factor = min(1.0, presence / self.presence_floor)
+            confidence *= factor
+            seen = factor >= self.threshold  # below it, no box could make the answer confident
+            result.update(named_type=named[0], type_presence=round(presence, 4))
+        confident = confidence >= self.threshold
+        result = {"confidence": round(confidence, 4), "confident": confident, **result}
+        if not confident and not seen:
+            result["refusal"] = f"I do not see {_article(named[1])} {named[1]} here"
+        elif not confident and unknown:
+            result["refusal"] = "I do not know " + ", ".join(f"'{w}'" for w in unknown)
+        return result
 
     def to_dict(self) -> dict:
         """Plain values, for the checkpoint (loads with `weights_only=True`)."""
         return {"vocabulary": None if self.vocabulary is None else sorted(self.vocabulary),
                 "platt": None if self.platt is None else list(self.platt),
-                "threshold": self.threshold}
+                "threshold": self.threshold, "presence_floor": self.presence_floor}
 
     @classmethod
     def from_dict(cls, d: dict | None) -> GroundingConfidence:
@@ -122,7 +214,12 @@ class GroundingConfidence:
         platt = d.get("platt")
         return cls(vocabulary=None if vocab is None else frozenset(vocab),
                    platt=None if platt is None else (float(platt[0]), float(platt[1])),
-                   threshold=float(d.get("threshold", THRESHOLD)))
+                   threshold=float(d.get("threshold", THRESHOLD)),
+                   presence_floor=float(d.get("presence_floor", PRESENCE_FLOOR)))
+
+
+def _article(noun: str) -> str:
+    return "an" if noun[:1] in "aeiou" else "a"
 
 
 class Calibrator:

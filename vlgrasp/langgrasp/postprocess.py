@@ -13,6 +13,11 @@ and read the angle and width maps at each peak. Two deliberate choices:
   noise. Each peak is therefore moved to the middle of its flat top (the connected pixels within
   ``_PLATEAU_TOL`` of its value), and the whole flat top counts as one peak.
 * Jaw size. The maps carry no jaw size; ``h = w / 2`` (GR-ConvNet's habit).
+
+Grasps belong to the object asked about: given a ``region`` (:func:`box_pixels`, the query's box,
+and where a caller knows it the workspace), peaks are looked for inside it only. The decoder's Q
+is not zero outside the box — on real frames, unlike the synthetic ones it learnt from, its best
+peaks can lie on other objects — so the box is enforced here, not trusted to the maps.
 """
 
 from __future__ import annotations
@@ -27,8 +32,8 @@ from vlgrasp.core.box_ops import box_cxcywh_to_xyxy
 from vlgrasp.core.geometry import wrap_half_pi_tensor
 
 __all__ = [
-    "GraspPostProcessor", "BoxPostProcessor", "find_peaks", "gaussian_blur", "gaussian_kernel1d",
-    "verify_grasps", "VerifierPostProcessor",
+    "GraspPostProcessor", "BoxPostProcessor", "box_pixels", "find_peaks", "gaussian_blur",
+    "gaussian_kernel1d", "verify_grasps", "VerifierPostProcessor",
 ]
 
 # Smoothed Q values closer than this to a peak's value belong to the peak's flat top. A flat top
@@ -119,6 +124,21 @@ def _check_maps(quality, cos2, sin2, width) -> None:
                              f"{tuple(quality.shape)}, got {tuple(t.shape)}")
 
 
+def box_pixels(boxes: torch.Tensor, height: int, width: int) -> torch.Tensor:
+    """Normalised (cx, cy, w, h) boxes (Q, 4) → (Q, 1, H, W) bool: the pixels (centres at
+    integer coordinates, `vlgrasp.core.geometry`) inside each box's ``[x0, x1] × [y0, y1]``
+    px, the box :class:`BoxPostProcessor` reports (so a grasp from inside it lies in the
+    reported box)."""
+    scale = torch.tensor([width, height, width, height], dtype=torch.float32,
+                         device=boxes.device)
+    x0, y0, x1, y1 = (box_cxcywh_to_xyxy(boxes.detach().float()) * scale).unbind(-1)  # (Q,)
+    cols = torch.arange(width, device=boxes.device, dtype=torch.float32)  # (W,)
+    rows = torch.arange(height, device=boxes.device, dtype=torch.float32)  # (H,)
+    inside_x = (cols[None] >= x0[:, None]) & (cols[None] <= x1[:, None])  # (Q, W)
+    inside_y = (rows[None] >= y0[:, None]) & (rows[None] <= y1[:, None])  # (Q, H)
+    return (inside_y[:, :, None] & inside_x[:, None, :]).unsqueeze(1)  # (Q, 1, H, W)
+
+
 class GraspPostProcessor:
     """Grasp heatmaps → best-first grasps per image.
 
@@ -149,15 +169,22 @@ class GraspPostProcessor:
 
     @torch.no_grad()
     def __call__(self, quality: torch.Tensor, cos2: torch.Tensor, sin2: torch.Tensor,
-                 width: torch.Tensor) -> list[torch.Tensor]:
+                 width: torch.Tensor, region: torch.Tensor | None = None) -> list[torch.Tensor]:
         """Maps ``(B, 1, H, W)`` (quality and width in [0, 1], cos2/sin2 in [-1, 1]) → a list of
         ``B`` float tensors ``(N_b, 6)`` = ``(x, y, theta, w, h, quality)``, best first.
 
         ``x, y`` are the peak's column and row, ``theta = atan2(sin2, cos2) / 2`` in
         [-pi/2, pi/2), ``w = width * width_scale`` px, ``h = w / 2``, ``quality`` the smoothed Q.
+        With ``region`` ``(B, 1, H, W)`` bool, every peak lies inside it (Q is smoothed over the
+        whole map first, so the region's edge does not bend it); none when it is empty.
         """
         _check_maps(quality, cos2, sin2, width)
         q = gaussian_blur(quality.float(), self.sigma)[:, 0]  # (B, H, W)
+        if region is not None:
+            if region.shape != quality.shape:
+                raise ValueError(f"GraspPostProcessor: region must be (B, 1, H, W) like quality "
+                                 f"{tuple(quality.shape)}, got {tuple(region.shape)}")
+            q = q.masked_fill(~region[:, 0].to(q.device, torch.bool), float("-inf"))
         c, s = cos2.float(), sin2.float()
         if self.smooth_angle:
             c, s = gaussian_blur(c, self.sigma), gaussian_blur(s, self.sigma)

@@ -4,8 +4,10 @@
 (`vlgrasp.langgrasp.checkpoint.load_module`: `torch.load(weights_only=True)`, the model built
 from its hyper-parameters) and returns a `Predictor`; `Predictor.predict(rgb, depth, text)`
 answers one query and `Predictor.grasps_in_box` grasps in a given box, both through the one
-query path `vlgrasp.langgrasp.query.answer`.  Used by `vlgrasp predict`, the simulator's neural
-and DCG planners and the neural resolver.
+query path `vlgrasp.langgrasp.query.answer`, its confidence with the type-presence factor
+where the model has a catalogue attribute head (`vlgrasp.langgrasp.answer_types`).  Used by
+`vlgrasp predict`, the simulator's neural and DCG planners and the neural resolver, so all of
+them get the same confidence and refusal.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from vlgrasp.langgrasp.answer_types import AnswerTypes
 from vlgrasp.langgrasp.checkpoint import CONFIDENCE_KEY, CheckpointError, load_module
 from vlgrasp.langgrasp.confidence import GroundingConfidence
 from vlgrasp.langgrasp.query import QueryModel, answer
@@ -27,37 +30,59 @@ __all__ = ["CONFIDENCE_KEY", "CheckpointError", "Predictor", "QueryModel", "answ
 
 class Predictor:
     """Answers single queries with a `QueryModel` (or anything `answer` runs) in eval mode
-    (bf16 autocast on request)."""
+    (bf16 autocast on request).  `presence` False leaves the type-presence factor out of the
+    confidence (the answers of before it existed, for comparison); it is out anyway where
+    the model has no catalogue attribute head (`AnswerTypes.of`)."""
 
-    def __init__(self, module: QueryModel, bf16: bool = False):
+    def __init__(self, module: QueryModel, bf16: bool = False, presence: bool = True):
         self.module = module.eval()
         self.bf16 = bf16
         self.confidence = getattr(module, "confidence", None) or GroundingConfidence()
+        self.types = AnswerTypes.of(self) if presence else None
 
     @torch.no_grad()
     def predict(self, rgb: np.ndarray, depth: np.ndarray | None, text: str,
-                top_n: int = 1) -> dict:
-        """`rgb` (H, W, 3) uint8, `depth` (H, W) float32 m or None, `text` the instruction.
+                top_n: int = 1, region: np.ndarray | None = None,
+                digits: int | None = 2) -> dict:
+        """`rgb` (H, W, 3) uint8, `depth` (H, W) float32 m or None, `text` the instruction,
+        `region` (H, W) bool or None: where grasps may lie (e.g. the workspace).
 
         Returns `box` [x, y, w, h] px, `confidence` in [0, 1] and `confident` (with
-        `peak_mass`, `known_words`, `unknown_words`, `calibrated`: see
-        `vlgrasp.langgrasp.confidence`), `grasp` {x, y, theta, width, quality} (None without
-        depth), `grasps` (top_n of them), `inpainted` depth pixels and `ms`.
+        `peak_mass`, `known_words`, `unknown_words`, `calibrated` and, with `self.types`,
+        `named_type` and `type_presence`: see `vlgrasp.langgrasp.confidence`), `refusal` (a
+        sentence for people, only when unconfident for a known reason; the box and grasps
+        stay, as the model's answer that is not trusted), `grasp` {x, y, theta, width,
+        quality} (None without depth), `grasps` (top_n of them), all inside `box` (and
+        `region`), `no_grasp` (None, or with depth a sentence saying that no grasp was found
+        inside the box), `inpainted` depth pixels and `ms`.  Values are rounded to `digits`
+        (None: not rounded).
         """
         from vlgrasp.data.query_batch import rgb_batch
 
         start = time.perf_counter()
         batch = rgb_batch(rgb, depth, [text])
+        if region is not None:
+            if region.shape != rgb.shape[:2]:
+                raise ValueError(f"region is {region.shape[1]}x{region.shape[0]} but the image "
+                                 f"is {rgb.shape[1]}x{rgb.shape[0]}: they must match")
+            batch["region"] = torch.from_numpy(np.asarray(region, dtype=bool))[None, None]
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.bf16):
             res = answer(self.module, batch)
-            box = res["box_xywh"][0]
-            result = {"box": [round(float(v), 2) for v in box],
-                      **self.confidence(text, float(res["peak_mass"][0])),
-                      "grasp": None, "grasps": []}
+            box = [float(v) for v in res["box_xywh"][0]]
+            # The attribute head at the unrounded box, so every caller's digits give one answer.
+            probs = None if self.types is None else self.types(rgb, box)
+            result = {"box": box if digits is None else [round(v, digits) for v in box],
+                      **self.confidence(text, float(res["peak_mass"][0]), probs),
+                      "grasp": None, "grasps": [], "no_grasp": None}
             if depth is not None:
                 grasps = res["grasps"][0]
-                result["grasps"] = [_grasp_dict(g) for g in grasps[:max(top_n, 1)].tolist()]
+                result["grasps"] = [_grasp_dict(g, digits)
+                                    for g in grasps[:max(top_n, 1)].tolist()]
                 result["grasp"] = result["grasps"][0] if result["grasps"] else None
+                if not result["grasps"]:
+                    where = " and the given region" if region is not None else ""
+                    result["no_grasp"] = (f"no grasp found inside the box "
+                                          f"{[round(v, 2) for v in box]}{where}")
         result["inpainted"] = int(batch["inpainted"])
         result["ms"] = round((time.perf_counter() - start) * 1000.0, 2)
         return result
@@ -89,6 +114,6 @@ def _grasp_dict(g: list[float], digits: int | None = 2) -> dict:
             "width": round(w, digits), "quality": round(q, digits + 2)}
 
 
-def load_predictor(ckpt: str | Path, bf16: bool = False) -> Predictor:
-    """A `Predictor` for a checkpoint file (see `load_module`)."""
-    return Predictor(load_module(ckpt), bf16=bf16)
+def load_predictor(ckpt: str | Path, bf16: bool = False, presence: bool = True) -> Predictor:
+    """A `Predictor` for a checkpoint file (see `load_module` and `Predictor`)."""
+    return Predictor(load_module(ckpt), bf16=bf16, presence=presence)

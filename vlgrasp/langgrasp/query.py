@@ -19,6 +19,7 @@ from vlgrasp.langgrasp.postprocess import (
     BoxPostProcessor,
     GraspPostProcessor,
     VerifierPostProcessor,
+    box_pixels,
 )
 from vlgrasp.langgrasp.text_cache import TextFeatureCache
 
@@ -52,6 +53,9 @@ def answer(module, batch: dict, boxes: torch.Tensor | None = None, grasps: bool 
     `grasps`, `grasps` is a (N, 6) tensor (x, y, θ, w, h, quality) per query, best first —
     the decoder's maps in each box, decoded by `module.grasp_post` and re-angled by
     `module.verify_post` — and, with `keep_maps`, `maps` the decoder's (Q, 1, H, W) maps.
+    Every grasp lies inside its query's box (`box_pixels`: the `box_xywh` reported) and, when
+    the batch holds a `region` (B, 1, H, W) bool (e.g. a workspace mask), inside it; a query
+    with no peak there has no grasp (a (0, 6) tensor).
     """
     result = {}
     if boxes is None:
@@ -65,7 +69,11 @@ def answer(module, batch: dict, boxes: torch.Tensor | None = None, grasps: bool 
     if grasps and batch["depth"] is not None:
         depth = batch["depth"][batch["image_index"]]  # (Q, 1, H, W)
         maps = module.net.grasp(depth, boxes)
-        peaks = module.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"])
+        region = box_pixels(boxes, depth.shape[-2], depth.shape[-1])  # (Q, 1, H, W)
+        if batch.get("region") is not None:
+            region = region & batch["region"][batch["image_index"]].to(region.device)
+        peaks = module.grasp_post(maps["quality"], maps["cos2"], maps["sin2"], maps["width"],
+                                  region)
         result["grasps"] = module.verify_post(depth, boxes, peaks)
         if keep_maps:
             result["maps"] = maps

@@ -3,7 +3,13 @@ through `vlgrasp.langgrasp.predictor.load_predictor`.
 
 Its referring box is mapped to the world object whose box overlaps it most (IoU,
 `box_to_object`); its `confidence` is the model's own trust in the box
-(`vlgrasp.langgrasp.confidence`), not the box's overlap with the chosen object.
+(`vlgrasp.langgrasp.confidence`), not the box's overlap with the chosen object: the box
+head's calibrated peak, the known-word share and, where the checkpoint has a token attribute
+head with the catalogue's categories, whether the answered place shows the type the sentence
+names (`vlgrasp.langgrasp.answer_types`) — all of it `Predictor.predict`'s, so the resolver
+and `vlgrasp predict` give one confidence and refusal.  An unconfident answer with a known
+reason is a refusal (the package's convention: `object_ids` [], `confident` false, `refusal`
+a sentence for people).
 """
 
 from __future__ import annotations
@@ -18,15 +24,17 @@ from vlgrasp.core.world import World
 from vlgrasp.dcg.core.scene import build_scene
 
 
-def neural_resolver(checkpoint: str | None = None) -> Resolver:
-    """Answer from a checkpoint: predicted box → the world object of highest IoU."""
+def neural_resolver(checkpoint: str | None = None, presence: bool = True) -> Resolver:
+    """Answer from a checkpoint: predicted box → the world object of highest IoU.
+    `presence` False leaves the type-presence factor out of the confidence (the answers of
+    before it existed, for comparison)."""
     if not checkpoint:
         raise ValueError("the neural resolver needs a model checkpoint (--checkpoint)")
     try:
         from vlgrasp.langgrasp.predictor import load_predictor
     except ImportError as e:
         raise ValueError(f"the neural resolver needs vlgrasp.langgrasp.predictor ({e})") from None
-    predictor = load_predictor(checkpoint)
+    predictor = load_predictor(checkpoint, presence=presence)
 
     def resolve(utterance: str, observation: Observation) -> dict:
         if observation.rgb is None or observation.depth is None:
@@ -37,6 +45,11 @@ def neural_resolver(checkpoint: str | None = None) -> Resolver:
         # The model's own trust in its box (not the box's overlap with the chosen object).
         out.update(confidence=pred["confidence"], confident=pred["confident"],
                    unknown_words=pred["unknown_words"])
+        for key in ("named_type", "type_presence"):
+            if key in pred:
+                out[key] = pred[key]
+        if "refusal" in pred:
+            out.update(object_ids=[], kind=None, refusal=pred["refusal"])
         out["ms"] = round((time.perf_counter() - t0) * 1000.0, 3)
         return out
 
