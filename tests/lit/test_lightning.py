@@ -68,8 +68,11 @@ def test_predict_and_evaluate_commands(trained, tiny_synthetic, tmp_path):
     r = subprocess.run(run, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])
+    # a grasp in the frame's pixels, its model-input twin, and its metric pose (None without
+    # --intrinsics)
     assert len(out["box"]) == 4 and set(out["grasp"]) == {"x", "y", "theta", "width",
-                                                         "quality"}
+                                                         "quality", "input", "pose"}
+    assert out["grasp"]["pose"] is None
     ev = [sys.executable, str(ROOT / "evaluate.py"), "grounding", "--ckpt", str(trained),
           "--data-root", str(tiny_synthetic / "refcoco"), "--dataset", "synthetic",
           "--split-by", "unc", "--split", "train", "--out", str(tmp_path / "ev"),

@@ -16,7 +16,8 @@ import numpy as np
 
 from vlgrasp.core.io import atomic_write_bytes
 
-__all__ = ["write_rgb", "read_rgb", "write_depth", "read_depth", "write_mask", "read_mask"]
+__all__ = ["write_rgb", "read_rgb", "write_depth", "read_depth", "read_depth_raw", "write_mask",
+           "read_mask"]
 
 
 def _encode(ext: str, image: np.ndarray, path: Path) -> bytes:
@@ -70,17 +71,26 @@ def write_depth(path: str | os.PathLike, depth: np.ndarray) -> Path:
     return atomic_write_bytes(path, _encode(".tiff", np.ascontiguousarray(depth), path))
 
 
-def read_depth(path: str | os.PathLike) -> np.ndarray:
-    """Read an (H, W) depth image as float32 metres.
+def read_depth_raw(path: str | os.PathLike) -> np.ndarray:
+    """Read an (H, W) depth image as stored (its dtype and units kept; e.g. uint16 mm).
 
-    Single-channel files of another numeric type are converted to float32 without rescaling;
-    multi-channel files are an error (a depth image has one channel).
+    Multi-channel files are an error (a depth image has one channel).  A camera's file of
+    unknown units goes through `vlgrasp.camera.depth.read_metric_depth` instead.
     """
     path = Path(path)
     depth = _decode(path, cv2.IMREAD_UNCHANGED)
     if depth.ndim != 2:
         raise ValueError(f"{path}: depth must have one channel, got shape {depth.shape}")
-    return depth.astype(np.float32, copy=False)
+    return depth
+
+
+def read_depth(path: str | os.PathLike) -> np.ndarray:
+    """Read an (H, W) depth image as float32 metres (the datasets' own files).
+
+    Single-channel files of another numeric type are converted to float32 without rescaling;
+    multi-channel files are an error (a depth image has one channel).
+    """
+    return read_depth_raw(path).astype(np.float32, copy=False)
 
 
 def write_mask(path: str | os.PathLike, mask: np.ndarray) -> Path:
