@@ -1,16 +1,23 @@
 """vgn's clutter removal with the oracle, the neural model and random grasps, side by side in
-one run: grasp success rate and percent cleared per planner and scene (pile, packed).
+one run: grasp success rate and percent cleared per planner and scene (pile, packed), each
+planner with and without its clearance check (`--clearance on,off`).
 
     python benchmarks/clutter_removal.py --ckpt C [--rounds 100] [--objects 5]
-        [--scenes pile,packed] [--planners oracle,neural,random] [--workers 2] [--seed 0]
-        [--run runs/clutter_removal] [--out FILE]
+        [--scenes pile,packed] [--planners oracle,neural,random] [--clearance on,off]
+        [--workers 2] [--seed 0] [--run runs/clutter_removal] [--out FILE]
+
+With the check (`sim_grasp.trials.planners`, `vlgrasp.data.grasp.clearance`) the oracle and the
+neural planner weigh their candidates by quality × clearance, move on to another object when
+every grasp on theirs collides, and end a round by refusing (`refusals`, not attempts) when no
+object has a clear grasp; without it they execute their best candidate unchecked (the
+earlier planners).  The random planner has no check: it runs once, as `off`.
 
 Every planner sees the same rounds (`<scene>/<objects>/<seed>/<i>`, a pure function of the
 id).  The neural planner is asked `sim_grasp.trials.clutter.DEFAULT_PROMPT` ("Pick up the object.",
 the training grammar's generic noun) for every grasp: its grounding picks one object of the
 table and its grasp decoder grasps inside that box.  Without `--ckpt` the neural row is left
 out (and the result says so).  Each planner's run folder (rounds log, contact sheets,
-summary with provenance) is `<run>/<planner>_<scene>`.  Writes
+summary with provenance) is `<run>/<planner>_<scene>_<on|off>`.  Writes
 benchmarks/results/clutter_removal.json and a Markdown table beside it.
 """
 
@@ -28,8 +35,10 @@ from sim_grasp.trials.provenance import check_out_dir, provenance
 from sim_grasp.trials.run import run_clutter_removal
 
 PLANNERS = ("oracle", "neural", "random")
+CHECKED = ("oracle", "neural")  # the planners with a clearance switch
+SWITCH = ("on", "off")
 KEYS = ("rounds", "attempts", "successes", "success_rate", "ci95", "objects", "removed",
-        "percent_cleared", "ends", "failures", "seconds_per_round", "wall_s")
+        "percent_cleared", "refusals", "ends", "failures", "seconds_per_round", "wall_s")
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -41,6 +50,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--scenes", default=",".join(SCENES), help="comma-separated: pile, packed")
     p.add_argument("--planners", default=",".join(PLANNERS),
                    help=f"comma-separated, of {', '.join(PLANNERS)}")
+    p.add_argument("--clearance", default=",".join(SWITCH),
+                   help="comma-separated: on (the clearance check), off (unchecked)")
     p.add_argument("--workers", type=int, default=2, help="round processes")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--run", type=Path, default=Path("runs/clutter_removal"),
@@ -49,6 +60,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     args = p.parse_args(argv)
     args.scenes = _pick(p, "--scenes", args.scenes, SCENES)
     args.planners = _pick(p, "--planners", args.planners, PLANNERS)
+    args.clearance = _pick(p, "--clearance", args.clearance, SWITCH)
     if args.rounds < 1 or args.objects < 1 or args.workers < 1 or args.seed < 0:
         p.error("--rounds, --objects and --workers must be at least 1, --seed at least 0")
     if args.ckpt is not None and not args.ckpt.is_file():
@@ -74,39 +86,56 @@ def _pick(parser, flag: str, text: str, known: tuple[str, ...]) -> list[str]:
 
 def table(rows: list[dict]) -> str:
     """The side-by-side Markdown table of `rows` (one per planner and scene)."""
-    lines = ["| scene | planner | rounds | grasp success rate [95 % CI] | percent cleared | "
-             "failures |", "| --- | --- | ---: | --- | ---: | --- |"]
-    for r in sorted(rows, key=lambda r: (r["scene"], PLANNERS.index(r["planner"]))):
+    lines = ["| scene | planner | clearance | rounds | grasp success rate [95 % CI] | "
+             "percent cleared | refusals | failures |",
+             "| --- | --- | --- | ---: | --- | ---: | ---: | --- |"]
+    for r in sorted(rows, key=lambda r: (r["scene"], PLANNERS.index(r["planner"]),
+                                         SWITCH.index(r["clearance"]))):
         lo, hi = r["ci95"]
         fails = ", ".join(f"{k} {v}" for k, v in sorted(r["failures"].items(),
                                                          key=lambda kv: -kv[1])) or "—"
-        lines.append(f"| {r['scene']} | {r['planner']} | {r['rounds']} | {r['successes']} / "
-                     f"{r['attempts']} = {r['success_rate']:.3f} [{lo:.3f}, {hi:.3f}] | "
-                     f"{r['removed']} / {r['objects']} = {r['percent_cleared']:.1f} % | "
-                     f"{fails} |")
+        lines.append(f"| {r['scene']} | {r['planner']} | {r['clearance']} | {r['rounds']} | "
+                     f"{r['successes']} / {r['attempts']} = {r['success_rate']:.3f} "
+                     f"[{lo:.3f}, {hi:.3f}] | {r['removed']} / {r['objects']} = "
+                     f"{r['percent_cleared']:.1f} % | {r.get('refusals', 0)} | {fails} |")
     return "\n".join(lines) + "\n"
+
+
+def _runs(planners: list[str], switches: list[str]) -> list[tuple[str, str]]:
+    """(planner, on|off) pairs in table order; planners without the check run once, off."""
+    runs = [(n, s) for n in planners for s in switches if n in CHECKED]
+    return runs + [(n, "off") for n in planners if n not in CHECKED]
+
+
+def _run_one(args, scene: str, name: str, switch: str) -> dict:
+    kwargs = {"ckpt": str(args.ckpt)} if name == "neural" else {}
+    if name in CHECKED:
+        kwargs["clearance"] = switch == "on"
+    planner = make_planner(name, **kwargs)
+    if hasattr(planner, "load"):
+        planner.load()  # a broken checkpoint fails once, before any round
+    origin = provenance(seed=args.seed, flags={**vars(args), "planner": name, "scene": scene,
+                                               "clearance": switch},
+                        ckpt=args.ckpt if name == "neural" else None)
+    return run_clutter_removal(planner, scene, args.objects, args.rounds, args.seed,
+                               args.workers, args.run / f"{name}_{scene}_{switch}",
+                               name=f"{name}_{switch}", provenance=origin)
 
 
 def main(argv=None) -> int:
     args = parse_args(argv)
     rows = []
     for scene in args.scenes:
-        for name in args.planners:
-            kwargs = {"ckpt": str(args.ckpt)} if name == "neural" else {}
-            planner = make_planner(name, **kwargs)
-            if hasattr(planner, "load"):
-                planner.load()  # a broken checkpoint fails once, before any round
-            origin = provenance(seed=args.seed, flags={**vars(args), "planner": name,
-                                                       "scene": scene},
-                                ckpt=args.ckpt if name == "neural" else None)
-            summary = run_clutter_removal(planner, scene, args.objects, args.rounds, args.seed,
-                                          args.workers, args.run / f"{name}_{scene}",
-                                          name=name, provenance=origin)
-            rows.append({"planner": name, "scene": scene,
+        for name, switch in _runs(args.planners, args.clearance):
+            summary = _run_one(args, scene, name, switch)
+            rows.append({"planner": name, "scene": scene, "clearance": switch,
                          **{k: summary[k] for k in KEYS}})
-            print(f"{scene:7s} {name:7s} success {summary['success_rate']:.3f} cleared "
-                  f"{summary['percent_cleared']:.1f} % ({summary['wall_s']:.0f} s)", flush=True)
+            print(f"{scene:7s} {name:7s} clearance {switch:3s} success "
+                  f"{summary['success_rate']:.3f} cleared {summary['percent_cleared']:.1f} % "
+                  f"refusals {summary['refusals']} ({summary['wall_s']:.0f} s)", flush=True)
     result = {"protocol": {"objects_per_round": args.objects, "budget": 2 * args.objects,
+                           "clearance": "on: quality × clearance choice, move on, refuse; "
+                                        "off: the best candidate unchecked",
                            "end": "table clear, two failed grasps in a row, or the budget",
                            "prompt": DEFAULT_PROMPT, "seed": args.seed,
                            "workers": args.workers},

@@ -3,7 +3,9 @@
 Bad input is refused in one line (exit 2) before any trial runs: counts below 1, a negative
 seed, a `--ckpt` that is not a file or that the planner would not use, a noise setting out of
 range, a `--scene-id` that names no scene, an output folder that cannot be written, a wrist
-camera height the arm cannot reach, `--place` or `--view wrist` with clutter removal.  A
+camera height the arm cannot reach, `--place` or `--view wrist` with clutter removal, an
+output folder holding the results of a run with other arguments (unless `--force`; a rerun
+with the same arguments resumes where the last one stopped: `sim_grasp.trials.run_dir`).  A
 checkpoint that does not load exits 1, once.  The summary's `provenance` names the checkpoint
 (path, SHA-256), the package version and git commit, the seed and every flag; the default
 output folder names the planner, the checkpoint, the category (or scene) and the seed.
@@ -23,6 +25,7 @@ from sim_grasp.trials.place_task import PLACES
 from sim_grasp.trials.planners import CHECKPOINT_PLANNERS, PLANNERS, make_planner
 from sim_grasp.trials.provenance import check_out_dir, default_out, provenance
 from sim_grasp.trials.run import DEFAULT_OUT, run_clutter_removal, run_trials
+from sim_grasp.trials.run_dir import RunDirError, prepare_run_dir, run_identity
 from sim_grasp.trials.runner import RunOptions
 from sim_grasp.trials.temporal import (
     TEMPORAL,
@@ -54,6 +57,9 @@ def build_parser() -> OneLineParser:
     p.add_argument("--out", type=Path,
                    help=f"output folder (default {DEFAULT_OUT}/<planner>[_<ckpt>]_<what>_s<seed>)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--force", action="store_true",
+                   help="replace the results another run left in --out (a rerun with the "
+                   "same arguments resumes them without it)")
     g = p.add_argument_group("grasp trials")
     g.add_argument("--trials", type=int, default=20, help="trials per category")
     g.add_argument("--category", default="seen", choices=[*CATEGORIES, TEMPORAL, "all"],
@@ -217,6 +223,16 @@ def _out(parser: OneLineParser, args, sids: list[str] | None) -> Path:
         parser.error(str(e))
 
 
+def _prepare(parser: OneLineParser, args, out: Path, origin: dict) -> bool:
+    """`out` made ready for this run (`prepare_run_dir`): True when it resumes the last run
+    with these arguments there; a folder of another run's results is refused by name."""
+    sha = (origin["checkpoint"] or {}).get("sha256")
+    try:
+        return prepare_run_dir(out, run_identity(vars(args), sha), force=args.force)
+    except RunDirError as e:
+        parser.error(str(e))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -225,6 +241,8 @@ def main(argv: list[str] | None = None) -> int:
     sids, first = _scene_ids(parser, args)
     out = _out(parser, args, sids)
     options = _options(parser, args, out)
+    origin = provenance(seed=args.seed, flags=vars(args), ckpt=args.ckpt)
+    resume = _prepare(parser, args, out, origin)
     kwargs = {"ckpt": args.ckpt} if args.planner in CHECKPOINT_PLANNERS else {}
     planner = make_planner(args.planner, **kwargs)
     if hasattr(planner, "load"):
@@ -233,9 +251,8 @@ def main(argv: list[str] | None = None) -> int:
         except Exception as e:
             parser.exit(1, f"{parser.prog}: error: cannot load --ckpt {args.ckpt}: "
                            f"{type(e).__name__}: {e}\n")
-    origin = provenance(seed=args.seed, flags=vars(args), ckpt=args.ckpt)
     common = dict(workers=args.workers, name=args.planner, progress=not args.no_progress,
-                  options=options, provenance=origin, first_index=first)
+                  options=options, provenance=origin, first_index=first, resume=resume)
     if args.task == "clutter-removal":
         summary = run_clutter_removal(planner, args.scene, args.objects, args.rounds,
                                       args.seed, out=out, budget=args.budget,

@@ -10,19 +10,26 @@ next falls: they touch and stack) or a **packed** scene (upright, at random free
 sight), ask the planner for a grasp on `prompt`, execute it (`GraspExecutor.execute_any`: any
 object lifted and held between both fingers through the hold is a success), remove the held
 object, let the rest settle and remove what fell off the table.  The round ends when the table
-is clear, after two failed grasps in a row, or after `budget` grasps.
+is clear, after two failed grasps in a row, or after `budget` grasps.  The planner is asked
+through its `plan_clutter` when it has one (any object will do: a planner whose referred object
+has no clear grasp moves on to another, `sim_grasp.trials.planners`); a planner that finds no
+clear grasp anywhere refuses (`NoClearGrasp`): nothing moves, and the round ends
+`no_clear_grasp` — asked again, it would see the same scene (with `when_blocked="least"` it
+grasps the least blocked candidate instead, and its record says `blocked`).
 
 Metrics (vgn's two): **grasp success rate** = successful grasps / attempted grasps and
 **percent cleared** = objects removed by grasps / objects in the scene, per round and pooled
 over the rounds.  A round is named `<scene>/<objects>/<seed>/<index>` and is a pure function of
 that id and the planner (`--scene-id` re-runs one).  The oracle grasps the highest object (the
-top of the pile first) by its best labelled grasp, the next one after a failure; other planners
-see only the image and the prompt.
+top of the pile first) by its best labelled grasp, the next one after a failure (with its
+clearance check: the first object in that order with a clear labelled grasp); other planners
+see only the image and the prompt.  A refusal is not a grasp: it counts in `refusals`, not in
+the attempts.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,6 +44,7 @@ from sim_grasp.robot.grasp_executor import (
 from sim_grasp.robot.panda import PandaBody
 from sim_grasp.scenes.trial_scene import UnknownSceneError, noisy_view
 from sim_grasp.trials import report
+from sim_grasp.trials.planners import NoClearGrasp
 from sim_grasp.trials.runner import RunOptions, TrialContext
 from vlgrasp.core.world import Camera
 from vlgrasp.data.synthetic.generate import points_world
@@ -64,6 +72,8 @@ FELL_BELOW = TABLE_TOP_Z - 0.05  # m: an object this low has fallen off the tabl
 DEFAULT_PROMPT = "Pick up the object."  # the training grammar's generic noun, no place
 MAX_FAILURES_IN_A_ROW = 2
 ROUND_CAMERA = CameraSpec()  # the dataset's camera, as the single-grasp trials
+NO_CLEAR_GRASP = "no_clear_grasp"  # the planner's refusal: no grasp moved the arm
+CHOICE_KEYS = ("clearance_mm", "candidates", "object", "passed_over", "moved_on", "blocked")
 
 
 def round_id(scene: str, objects: int, seed: int, index: int) -> str:
@@ -136,7 +146,9 @@ def build_round(table: TableScene, rid: str) -> None:
 @dataclass
 class ClutterView:
     """One grasp's observation, as the planners' `set_truth` expects a scene: `grasps` are the
-    labelled grasps of `target`, the highest object that has any (the oracle's choice)."""
+    labelled grasps of `target`, the highest object that has any (the oracle's choice);
+    `objects` lists every object with labelled grasps as (index, grasps), `target` first and
+    then on in the oracle's order."""
 
     scene_id: str
     camera: Camera
@@ -147,6 +159,7 @@ class ClutterView:
     target: int
     grasps: np.ndarray
     bodies: list[int]
+    objects: list = field(default_factory=list)
 
 
 def observe(table: TableScene, camera: Camera, sid: str, prompt: str, options: RunOptions,
@@ -166,9 +179,11 @@ def observe(table: TableScene, camera: Camera, sid: str, prompt: str, options: R
             found = sample_grasps(cloud, labels, int(i), camera, np.random.default_rng(0))
             if len(found.positive):
                 candidates.append((int(i), found.positive))
-    target, grasps = candidates[skip % len(candidates)] if candidates else (-1, np.zeros((0, 5)))
+    first = skip % len(candidates) if candidates else 0
+    ordered = candidates[first:] + candidates[:first]
+    target, grasps = ordered[0] if candidates else (-1, np.zeros((0, 5)))
     view = ClutterView(sid, camera, rgb, depth, labels, prompt, target, grasps,
-                       [o.body for o in table.objects])
+                       [o.body for o in table.objects], ordered)
     return noisy_view(table, view, options.noise) if target >= 0 else view
 
 
@@ -178,11 +193,15 @@ def grasp_once(ctx: TrialContext, planner, options: RunOptions, view: ClutterVie
     attempt: dict = {"outcome": None, "detail": "", "grasp": None, "held": None}
     if hasattr(planner, "set_truth"):
         planner.set_truth(view)
+    plan = getattr(planner, "plan_clutter", planner)
     try:
-        raw = planner(view.rgb.copy(), view.depth.copy(), view.text, view.camera)
+        raw = plan(view.rgb.copy(), view.depth.copy(), view.text, view.camera)
         grasp = ImageGrasp.parse(raw)
         attempt["grasp"] = {k: round(v, 3) for k, v in grasp.as_dict().items()}
+        attempt.update({k: raw[k] for k in CHOICE_KEYS if isinstance(raw, dict) and k in raw})
         pose = grasp_pose(grasp, view.depth, view.camera)
+    except NoClearGrasp as e:
+        return {**attempt, "outcome": NO_CLEAR_GRASP, "detail": str(e)}
     except TrialFailure as e:
         return {**attempt, "outcome": e.reason, "detail": e.detail}
     except Exception as e:
@@ -206,7 +225,7 @@ def run_round(ctx: TrialContext, planner, options: RunOptions, index: int, rid: 
               budget: int, prompt: str):
     """One round → (record, first view, last after-frame); never raises for bad input."""
     record: dict = {"trial": index, "scene_id": rid, "objects": 0, "attempts": 0,
-                    "successes": 0, "removed": 0, "fell_off": 0, "end": None,
+                    "successes": 0, "removed": 0, "fell_off": 0, "refusals": 0, "end": None,
                     "grasps": [], "text": prompt}
     blank = np.full((report.FRAME_PX, report.FRAME_PX, 3), 200, np.uint8)
     try:
@@ -231,6 +250,11 @@ def run_round(ctx: TrialContext, planner, options: RunOptions, index: int, rid: 
         view = observe(ctx.table, camera, f"{rid}/{k}", prompt, options, skip=in_a_row)
         first = first if first is not None else view.rgb
         attempt = grasp_once(ctx, planner, options, view, f"{index:04d}_{k:02d}", frames)
+        if attempt["outcome"] == NO_CLEAR_GRASP:  # nothing moved: the same view, the same answer
+            record["refusals"] += 1
+            record["grasps"].append(attempt)
+            record["end"] = NO_CLEAR_GRASP
+            break
         record["attempts"] += 1
         held = attempt.pop("held_body", None)
         if attempt["outcome"] == SUCCESS:
@@ -273,13 +297,15 @@ def summarize_rounds(records: list[dict]) -> dict:
     failures: dict[str, int] = {}
     for r in records:
         for g in r["grasps"]:
-            if g["outcome"] != SUCCESS:
+            if g["outcome"] not in (SUCCESS, NO_CLEAR_GRASP):
                 failures[g["outcome"]] = failures.get(g["outcome"], 0) + 1
     seconds = [r["seconds"] for r in records if "seconds" in r]
     return {"rounds": len(records), "attempts": attempts, "successes": successes,
             "success_rate": round(successes / attempts, 4) if attempts else 0.0,
             "ci95": [round(lo, 4), round(hi, 4)], "objects": objects, "removed": removed,
             "percent_cleared": round(100.0 * removed / objects, 2) if objects else 0.0,
-            "fell_off": sum(r["fell_off"] for r in records), "ends": dict(sorted(ends.items())),
+            "fell_off": sum(r["fell_off"] for r in records),
+            "refusals": sum(r.get("refusals", 0) for r in records),
+            "ends": dict(sorted(ends.items())),
             "failures": dict(sorted(failures.items())),
             "seconds_per_round": round(float(np.mean(seconds)), 3) if seconds else 0.0}

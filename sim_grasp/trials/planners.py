@@ -6,6 +6,17 @@ it; extra keys (`quality`) are kept in the trial log.  The trial runner knows on
 
 The `oracle` is privileged: it answers from the trial's ground truth, which the runner hands it
 through `set_truth(scene)` before each call (a planner without `set_truth` never sees it).
+
+With `clearance=True` (the default) the oracle, neural and DCG planners choose among candidates
+— the referred object's labelled grasps, or the decoder's `top_k` peaks each at its angle and
+turned by `choice.ANGLE_OFFSETS_DEG` and opened by `choice.WIDTH_SCALES` — by quality ×
+clearance (`vlgrasp.data.grasp.clearance`: the hand's volumes swept down to the pose against the
+robot's own depth view), and raise `NoClearGrasp` with a sentence when every candidate on the
+referred object collides. The oracle's and the neural planner's `plan_clutter` (what clutter
+removal calls, where any object will do) then move on to another object whose grasp is clear,
+the highest first. `clearance=False` keeps the earlier choice (the best candidate, unchecked)
+so that runs compare with and without the check.
+
 Other resolvers (the DCG planner) join with `@register("name")` on a factory taking keyword
 arguments; `make_planner(name, **kwargs)` builds one.  Planners must be picklable so that
 trials can run in worker processes.
@@ -13,6 +24,7 @@ trials can run in worker processes.
 
 from __future__ import annotations
 
+import inspect
 import zlib
 from collections.abc import Callable
 from typing import Any
@@ -21,11 +33,107 @@ import numpy as np
 
 from sim_grasp.robot.grasp_executor import rect_to_grasp
 from vlgrasp.core.world import Camera
+from vlgrasp.data.grasp.choice import (
+    blocked_sentence,
+    choose,
+    height_blobs,
+    least_blocked,
+    rows_from_dicts,
+    with_angles,
+    with_widths,
+)
+from vlgrasp.data.grasp.clearance import prepare_view
 from vlgrasp.data.synthetic.generate import points_world
 
 Planner = Callable[[np.ndarray, np.ndarray, str, Camera], Any]
 PLANNERS: dict[str, Callable[..., Planner]] = {}
 CHECKPOINT_PLANNERS = ("neural", "dcg")  # the planners that take a `ckpt`
+TOP_K = 10  # decoder peaks a planner weighs (each at five angles and three openings)
+HEIGHT_BIN = 0.02  # m: clear grasps whose tool heights share a bin rank by score, higher bins first
+# In clutter removal, when no object has a clear grasp: refuse (`NoClearGrasp`: the round ends;
+# the default — the decoder's least blocked grasps mostly collide) or grasp the least blocked
+# candidate anyway (a finger that grazes a light neighbour sometimes still lifts the object).
+WHEN_BLOCKED = ("refuse", "least")
+
+
+class NoClearGrasp(RuntimeError):
+    """Every candidate on the object collides; the message is one sentence for people."""
+
+
+class Refusal(RuntimeError):
+    """The resolver refused the command (the package's convention: no `object_ids`, a
+    `refusal` sentence for people); the message is that sentence, `confidence` the
+    resolver's.  A trial outcome of its own (`refused`), not a planner's error."""
+
+    def __init__(self, sentence: str, confidence: float | None = None):
+        super().__init__(sentence)
+        self.sentence, self.confidence = sentence, confidence
+
+
+def clear_choice(rows: np.ndarray, depth: np.ndarray, camera: Camera, what: str,
+                 view=None) -> dict:
+    """The best clear grasp of candidate rows (N, 5) ``(x, y, θ, w, quality)`` px as a
+    planner's grasp mapping (with its `clearance_mm` and how many `candidates` were weighed);
+    `NoClearGrasp` naming `what` when none is clear.  ``view``: `prepare_view`'s, if made."""
+    view = view if view is not None else prepare_view(depth, camera.K_array(),
+                                                      camera.T_array())
+    picked = choose(view, rows)
+    if picked.index is None:
+        raise NoClearGrasp(blocked_sentence(picked.clearance, what))
+    return _grasp_of(rows[picked.index], picked.clearance.clearance_mm[picked.index], len(rows))
+
+
+def highest_clear(rows: np.ndarray, depth: np.ndarray, camera: Camera, view=None) -> dict:
+    """Of candidate rows (N, 5) anywhere in the scene, the best clear one on the highest
+    objects (tool heights binned by `HEIGHT_BIN`, then quality × clearance): the top of a pile
+    first.  `NoClearGrasp` when none is clear."""
+    view = view if view is not None else prepare_view(depth, camera.K_array(),
+                                                      camera.T_array())
+    picked = choose(view, rows)
+    if picked.index is None:
+        raise NoClearGrasp(blocked_sentence(picked.clearance, "any object"))
+    c = picked.clearance
+    clear = np.flatnonzero(~c.collides)
+    level = np.floor(c.z_tool[clear] / HEIGHT_BIN)
+    k = clear[np.lexsort((-picked.score[clear], -level))[0]]
+    return _grasp_of(rows[k], c.clearance_mm[k], len(rows))
+
+
+def least_blocked_choice(rows: np.ndarray, view, why: str) -> tuple[dict, int]:
+    """When no candidate of rows (N, 5) is clear: (the grasp mapping of the one that collides
+    least, carrying ``blocked`` = `why`; its row); `NoClearGrasp(why)` when none has a pose."""
+    picked = choose(view, rows)
+    try:
+        k = least_blocked(picked, rows)
+    except ValueError:
+        raise NoClearGrasp(why) from None
+    grasp = _grasp_of(rows[k], picked.clearance.clearance_mm[k], len(rows))
+    return {**grasp, "blocked": why}, k
+
+
+def _check_when_blocked(value: str) -> str:
+    if value not in WHEN_BLOCKED:
+        raise ValueError(f"when_blocked must be one of {', '.join(WHEN_BLOCKED)}, got {value!r}")
+    return value
+
+
+def _variants(rows: np.ndarray) -> np.ndarray:
+    """The decoder's grasps (N, 5) at five angles and three openings each (`choice`)."""
+    return with_widths(with_angles(rows))
+
+
+def _grasp_of(row, clearance_mm: float, candidates: int) -> dict:
+    x, y, theta, w, q = (float(v) for v in row)
+    return {"x": x, "y": y, "theta": theta, "width": w, "quality": q,
+            "clearance_mm": round(float(clearance_mm), 1), "candidates": int(candidates)}
+
+
+def _ranked_rects(rects) -> np.ndarray:
+    """Labelled rectangles (M, 5), best first → candidate rows (M, 5) whose quality falls
+    from 1 to 1/2 with the rank (the label order still counts, clearance can overrule it)."""
+    r = np.asarray(rects, np.float64).reshape(-1, 5)
+    q = 1.0 - 0.5 * np.arange(len(r)) / max(len(r), 1)
+    return np.column_stack([r[:, :4], q])
 
 
 def register(name: str):
@@ -48,20 +156,55 @@ def make_planner(name: str, **kwargs) -> Planner:
 @register("oracle")
 class OraclePlanner:
     """The best-ranked ground-truth grasp of the referred object (an upper bound that tests
-    the executor, not the language)."""
+    the executor, not the language); with `clearance`, the best clear one of its labels."""
 
-    def __init__(self):
-        self._grasps: np.ndarray | None = None
+    def __init__(self, clearance: bool = True, when_blocked: str = "refuse"):
+        self.clearance = bool(clearance)
+        self.when_blocked = _check_when_blocked(when_blocked)
+        self._scene = None
 
     def set_truth(self, scene) -> None:
-        """Receive the trial's `TrialScene` (its `grasps`: the referred object's rectangles)."""
-        self._grasps = np.asarray(scene.grasps)
+        """Receive the trial's `TrialScene` (its `grasps`: the referred object's rectangles;
+        a clutter view also lists `objects`, the highest first)."""
+        self._scene = scene
+
+    def _take(self):
+        scene, self._scene = self._scene, None  # one trial's truth serves one call
+        if scene is None or len(np.asarray(scene.grasps)) == 0:
+            raise RuntimeError("oracle planner called without ground truth")
+        return scene
 
     def __call__(self, rgb, depth, text, camera):
-        if self._grasps is None or len(self._grasps) == 0:
-            raise RuntimeError("oracle planner called without ground truth")
-        grasps, self._grasps = self._grasps, None  # one trial's truth serves one call
-        return rect_to_grasp(grasps[0])
+        scene = self._take()
+        if not self.clearance:
+            return rect_to_grasp(np.asarray(scene.grasps)[0])
+        return clear_choice(_ranked_rects(scene.grasps), depth, camera, "the referred object")
+
+    def plan_clutter(self, rgb, depth, text, camera):
+        """Clutter removal: the view's objects in its order (the highest first, rotated past
+        the failures in a row), the first whose labels hold a clear grasp; when none has one,
+        as `when_blocked` says."""
+        scene = self._take()
+        if not self.clearance:
+            return rect_to_grasp(np.asarray(scene.grasps)[0])
+        view = prepare_view(depth, camera.K_array(), camera.T_array())
+        why, objects = [], getattr(scene, "objects", [(scene.target, scene.grasps)])
+        for index, rects in objects:
+            try:
+                grasp = clear_choice(_ranked_rects(rects), depth, camera, f"object {index}",
+                                     view)
+            except NoClearGrasp as e:
+                why.append(str(e))
+                continue
+            return {**grasp, "object": int(index), "passed_over": len(why)}
+        sentence = (f"No object has a clear grasp ({len(why)} tried); "
+                    + (why[0] if why else ""))
+        if self.when_blocked == "refuse":
+            raise NoClearGrasp(sentence)
+        rows = np.concatenate([_ranked_rects(r) for _, r in objects])
+        owner = np.concatenate([[i] * len(r) for i, r in objects])
+        grasp, k = least_blocked_choice(rows, view, sentence)
+        return {**grasp, "object": int(owner[k]), "passed_over": len(why)}
 
 
 @register("random")
@@ -93,14 +236,22 @@ class RandomPlanner:
 
 @register("neural")
 class NeuralPlanner:
-    """A model checkpoint through `vlgrasp.inference.load_predictor(ckpt)`.
+    """A model checkpoint through `vlgrasp.inference.load_predictor(ckpt)`: the grounded box
+    decides the object, the decoder's `top_k` grasps in it (at five angles each) are the
+    candidates (module docstring).
 
     The predictor is loaded on first use (or by `load()`), in whichever process calls it: the
-    planner pickles as its checkpoint path only, so worker processes load their own copy.
+    planner pickles as its arguments only, so worker processes load their own copy.
     """
 
-    def __init__(self, ckpt: str):
+    def __init__(self, ckpt: str, clearance: bool = True, top_k: int = TOP_K,
+                 when_blocked: str = "refuse"):
         self.ckpt = str(ckpt)
+        self.clearance = bool(clearance)
+        self.when_blocked = _check_when_blocked(when_blocked)
+        self.top_k = int(top_k)
+        if self.top_k < 1:
+            raise ValueError(f"neural planner: top_k must be at least 1, got {top_k}")
         self._predictor = None
 
     def load(self):
@@ -110,15 +261,59 @@ class NeuralPlanner:
                 load_predictor,  # the model side, imported lazily
             )
 
-            self._predictor = load_predictor(self.ckpt)
+            self._predictor = _with_peaks(load_predictor(self.ckpt), self.top_k)
         return self._predictor
 
     def __getstate__(self) -> dict:
-        return {"ckpt": self.ckpt, "_predictor": None}
+        return {**self.__dict__, "_predictor": None}
+
+    def _answer(self, rgb, depth, text) -> dict:
+        predictor = self.load()
+        if "top_n" in inspect.signature(predictor.predict).parameters:
+            return predictor.predict(rgb, depth, text, top_n=self.top_k)
+        return predictor.predict(rgb, depth, text)
 
     def __call__(self, rgb, depth, text, camera):
-        out = self.load().predict(rgb, depth, text)
-        return {**out["grasp"], "box": out["box"], "confidence": out["confidence"]}
+        return self._plan(rgb, depth, text, camera, any_object=False)
+
+    def plan_clutter(self, rgb, depth, text, camera):
+        """Clutter removal: the referred object's best clear grasp or, when all its grasps
+        collide, the decoder's grasps in every raised region of the depth (`height_blobs`),
+        the best clear one on the highest objects; when none is clear, as `when_blocked`
+        says."""
+        return self._plan(rgb, depth, text, camera, any_object=True)
+
+    def _plan(self, rgb, depth, text, camera, any_object: bool) -> dict:
+        out = self._answer(rgb, depth, text)
+        extras = {"box": out["box"], "confidence": out["confidence"]}
+        if not self.clearance:
+            return {**out["grasp"], **extras}
+        rows = _variants(rows_from_dicts(out.get("grasps") or [out["grasp"]]))
+        view = prepare_view(depth, camera.K_array(), camera.T_array())
+        try:
+            return {**clear_choice(rows, depth, camera, "the referred object", view), **extras}
+        except NoClearGrasp as blocked:
+            if not any_object:
+                raise
+            found = [rows_from_dicts(self.load().grasps_in_box(rgb, depth, box, self.top_k))
+                     for box, _ in height_blobs(view)]
+            others = np.concatenate([rows, *(_variants(f) for f in found)])
+            try:
+                grasp = highest_clear(others, depth, camera, view)
+            except NoClearGrasp as nowhere:
+                if self.when_blocked == "refuse":
+                    raise
+                grasp, _ = least_blocked_choice(others, view, str(nowhere))
+            return {**grasp, **extras, "moved_on": str(blocked)}
+
+
+def _with_peaks(predictor, top_k: int):
+    """The predictor with its grasp post-processor keeping at least `top_k` peaks (it keeps
+    `GraspPostProcessor.top_n`, 5 by default)."""
+    post = getattr(getattr(predictor, "module", None), "grasp_post", None)
+    if post is not None and getattr(post, "top_n", top_k) < top_k:
+        post.top_n = top_k
+    return predictor
 
 
 @register("dcg")
@@ -128,7 +323,10 @@ class DCGPlanner:
     object's box (`ckpt`), or, without a checkpoint, the object's best labelled grasp.
 
     The world model and segmentation come through `set_truth(scene)` (the DCG assumes a
-    perceived world model, DCG-UPUP §2); the referred object is never read.  When the resolver
+    perceived world model, DCG-UPUP §2); the referred object is never read.  With `clearance`
+    the candidates (the decoder's `top_k` grasps at five angles, or the object's labels) are
+    weighed by quality × clearance (module docstring).  A resolver's refusal raises
+    `Refusal` with its sentence; every candidate colliding, `NoClearGrasp`.  When the resolver
     answers a hypothetical object (a ``hyp:`` id, action ``explore``: dcg-upup, DCG-UPUP Fig. 7) the
     planner asks the scene for the view after an exploratory move — `scene.next_view()`, None
     when there is none — and resolves again there, at most `MAX_VIEWS` times.  Pickles as its
@@ -137,14 +335,16 @@ class DCGPlanner:
 
     MAX_VIEWS = 8
 
-    def __init__(self, ckpt: str | None = None, resolver: str = "dcg"):
+    def __init__(self, ckpt: str | None = None, resolver: str = "dcg", clearance: bool = True,
+                 top_k: int = TOP_K):
         self.ckpt = None if ckpt is None else str(ckpt)
         self.resolver_name = resolver
+        self.clearance = bool(clearance)
+        self.top_k = int(top_k)
         self._resolver = self._predictor = self._scene = None
 
     def __getstate__(self) -> dict:
-        return {"ckpt": self.ckpt, "resolver_name": self.resolver_name, "_resolver": None,
-                "_predictor": None, "_scene": None}
+        return {**self.__dict__, "_resolver": None, "_predictor": None, "_scene": None}
 
     def set_truth(self, scene) -> None:
         self._scene = scene
@@ -155,7 +355,7 @@ class DCGPlanner:
         if self.ckpt and self._predictor is None:
             from vlgrasp.langgrasp.predictor import load_predictor
 
-            self._predictor = load_predictor(self.ckpt)
+            self._predictor = _with_peaks(load_predictor(self.ckpt), self.top_k)
         return self._predictor
 
     def __call__(self, rgb, depth, text, camera):
@@ -179,17 +379,24 @@ class DCGPlanner:
             answer = self._resolver(text, Observation(scene.world, rgb, depth))
         if _explores(answer):
             raise RuntimeError(f"no view of {self.MAX_VIEWS} shows {answer['object_ids']}")
+        if not answer["object_ids"] and answer.get("refusal"):
+            raise Refusal(answer["refusal"], answer.get("confidence"))
         if len(answer["object_ids"]) != 1:
             raise RuntimeError(f"the resolver names {answer['object_ids']} "
                                f"(confidence {answer['confidence']}): no single object")
-        index = [o.id for o in scene.world.objects].index(answer["object_ids"][0])
-        grasp = (self._decoder_grasp(rgb, depth, scene.world.objects[index].bbox)
-                 if self.ckpt else self._labelled_grasp(scene, index, depth, camera))
-        return {**grasp, "object_id": answer["object_ids"][0],
-                "dcg_confidence": answer["confidence"]}
+        object_id = answer["object_ids"][0]
+        index = [o.id for o in scene.world.objects].index(object_id)
+        rows = (self._decoder_rows(rgb, depth, scene.world.objects[index].bbox)
+                if self.ckpt else self._labelled_rows(scene, index, depth, camera))
+        if self.clearance:
+            grasp = clear_choice(rows, depth, camera, f"{object_id}")
+        else:
+            grasp = dict(zip(("x", "y", "theta", "width", "quality"),
+                             (float(v) for v in rows[0]), strict=True))
+        return {**grasp, "object_id": object_id, "dcg_confidence": answer["confidence"]}
 
     @staticmethod
-    def _labelled_grasp(scene, index: int, depth, camera) -> dict:
+    def _labelled_rows(scene, index: int, depth, camera) -> np.ndarray:
         from vlgrasp.data.synthetic.grasps import sample_grasps
 
         rects = scene.grasps if index == scene.target else sample_grasps(
@@ -197,17 +404,15 @@ class DCGPlanner:
             np.random.default_rng(index)).positive
         if len(rects) == 0:
             raise RuntimeError(f"object {index} has no labelled grasp")
-        return rect_to_grasp(rects[0])
+        return _ranked_rects(rects)
 
-    def _decoder_grasp(self, rgb, depth, bbox) -> dict:
-        from vlgrasp.langgrasp.predictor import load_predictor
-
-        if self._predictor is None:
-            self._predictor = load_predictor(self.ckpt)
-        grasps = self._predictor.grasps_in_box(rgb, depth, bbox)
+    def _decoder_rows(self, rgb, depth, bbox) -> np.ndarray:
+        grasps = self.load().grasps_in_box(rgb, depth, bbox,
+                                           self.top_k if self.clearance else 1)
         if not grasps:
             raise RuntimeError("the grasp decoder found no grasp in the object's box")
-        return grasps[0]
+        rows = rows_from_dicts(grasps)
+        return _variants(rows) if self.clearance else rows
 
 
 def _explores(answer: dict) -> bool:

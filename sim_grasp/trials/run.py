@@ -16,10 +16,15 @@ render the top-down RGB-D observation, ask the planner for a grasp on the comman
 the Panda, and record the outcome.  A trial is a pure function of its scene id and the planner,
 so results do not depend on `workers` or on the order the trials finish.  Bad input — an unknown
 scene id, a planner that raises, a grasp outside the image or on a NaN depth pixel — fails that
-trial with its reason; the run goes on and its log stays valid.
+trial with its reason; the run goes on and its log stays valid.  A planner that declines is not
+an error: a resolver's refusal (`planners.Refusal`) ends the trial `refused`, with the sentence
+as the record's `refusal`; every grasp colliding (`planners.NoClearGrasp`) ends it
+`no_clear_grasp`; nothing moves in either, and the summary counts each.
 
-Writes `<out>/trials.jsonl` (one record a trial, atomically rewritten; `rounds.jsonl` for
-clutter removal), `<out>/summary.json` and the contact sheets `<out>/contact_sheet.png`,
+Writes `<out>/finished/<trial>.json` and `.png` (each trial's record and tile, atomically, as
+it finishes: `sim_grasp.trials.run_dir`; with `resume` a run keeps the finished trials there and
+runs the rest), `<out>/trials.jsonl` (one record a trial, atomically rewritten; `rounds.jsonl`
+for clutter removal), `<out>/summary.json` and the contact sheets `<out>/contact_sheet.png`,
 `contact_sheet_2.png`, … (`report.MAX_SHEET_TRIALS` a page); prints the summary as JSON on
 stdout, progress on stderr.  Clutter-removal rounds: `sim_grasp.trials.clutter`; temporal trials (an
 LG-TAP episode's final scene, scene ids `temporal/<i>`): `sim_grasp.trials.temporal`.
@@ -54,10 +59,17 @@ from sim_grasp.scenes.trial_scene import (
     noisy_view,
     scene_id,
 )
-from sim_grasp.trials import report
-from sim_grasp.trials.clutter import DEFAULT_PROMPT, SCENES, round_id, run_round, summarize_rounds
+from sim_grasp.trials import report, run_dir
+from sim_grasp.trials.clutter import (
+    DEFAULT_PROMPT,
+    NO_CLEAR_GRASP,
+    SCENES,
+    round_id,
+    run_round,
+    summarize_rounds,
+)
 from sim_grasp.trials.place_task import add_place, place_held
-from sim_grasp.trials.planners import Planner
+from sim_grasp.trials.planners import NoClearGrasp, Planner, Refusal
 from sim_grasp.trials.runner import AFTER_CAMERA, RunOptions, TrialContext, picklable, results
 from sim_grasp.trials.temporal import CATEGORY as TEMPORAL_CATEGORY
 from sim_grasp.trials.temporal import (
@@ -73,6 +85,8 @@ from vlgrasp.langgrasp.evaluate.metrics import grounding_iou
 
 DEFAULT_OUT = Path("runs/trials")
 GROUNDED_IOU = 0.5  # the planner's box against the referred object's: the field's threshold
+REFUSED = "refused"  # the resolver's refusal: no object named, nothing moved
+DECLINED = (REFUSED, NO_CLEAR_GRASP)  # the planner's own "no", each counted in the summary
 __all__ = ["AFTER_CAMERA", "TrialContext", "run_clutter_removal", "run_trial", "run_trials"]
 
 
@@ -136,6 +150,13 @@ def _attempt(ctx: TrialContext, planner: Planner, scene, record: dict, options: 
         planner.set_truth(scene)
     try:
         raw = planner(scene.rgb.copy(), scene.depth.copy(), scene.text, scene.camera)
+    except Refusal as e:
+        _failed(record, REFUSED, e.sentence)
+        record["refusal"] = e.sentence
+        return scene
+    except NoClearGrasp as e:
+        _failed(record, NO_CLEAR_GRASP, str(e))
+        return scene
     except Exception as e:
         _failed(record, "planner_error", f"{type(e).__name__}: {e}")
         return scene
@@ -208,34 +229,48 @@ def _usable_workers(planner_fn: Planner, workers: int, options: RunOptions) -> i
 
 
 def _run_tasks(work, planner_fn, options: RunOptions, tasks: list[tuple], workers: int,
-               out: Path, log_name: str, desc: str, progress: bool, score: str):
-    """Run `tasks`, rewriting `<out>/<log_name>` after each; → (records, tiles) in order."""
-    records, tiles = {}, {}
-    bar = tqdm(total=len(tasks), desc=desc, unit=desc.split()[0], disable=not progress,
-               dynamic_ncols=True, file=sys.stderr)
-    for record, before, after in results(work, planner_fn, options, tasks, workers):
+               out: Path, log_name: str, desc: str, progress: bool, score: str,
+               resume: bool = False):
+    """Run `tasks` ((index, id, …) each), keeping each finished one under `<out>/finished/`
+    and rewriting `<out>/<log_name>` after each; with `resume` the tasks finished there by an
+    earlier run of the same identity are kept, not run.  → (records, tiles, resumed) in
+    index order, `resumed` the number of tasks kept."""
+    if not resume:
+        run_dir.clear_finished(out)
+    done = run_dir.load_finished(out, tasks) if resume else {}
+    records = {i: record for i, (record, _) in done.items()}
+    tiles = {i: tile for i, (_, tile) in done.items()}
+    todo = [t for t in tasks if t[0] not in done]
+    bar = tqdm(total=len(tasks), initial=len(done), desc=desc, unit=desc.split()[0],
+               disable=not progress, dynamic_ncols=True, file=sys.stderr)
+    for record, before, after in results(work, planner_fn, options, todo, workers):
         records[record["trial"]] = record
         tiles[record["trial"]] = report.tile(record, before, after)
+        run_dir.save_finished(out, record, tiles[record["trial"]])
         report.write_log(out / log_name, list(records.values()))
         bar.update()
         bar.set_postfix({score: sum(r[score] for r in records.values())})
     bar.close()
+    if not todo:  # all kept: the log is still this run's
+        report.write_log(out / log_name, list(records.values()))
     order = sorted(records)
-    return [records[i] for i in order], [tiles[i] for i in order]
+    return [records[i] for i in order], [tiles[i] for i in order], len(done)
 
 
 def run_trials(planner_fn: Planner, category: str, trials: int = 20, seed: int = 0,
                workers: int = 1, out: str | Path | None = None, *, name: str | None = None,
                scene_ids: list[str] | None = None, first_index: int = 0,
                progress: bool = True, options: RunOptions | None = None,
-               provenance: dict | None = None) -> dict:
+               provenance: dict | None = None, resume: bool = False) -> dict:
     """Run `trials` trials of `category` (scene ids `<category>/<seed>/<i>`, or `scene_ids`)
     with `planner_fn`; write the log, summary and contact sheets under `out`; return the
-    summary (with `provenance` when given).
+    summary (with `provenance` when given; `resumed`: the trials an earlier run finished).
 
     `planner_fn` must be picklable for `workers > 1` (registry planners are); otherwise the
     trials run in this process.  `options`: noise, trajectories, video, window.  Trials are
-    numbered from `first_index` (a re-run of one trial keeps its number).
+    numbered from `first_index` (a re-run of one trial keeps its number).  `resume` keeps the
+    trials an earlier run of the same identity finished under `out` (the caller has checked
+    that identity: `sim_grasp.trials.run_dir.prepare_run_dir`).
     """
     known = {**CATEGORIES, TEMPORAL: TEMPORAL_CATEGORY}
     if category not in known:
@@ -247,13 +282,14 @@ def run_trials(planner_fn: Planner, category: str, trials: int = 20, seed: int =
     workers = _usable_workers(planner_fn, workers, options)
     start = time.perf_counter()
     tasks = list(enumerate(sids, start=first_index))
-    ordered, tiles = _run_tasks(_trial_work, planner_fn, options, tasks,
-                                workers, out, "trials.jsonl", f"trials {category}", progress,
-                                "success")
+    ordered, tiles, resumed = _run_tasks(_trial_work, planner_fn, options, tasks, workers,
+                                         out, "trials.jsonl", f"trials {category}", progress,
+                                         "success", resume)
     summary = {"planner": name, "category": category,
                "description": known[category].description, "seed": seed,
-               **report.summarize(ordered), **_view_and_place(ordered, options),
-               "workers": workers,
+               **report.summarize(ordered), **_declined(ordered),
+               **_view_and_place(ordered, options),
+               "workers": workers, "resumed": resumed,
                "wall_s": round(time.perf_counter() - start, 2),
                "paper_table_i": known[category].paper}
     if category == TEMPORAL:
@@ -286,9 +322,12 @@ def cause(record: dict) -> str | None:
     """Why a failed trial failed, by stage: ``grounding`` (the planner's box missed the
     referred object), ``approach`` (no motion, or a collision on the way down), ``grasp``
     (the fingers closed on the right object's box but did not lift and hold it), ``place``
-    (held, then not put down there), ``input`` (nothing executed); None for a success."""
+    (held, then not put down there), ``input`` (nothing executed), ``refused`` and
+    ``no_clear_grasp`` (the planner declined: `DECLINED`); None for a success."""
     if record["success"]:
         return None
+    if record["outcome"] in DECLINED:
+        return record["outcome"]
     if record.get("grounding_iou") is not None and record["grounding_iou"] < GROUNDED_IOU:
         return "grounding"
     outcome = record["outcome"]
@@ -297,6 +336,12 @@ def cause(record: dict) -> str | None:
     if outcome in ("ik_failed", "unreachable", "collision_on_approach"):
         return "approach"
     return "input" if outcome in INPUT_FAILURES else "grasp"
+
+
+def _declined(records: list[dict]) -> dict:
+    """How many trials ended in each of the planner's declines (`DECLINED`), zeros kept so
+    that runs compare key by key."""
+    return {outcome: sum(1 for r in records if r["outcome"] == outcome) for outcome in DECLINED}
 
 
 def _view_and_place(records: list[dict], options: RunOptions) -> dict:
@@ -342,10 +387,11 @@ def run_clutter_removal(planner_fn: Planner, scene: str = "pile", objects: int =
                         prompt: str = DEFAULT_PROMPT, name: str | None = None,
                         round_ids: list[str] | None = None, first_index: int = 0,
                         progress: bool = True, options: RunOptions | None = None,
-                        provenance: dict | None = None) -> dict:
+                        provenance: dict | None = None, resume: bool = False) -> dict:
     """`rounds` clutter-removal rounds (`sim_grasp.trials.clutter`) of `scene` with `objects`
     objects; at most `budget` grasps a round (default twice the objects).  Writes
-    `<out>/rounds.jsonl`, `summary.json` and the contact sheets; returns the summary."""
+    `<out>/rounds.jsonl`, `summary.json` and the contact sheets; returns the summary.
+    `resume`: as `run_trials`'s, for rounds."""
     if scene not in SCENES:
         raise ValueError(f"unknown clutter scene {scene!r}; known: {', '.join(SCENES)}")
     if objects < 1 or rounds < 1:
@@ -361,13 +407,15 @@ def run_clutter_removal(planner_fn: Planner, scene: str = "pile", objects: int =
     workers = _usable_workers(planner_fn, workers, options)
     start = time.perf_counter()
     tasks = [(i, rid, budget, prompt) for i, rid in enumerate(rids, start=first_index)]
-    ordered, tiles = _run_tasks(_round_work, planner_fn, options, tasks, workers, out,
-                                "rounds.jsonl", f"rounds {scene}", progress, "removed")
+    ordered, tiles, resumed = _run_tasks(_round_work, planner_fn, options, tasks, workers,
+                                         out, "rounds.jsonl", f"rounds {scene}", progress,
+                                         "removed", resume)
     summary = {"task": "clutter-removal", "planner": name, "scene": scene,
                "objects_per_round": objects, "budget": budget, "prompt": prompt, "seed": seed,
                **summarize_rounds(ordered),
                "per_round": [{k: r[k] for k in ("scene_id", "objects", "attempts",
                                                 "successes", "removed", "end")}
                              for r in ordered],
-               "workers": workers, "wall_s": round(time.perf_counter() - start, 2)}
+               "workers": workers, "resumed": resumed,
+               "wall_s": round(time.perf_counter() - start, 2)}
     return _finish(summary, out, "rounds.jsonl", tiles, options, provenance)

@@ -7,6 +7,7 @@ import pytest
 
 from sim_grasp.scenes.trial_scene import UnknownSceneError
 from sim_grasp.trials.clutter import (
+    NO_CLEAR_GRASP,
     PACKED_HALF,
     ROUND_CAMERA,
     build_round,
@@ -79,7 +80,8 @@ def test_the_oracle_clears_a_packed_round_and_removes_what_it_lifts(tmp_path):
     assert s["removed"] == s["successes"] and s["objects"] == 3
     assert s["percent_cleared"] == pytest.approx(100 * s["removed"] / 3, abs=0.01)
     assert s["success_rate"] == pytest.approx(s["successes"] / s["attempts"], abs=1e-4)
-    assert r["end"] in ("cleared", "two_failures", "budget") and s["attempts"] <= 6
+    assert r["end"] in ("cleared", "two_failures", "budget", NO_CLEAR_GRASP)
+    assert s["attempts"] <= 6
     assert s["removed"] >= 2  # an oracle that cannot grasp packed objects is an executor bug
     assert (tmp_path / "rounds.jsonl").exists() and (tmp_path / "contact_sheet.png").exists()
 

@@ -120,7 +120,8 @@ def test_a_nan_depth_under_the_grasp_fails_the_trial(tmp_path, monkeypatch):
         return scene
 
     monkeypatch.setattr(trials_module, "load_scene", holed)
-    run_trials(OraclePlanner(), "seen", trials=1, out=tmp_path, progress=False)
+    # unchecked: the clearance check would pass over a grasp with no depth at its centre
+    run_trials(OraclePlanner(clearance=False), "seen", trials=1, out=tmp_path, progress=False)
     (record,) = read_log(tmp_path / "trials.jsonl")
     assert record["outcome"] == "invalid_depth" and not record["success"]
 
@@ -156,7 +157,8 @@ def test_the_neural_planner_loads_its_predictor_lazily(tmp_path, monkeypatch):
     fake = types.ModuleType("vlgrasp.langgrasp.predictor")
     fake.load_predictor = lambda path: loaded.append(path) or FakePredictor()
     monkeypatch.setitem(sys.modules, "vlgrasp.langgrasp.predictor", fake)
-    planner = make_planner("neural", ckpt=str(ckpt))
+    # unchecked: the stand-in's fixed grasp is executed whatever its clearance
+    planner = make_planner("neural", ckpt=str(ckpt), clearance=False)
     assert loaded == []  # nothing is imported or loaded before the first trial
     run_trials(planner, "seen", trials=1, out=tmp_path / "run", progress=False)
     (record,) = read_log(tmp_path / "run" / "trials.jsonl")
