@@ -3,12 +3,16 @@
     python -m vlgrasp.data.datasets refcoco --data-root R \\
         --dataset refcoco|refcoco+|refcocog|synthetic [--split-by unc] [--split train] \\
         [--image-root I] [--show 3]
+    python -m vlgrasp.data.datasets transvg --index-root R --dataset refcoco [--split-by unc] \\
+        [--split val] [--show 3]
     python -m vlgrasp.data.datasets jacquard --root R
     python -m vlgrasp.data.datasets cornell --root R
 
 `refcoco` prints the refs / sentences / images counts of one split and its first `--show`
-samples; `jacquard` the object, sample and grasp counts of a root; `cornell` the sample, folder
-and rectangle counts.  A folder that is not the layout exits 1 with a one-line error.
+samples; `transvg` the entry and image counts of one TransVG ``<ds>_<split>.pth`` index (images
+not needed) and its first samples; `jacquard` the object, sample and grasp counts of a root;
+`cornell` the sample, folder and rectangle counts.  A folder that is not the layout exits 1
+with a one-line error.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import sys
 
 from vlgrasp.data.datasets.cornell import CornellDataset, read_cornell_rects
 from vlgrasp.data.datasets.jacquard import JacquardDataset, read_jacquard_grasps
+from vlgrasp.data.datasets.pth_index import INDEX_NAMES, PthIndexDataset
 from vlgrasp.data.datasets.refcoco import ReferDataset
 
 PROG = "python -m vlgrasp.data.datasets"
@@ -40,6 +45,22 @@ def _refcoco(args: argparse.Namespace) -> int:
         return 1
     print(f"{args.dataset} ({args.split_by}) {args.split}: {len(data.refs)} refs, "
           f"{len(data)} sentences, {len(data.image_ids)} images")
+    for i in range(min(args.show, len(data))):
+        print(f"[{i}] {_describe(data[i])}")
+    return 0
+
+
+def _transvg(args: argparse.Namespace) -> int:
+    """Print the entry and image counts of one TransVG index and its first few samples."""
+    try:
+        data = PthIndexDataset(args.data_root or args.index_root, args.dataset,
+                               args.split_by, args.split, index_root=args.index_root,
+                               check_images=False)
+    except (FileNotFoundError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    images = len({s["image_id"] for s in data.samples})
+    print(f"{data.path}: {len(data)} entries, {images} images")
     for i in range(min(args.show, len(data))):
         print(f"[{i}] {_describe(data[i])}")
     return 0
@@ -95,9 +116,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_refcoco)
 
     p = subs.add_parser(
+        "transvg", help="a TransVG / ReSC split index (<ds>/<ds>_<split>.pth)",
+        description="Count one TransVG index, <index-root>/<ds>/<ds>_<split>.pth (ds: unc, "
+                    "unc+, gref, gref_umd, referit, flickr), without its images.")
+    p.add_argument("--index-root", required=True, help="folder holding unc/, unc+/, ...")
+    p.add_argument("--data-root", default=None,
+                   help="where the image paths shown point (TransVG's ln_data; default: the "
+                        "index root); the images need not exist")
+    known = sorted({d for d, _ in INDEX_NAMES})
+    p.add_argument("--dataset", required=True, help=", ".join(known))
+    p.add_argument("--split-by", default="unc",
+                   help="unc, umd or google (default: unc; not for referit / flickr30k)")
+    p.add_argument("--split", default="val", help="train, val, testA, testB or test")
+    p.add_argument("--show", type=int, default=3, help="samples to print (default: 3)")
+    p.set_defaults(run=_transvg)
+
+    p = subs.add_parser(
         "jacquard", help="a Jacquard-layout root",
         description="Count a Jacquard-layout root: <root>/<obj>/<n>_<obj>_RGB.png, "
-                    "_perfect_depth.tiff, _mask.png, _grasps.txt (x;y;theta_deg;w;h).")
+                    "_perfect_depth.tiff, _stereo_depth.tiff, _mask.png, _grasps.txt "
+                    "(x;y;theta_deg;w;h).")
     p.add_argument("--root", required=True, help="folder holding one folder per object")
     p.set_defaults(run=_jacquard)
 

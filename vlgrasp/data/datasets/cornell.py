@@ -35,8 +35,8 @@ from vlgrasp.data.datasets.cornell_pcd import (
 )
 from vlgrasp.data.datasets.image_io import read_depth, read_rgb, write_depth, write_rgb
 
-__all__ = ["sample_paths", "write_cornell_sample", "read_pcd_depth", "read_cornell_rects",
-           "CornellDataset"]
+__all__ = ["sample_paths", "write_cornell_sample", "read_pcd_depth", "read_cornell_corners",
+           "read_cornell_rects", "CornellDataset"]
 
 DECIMALS = 3  # fixed precision of written corner coordinates (px)
 DEPTH_SOURCES = ("tiff", "pcd", "pcd-planar")  # `CornellDataset(depth=...)`
@@ -70,12 +70,15 @@ def format_cornell_rects(rects: np.ndarray) -> str:
     return "".join(f"{fmt(x)} {fmt(y)}\n" for x, y in corners.reshape(-1, 2).tolist())
 
 
-def read_cornell_rects(path) -> tuple[np.ndarray, int]:
-    """Parse a cpos/cneg file into ``(rects (N, 5) package convention, n_skipped_nan)``.
+def read_cornell_corners(path) -> tuple[np.ndarray, int]:
+    """Parse a cpos/cneg file into ``(corners (N, 4, 2) float64 (x, y) px as written,
+    n_skipped_nan)``: four lines per rectangle, a rectangle with a NaN coordinate dropped and
+    counted (GR-ConvNet's ``load_from_cornell_file`` drops it too; it also rounds each
+    coordinate to an integer pixel, which is not done here).
 
-    Blank lines are ignored. Raises ValueError naming the file and 1-based line of a line that is
-    not two numbers, of an infinite coordinate, or where a rectangle is cut short (the count of
-    corner lines is not a multiple of 4).
+    Blank lines and line ends (LF or CRLF, trailing spaces) are ignored. Raises ValueError naming
+    the file and 1-based line of a line that is not two numbers, of an infinite coordinate, or
+    where a rectangle is cut short (the count of corner lines is not a multiple of 4).
     """
     path = Path(path)
     numbered = [(n, line) for n, line in
@@ -96,9 +99,16 @@ def read_cornell_rects(path) -> tuple[np.ndarray, int]:
                          f"not a multiple of 4)")
     corners = np.array(values, dtype=np.float64).reshape(-1, 4, 2)
     has_nan = np.isnan(corners).any(axis=(1, 2))
-    kept = corners[~has_nan]
-    rects = corners_to_rects(kept) if len(kept) else np.zeros((0, 5))
-    return rects, int(has_nan.sum())
+    return corners[~has_nan], int(has_nan.sum())
+
+
+def read_cornell_rects(path) -> tuple[np.ndarray, int]:
+    """Parse a cpos/cneg file into ``(rects (N, 5) package convention, n_skipped_nan)``: the
+    corners of :func:`read_cornell_corners` through ``corners_to_rects``. Errors as there.
+    """
+    corners, skipped = read_cornell_corners(path)
+    rects = corners_to_rects(corners) if len(corners) else np.zeros((0, 5))
+    return rects, skipped
 
 
 def _check_points(rgb, points_robot_m, pixel_index) -> tuple[np.ndarray, np.ndarray]:

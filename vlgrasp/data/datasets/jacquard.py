@@ -1,9 +1,16 @@
-"""Jacquard grasping dataset: ``<root>/<obj>/<n>_<obj>_{RGB.png, perfect_depth.tiff, mask.png,
-grasps.txt}``.
+"""Jacquard grasping dataset: ``<root>/<obj>/<n>_<obj>_{RGB.png, perfect_depth.tiff,
+stereo_depth.tiff, mask.png, grasps.txt}``.
 
-A grasps file has one ``x;y;theta;w;h`` line per rectangle with ``theta`` in degrees and the
-opposite sign to the package convention (clockwise-positive); ``w`` is the opening, ``h`` the jaw
-size, both in pixels. Conversion to the package's (x, y, theta rad, w, h) happens here only.
+A grasps file has one ``x;y;theta;w;h`` line per rectangle (the released files end lines with
+CRLF) with ``theta`` in degrees and the opposite sign to the package convention
+(clockwise-positive); ``w`` is the opening, ``h`` the jaw size, both in pixels. Conversion to the
+package's (x, y, theta rad, w, h) happens here only; it gives the rectangles GR-ConvNet's
+``load_from_jacquard_file`` gives (angle ``-theta``, ``w`` along the grasp axis).
+
+Depth (float32 metres, the distance along the optical axis): ``perfect`` is the rendered
+z-buffer (what GR-ConvNet trains and scores on), ``stereo`` the simulated stereo camera's, where
+a pixel without a stereo match holds -1; it is read as NaN (no measurement), which the network's
+input preparation inpaints.
 """
 
 from __future__ import annotations
@@ -20,13 +27,30 @@ from vlgrasp.data.datasets import image_io
 
 SUFFIXES = {"rgb": "_RGB.png", "depth": "_perfect_depth.tiff", "mask": "_mask.png",
             "grasps": "_grasps.txt"}
+DEPTH_KINDS = {"perfect": "_perfect_depth.tiff", "stereo": "_stereo_depth.tiff"}
 DECIMALS = 3  # fixed precision of written grasp values (px and degrees)
 
 
-def sample_paths(root, obj: str, n: int) -> dict[str, Path]:
-    """``{"rgb", "depth", "mask", "grasps"}`` → the paths of sample ``n`` of object ``obj``."""
+def _check_depth_kind(depth: str) -> None:
+    if depth not in DEPTH_KINDS:
+        raise ValueError(f"Jacquard depth must be one of {', '.join(DEPTH_KINDS)}, "
+                         f"got {depth!r}")
+
+
+def sample_paths(root, obj: str, n: int, depth: str = "perfect") -> dict[str, Path]:
+    """``{"rgb", "depth", "mask", "grasps"}`` → the paths of sample ``n`` of object ``obj``;
+    ``depth`` picks the depth file (``perfect`` or ``stereo``)."""
+    _check_depth_kind(depth)
     folder = Path(root, obj)
-    return {key: folder / f"{n}_{obj}{suffix}" for key, suffix in SUFFIXES.items()}
+    suffixes = {**SUFFIXES, "depth": DEPTH_KINDS[depth]}
+    return {key: folder / f"{n}_{obj}{suffix}" for key, suffix in suffixes.items()}
+
+
+def read_jacquard_depth(path) -> np.ndarray:
+    """(H, W) float32 metres of a Jacquard depth TIFF; negative values (the stereo files' -1,
+    no stereo match) become NaN."""
+    depth = image_io.read_depth(path)
+    return np.where(depth < 0, np.float32(np.nan), depth).astype(np.float32, copy=False)
 
 
 def format_jacquard_grasps(grasps: np.ndarray) -> str:
@@ -94,10 +118,13 @@ class JacquardDataset(Sequence):
     """Samples of a Jacquard root, sorted by (object, n); one per ``*_grasps.txt`` file.
 
     ``self[i]`` is ``{"obj", "n", "rgb_path", "depth_path", "mask_path", "grasps_path"}``
-    (``pathlib.Path`` values); ``load_sample(i)`` reads them.
+    (``pathlib.Path`` values); ``load_sample(i)`` reads them. ``depth`` picks the depth file:
+    ``"perfect"`` (default, GR-ConvNet's) or ``"stereo"``.
     """
 
-    def __init__(self, root):
+    def __init__(self, root, depth: str = "perfect"):
+        _check_depth_kind(depth)
+        self.depth = depth
         self.root = Path(root)
         if not self.root.is_dir():
             raise FileNotFoundError(f"{self.root}: Jacquard root folder not found")
@@ -105,7 +132,7 @@ class JacquardDataset(Sequence):
         self.samples = [self._record(obj, n) for obj, n in sorted(keys)]
 
     def _record(self, obj: str, n: int) -> dict:
-        paths = sample_paths(self.root, obj, n)
+        paths = sample_paths(self.root, obj, n, self.depth)
         return {"obj": obj, "n": n, **{f"{k}_path": p for k, p in paths.items()}}
 
     def __len__(self) -> int:
@@ -120,7 +147,8 @@ class JacquardDataset(Sequence):
         return sorted({s["obj"] for s in self.samples})
 
     def load_sample(self, i: int) -> dict:
-        """``self[i]`` plus ``rgb`` (uint8 RGB), ``depth`` (float32 m), ``mask``, ``grasps``.
+        """``self[i]`` plus ``rgb`` (uint8 RGB), ``depth`` (float32 m, NaN where unmeasured),
+        ``mask``, ``grasps``.
 
         Raises FileNotFoundError naming the first of the sample's files that is missing.
         """
@@ -130,7 +158,7 @@ class JacquardDataset(Sequence):
                 raise FileNotFoundError(f"{sample[key]}: missing ({key[:-5]} of {sample['obj']}"
                                         f" sample {sample['n']})")
         sample["rgb"] = image_io.read_rgb(sample["rgb_path"])
-        sample["depth"] = image_io.read_depth(sample["depth_path"])
+        sample["depth"] = read_jacquard_depth(sample["depth_path"])
         sample["mask"] = image_io.read_mask(sample["mask_path"])
         sample["grasps"] = read_jacquard_grasps(sample["grasps_path"])
         return sample

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from vlgrasp.core.precision import precision_from_args
 from vlgrasp.data.datasets.cornell import DEPTH_SOURCES
+from vlgrasp.data.datasets.jacquard import DEPTH_KINDS as JACQUARD_DEPTHS
 from vlgrasp.data.grasp.splits import (
     MODES,
     add_split_options,
@@ -50,6 +51,9 @@ def add_benchmark_args(p: argparse.ArgumentParser) -> None:
                         "(vlgrasp.data.datasets.cornell_frames.SYNTHETIC_T_ROBOT_CAM; Cornell's "
                         "points are robot-frame and its camera pose is not published, so "
                         "this is for the synthetic export only)")
+    g.add_argument("--jacquard-depth", choices=tuple(JACQUARD_DEPTHS), default="perfect",
+                   help="jacquard depth: perfect = the rendered depth (default, GR-ConvNet's); "
+                        "stereo = the simulated stereo camera's (unmatched pixels inpainted)")
     s = p.add_argument_group("test fold (cornell / jacquard)")
     s.add_argument("--split-mode", choices=MODES, default=None,
                    help="score the test fold of an image-wise or object-wise split "
@@ -77,11 +81,12 @@ def metric_options(args) -> dict:
             "angle_strict": not args.angle_inclusive, "iou_strict": not args.iou_inclusive}
 
 
-def _dataset(name: str, root: Path, cornell_depth: str = "tiff"):
+def _dataset(name: str, root: Path, cornell_depth: str = "tiff",
+             jacquard_depth: str = "perfect"):
     if name == "jacquard":
         from vlgrasp.data.datasets.jacquard import JacquardDataset
 
-        return JacquardDataset(root)
+        return JacquardDataset(root, depth=jacquard_depth)
     if name == "cornell":
         from vlgrasp.data.datasets.cornell import CornellDataset
         from vlgrasp.data.datasets.cornell_frames import SYNTHETIC_T_ROBOT_CAM
@@ -130,12 +135,13 @@ def run_benchmark(args, module) -> dict:
     """Score the checkpoint's grasp decoder on ``--root`` (all images, or the test fold).
 
     Returns the metrics dict of :func:`evaluate_grasp_benchmark` plus ``dataset``,
-    ``thresholds`` and, with a split, ``split`` (mode, kind, fold, k, seed, n_test, file) and
-    ``tables`` (paths written under ``--out``).
+    ``thresholds``, ``rule`` (the rectangle rule scored, beside GR-ConvNet's), the depth kind
+    read and, with a split, ``split`` (mode, kind, fold, k, seed, n_test, file) and ``tables``
+    (paths written under ``--out``).
     """
     if args.root is None:
         raise ValueError(f"--dataset {args.dataset} needs --root")
-    data = _dataset(args.dataset, args.root, args.cornell_depth)
+    data = _dataset(args.dataset, args.root, args.cornell_depth, args.jacquard_depth)
     split = None
     indices = None
     if args.split_mode is None and args.split_file is None and args.fold != 0:
@@ -148,9 +154,13 @@ def run_benchmark(args, module) -> dict:
     result = evaluate_grasp_benchmark(module, data, indices, mode=args.mode, size=args.size,
                                       crop=args.crop,
                                       bf16=precision_from_args(args).bf16, **options)
-    result.update(dataset=args.dataset, thresholds=options)
+    from vlgrasp.langgrasp.evaluate.tables import metric_note
+
+    result.update(dataset=args.dataset, thresholds=options, rule=metric_note(options))
     if args.dataset == "cornell":
         result["cornell_depth"] = args.cornell_depth
+    if args.dataset == "jacquard":
+        result["jacquard_depth"] = args.jacquard_depth
     if split is None:
         return result
     result["split"] = {"mode": split["mode"], "kind": split["kind"], "fold": args.fold,
