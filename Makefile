@@ -13,9 +13,29 @@ DEMO_BUDGET_MIN ?= 30
 
 .PHONY: demo test test-fast lint layout install clean-demo
 
+# WordNet 3.0 for the lexicon's open vocabulary (vlgrasp/language/wordnet_source.py): Debian's
+# wordnet-base and wordnet-sense-index, copied with the package's lexnames table into the
+# folder NLTK searches inside the venv.  WORDNET_DICT: another WordNet 3.0 dict folder (no apt).
+WORDNET_DICT ?= /usr/share/wordnet
+WORDNET := $(VENV)/share/nltk_data/corpora/wordnet
+
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(WORDNET)/lexnames: vlgrasp/language/data/wordnet-lexnames
+	@mkdir -p $(VENV)
+	@if [ ! -f $(WORDNET_DICT)/index.sense ]; then \
+	  echo "installing WordNet 3.0 (Debian's wordnet-base, wordnet-sense-index) ..."; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+	    --no-install-recommends wordnet-base wordnet-sense-index) > $(VENV)/wordnet.log 2>&1 \
+	  || (tail -n 20 $(VENV)/wordnet.log; echo "WARNING: WordNet did not install (run as" \
+	      "root on Debian, or give WORDNET_DICT=<a WordNet 3.0 dict folder>); the lexicon" \
+	      "runs without its open vocabulary"); fi
+	@if [ -f $(WORDNET_DICT)/index.sense ]; then \
+	  rm -rf $(WORDNET).tmp && mkdir -p $(WORDNET).tmp && cp $(WORDNET_DICT)/* $(WORDNET).tmp/ && \
+	  (test -f $(WORDNET).tmp/lexnames || cp $< $(WORDNET).tmp/lexnames) && \
+	  rm -rf $(WORDNET) && mv $(WORDNET).tmp $(WORDNET); fi
+
+$(STAMP): pyproject.toml | $(WORDNET)/lexnames
 	@test -x $(PY) || python3 -m venv $(VENV)
 	@# The CUDA torch build this disk holds fills ~7 GB of the venv; say so before pip does.
 	@free_gb=$$(df -Pk $(VENV) | awk 'NR == 2 {print int($$4 / 1048576)}'); \
