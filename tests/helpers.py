@@ -137,3 +137,15 @@ class FixedClock:
 
     def left(self) -> float:
         return self.left_s
+
+
+def save_bare_checkpoint(module, path: Path) -> Path:
+    """Write `module` (a `LanguageGraspModule`) as the checkpoint `load_module` reads: its
+    state, hyper-parameters and confidence calibration, without a Lightning trainer."""
+    import torch
+
+    from vlgrasp.langgrasp.checkpoint import CONFIDENCE_KEY
+
+    torch.save({"state_dict": module.state_dict(), "hyper_parameters": dict(module.hparams),
+                CONFIDENCE_KEY: module.confidence.to_dict()}, path)
+    return path

@@ -6,10 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from helpers import tiny_config
+from helpers import save_bare_checkpoint, tiny_config
 
 from vlgrasp.core.world import World
-from vlgrasp.langgrasp.checkpoint import CONFIDENCE_KEY
 from vlgrasp.langgrasp.confidence import SYNTHETIC_CATEGORIES, vocabulary_of
 from vlgrasp.resolvers import Observation, build_resolver
 
@@ -34,8 +33,7 @@ def cube_seer(tmp_path_factory):
     module.confidence.platt = (0.0, 5.0)  # σ(5) ≈ 0.99 whatever the peak
     module.confidence.vocabulary = frozenset(vocabulary_of(["pick up the duck cube thing"]))
     path = tmp_path_factory.mktemp("ckpt") / "cube_seer.ckpt"
-    torch.save({"state_dict": module.state_dict(), "hyper_parameters": dict(module.hparams),
-                CONFIDENCE_KEY: module.confidence.to_dict()}, path)
+    save_bare_checkpoint(module, path)
     return path
 
 

@@ -14,11 +14,10 @@ import cv2
 import numpy as np
 import pytest
 import torch
-from helpers import ROOT, tiny_config
+from helpers import ROOT, save_bare_checkpoint, tiny_config
 
 from vlgrasp.cli.main import main as vlgrasp
 from vlgrasp.data.datasets.image_io import read_depth, read_rgb, write_depth
-from vlgrasp.langgrasp.checkpoint import CONFIDENCE_KEY
 from vlgrasp.langgrasp.predictor import load_predictor
 
 REAL = ROOT.parent / "shared" / "realdata"
@@ -40,8 +39,7 @@ def tiny_ckpt(tmp_path_factory):
     torch.manual_seed(0)
     module = LanguageGraspModule(model=tiny_config())
     path = tmp_path_factory.mktemp("ckpt") / "tiny.ckpt"
-    torch.save({"state_dict": module.state_dict(), "hyper_parameters": dict(module.hparams),
-                CONFIDENCE_KEY: module.confidence.to_dict()}, path)
+    save_bare_checkpoint(module, path)
     return path
 
 

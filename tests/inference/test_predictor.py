@@ -11,10 +11,10 @@ import sys
 import numpy as np
 import pytest
 import torch
-from helpers import tiny_config
+from helpers import save_bare_checkpoint, tiny_config
 
 from vlgrasp.data.query_batch import rgb_batch
-from vlgrasp.langgrasp.checkpoint import CONFIDENCE_KEY, HYPER_PARAMETERS
+from vlgrasp.langgrasp.checkpoint import HYPER_PARAMETERS
 from vlgrasp.langgrasp.model.config import RefinerConfig, VerifierConfig
 from vlgrasp.langgrasp.predictor import CheckpointError, answer, load_module, load_predictor
 
@@ -47,8 +47,7 @@ def test_a_loaded_checkpoint_answers_as_the_module_that_saved_it(tmp_path):
     cfg.verifier = VerifierConfig(patch=16, widths=[8, 8, 8, 8], hidden=16, angles=8)
     module = LanguageGraspModule(model=cfg, loss_weights={"loss_l1": 5.0, "loss_verify": 1.0})
     path = tmp_path / "tiny.ckpt"
-    torch.save({"state_dict": module.state_dict(), "hyper_parameters": dict(module.hparams),
-                CONFIDENCE_KEY: module.confidence.to_dict()}, path)
+    save_bare_checkpoint(module, path)
     loaded = load_module(path)
     assert loaded.text_cache is not None and not loaded.training
     g = torch.Generator().manual_seed(1)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from sim_grasp.corrections.episode import Simulation
 from sim_grasp.robot.engine import Engine
 from vlgrasp.tabletop.scene import TableScene
 
@@ -14,3 +15,19 @@ def table():
     engine = Engine()
     yield TableScene(engine.client)
     engine.close()
+
+
+@pytest.fixture(scope="module")
+def grounder():
+    """The corrections DCG (trained once, cached), for the corrections tests."""
+    from vlgrasp.dcg.build import build_corrections_grounder
+
+    return build_corrections_grounder()
+
+
+@pytest.fixture(scope="module")
+def sim():
+    """A corrections `Simulation` shared by a module's tests (a module may define its own)."""
+    s = Simulation()
+    yield s
+    s.close()

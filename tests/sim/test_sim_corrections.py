@@ -12,27 +12,12 @@ import pytest
 import sim_grasp.corrections.__main__ as corrections
 from sim_grasp.corrections.episode import (
     EpisodeSpec,
-    Simulation,
     SpecError,
     read_batch,
     run_episode,
 )
 from sim_grasp.robot.engine import TIME_STEP
 from sim_grasp.robot.panda import PandaKinematics
-
-
-@pytest.fixture(scope="module")
-def grounder():
-    from vlgrasp.dcg.build import build_corrections_grounder
-
-    return build_corrections_grounder()
-
-
-@pytest.fixture(scope="module")
-def sim():
-    s = Simulation()
-    yield s
-    s.close()
 
 
 def spec(correction, command="move the cube to the left", **kw):

@@ -12,7 +12,7 @@ import pytest
 import sim_grasp.corrections.__main__ as corrections
 from sim_grasp.corrections import cost_terms as ct
 from sim_grasp.corrections import trajopt
-from sim_grasp.corrections.episode import EpisodeSpec, Simulation, run_episode
+from sim_grasp.corrections.episode import EpisodeSpec, run_episode
 from sim_grasp.corrections.path_measures import (
     KEEP_AWAY_TARGET,
     STOP_TARGET_S,
@@ -24,20 +24,6 @@ from sim_grasp.robot.engine import TIME_STEP
 from sim_grasp.robot.panda import Q_HOME, T_WORLD_BASE, PandaKinematics
 
 MOVE_MUG = "move the mug to the right of the box"
-
-
-@pytest.fixture(scope="module")
-def grounder():
-    from vlgrasp.dcg.build import build_corrections_grounder
-
-    return build_corrections_grounder()
-
-
-@pytest.fixture(scope="module")
-def sim():
-    s = Simulation()
-    yield s
-    s.close()
 
 
 # -- pure parts ------------------------------------------------------------------------------
