@@ -276,6 +276,7 @@ def main(argv: list[str] | None = None) -> int:
 def _overall(planner: str, summaries: dict) -> dict:
     """The per-category summaries and their pooled success rate."""
     from sim_grasp.trials.report import wilson_interval
+    from sim_grasp.trials.run import DECLINED
 
     n = sum(s["n"] for s in summaries.values())
     k = sum(s["successes"] for s in summaries.values())
@@ -285,10 +286,11 @@ def _overall(planner: str, summaries: dict) -> dict:
         for reason, count in s["failures"].items():
             failures[reason] = failures.get(reason, 0) + count
     seconds = sum(s["seconds_per_trial"] * s["n"] for s in summaries.values()) / max(n, 1)
+    declined = {o: sum(s.get(o, 0) for s in summaries.values()) for o in DECLINED}
     return {"planner": planner, "n": n, "successes": k,
             "success_rate": round(k / n, 4) if n else 0.0, "ci95": [round(lo, 4), round(hi, 4)],
-            "failures": dict(sorted(failures.items())), "seconds_per_trial": round(seconds, 3),
-            "categories": summaries}
+            **declined, "failures": dict(sorted(failures.items())),
+            "seconds_per_trial": round(seconds, 3), "categories": summaries}
 
 
 if __name__ == "__main__":

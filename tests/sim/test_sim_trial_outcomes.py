@@ -58,3 +58,18 @@ def test_every_grasp_colliding_is_no_clear_grasp(tmp_path, monkeypatch):
     assert record["grasp"] is None and record["cause"] == "no_clear_grasp"
     assert summary["no_clear_grasp"] == 1 and summary["refused"] == 0
     assert "planner_error" not in summary["failures"]
+
+
+def test_all_categories_pool_the_declines():
+    """`--category all` adds each category's refusals and blocked grasps, as it adds failures."""
+    from sim_grasp.trials.__main__ import _overall
+
+    def summary(n, k, refused, blocked):
+        return {"n": n, "successes": k, "refused": refused, "no_clear_grasp": blocked,
+                "failures": {"refused": refused, "no_clear_grasp": blocked},
+                "seconds_per_trial": 1.0}
+
+    pooled = _overall("dcg", {"seen": summary(4, 2, 1, 1), "unseen": summary(4, 1, 2, 0)})
+    assert (pooled["n"], pooled["successes"]) == (8, 3)
+    assert (pooled["refused"], pooled["no_clear_grasp"]) == (3, 1)
+    assert pooled["failures"] == {"no_clear_grasp": 1, "refused": 3}
