@@ -126,7 +126,9 @@ def test_a_trained_checkpoint_trusts_its_vocabulary_over_nonsense(trained, tiny_
     from vlgrasp.data.datasets.refcoco import ReferDataset
     from vlgrasp.langgrasp.predictor import load_predictor
 
-    predictor = load_predictor(trained)
+    # the vocabulary factor alone: the type-presence factor (tested on its own below) reads
+    # this few-step model's untrained attribute head, which doubts every type it names
+    predictor = load_predictor(trained, presence=False)
     assert "cube" in predictor.confidence.vocabulary  # the training sentences' words
     s = ReferDataset(tiny_synthetic / "refcoco", "synthetic", "unc", "train")[0]
     rgb, depth = read_rgb(s["image_path"]), read_depth(s["depth_path"])
