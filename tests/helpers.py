@@ -149,3 +149,16 @@ def save_bare_checkpoint(module, path: Path) -> Path:
     torch.save({"state_dict": module.state_dict(), "hyper_parameters": dict(module.hparams),
                 CONFIDENCE_KEY: module.confidence.to_dict()}, path)
     return path
+
+
+def import_benchmark(name: str):
+    """Import the script `benchmarks/<name>.py` as a module (it imports its sibling scripts,
+    e.g. `machine`, so `benchmarks/` is on the path while it loads)."""
+    import importlib
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        return importlib.import_module(name)
+    finally:
+        sys.path.pop(0)

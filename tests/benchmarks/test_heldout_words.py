@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import import_benchmark
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "benchmarks" / "heldout_words.py"
@@ -17,12 +18,7 @@ SCRIPT = ROOT / "benchmarks" / "heldout_words.py"
 
 @pytest.fixture(scope="module")
 def hw():
-    sys.path.insert(0, str(ROOT / "benchmarks"))  # the script imports its sibling scripts
-    try:
-        import heldout_words
-    finally:
-        sys.path.pop(0)
-    return heldout_words
+    return import_benchmark("heldout_words")
 
 
 PAIRS = [("bring me the giant orb", True, False),

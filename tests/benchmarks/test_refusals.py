@@ -6,11 +6,11 @@ keeps the sections and resolvers it does not measure."""
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import import_benchmark
 
 from vlgrasp.core.world import World
 from vlgrasp.langgrasp.confidence import named_type
@@ -21,12 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="module")
 def refusals():
-    sys.path.insert(0, str(ROOT / "benchmarks"))  # the script imports its sibling scripts
-    try:
-        import refusals
-    finally:
-        sys.path.pop(0)
-    return refusals
+    return import_benchmark("refusals")
 
 
 def _world(types) -> World:

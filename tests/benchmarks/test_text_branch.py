@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import import_benchmark
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "benchmarks" / "text_branch.py"
@@ -17,12 +18,7 @@ SCRIPT = ROOT / "benchmarks" / "text_branch.py"
 
 @pytest.fixture(scope="module")
 def text_branch():
-    sys.path.insert(0, str(ROOT / "benchmarks"))  # the script imports benchmarks/machine.py
-    try:
-        import text_branch
-    finally:
-        sys.path.pop(0)
-    return text_branch
+    return import_benchmark("text_branch")
 
 
 @pytest.mark.parametrize("args, message", [
