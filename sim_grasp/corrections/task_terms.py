@@ -5,9 +5,10 @@ A running task is a `TaskSettings`: which object the hand takes, whether it is o
 it is grasped by, a speed factor, the upright constraint and the path's reward / penalty
 regions.  `task_from_command` builds it from a command: the corrections DCG's context grounding
 decides grasp or place where it has a goal, the command's verb otherwise (move / put / place /
-carry: place); the objects are the world's objects whose type words the command names, in
-order (the first is taken, the last other one is the place's landmark), and the place relation
-is the command's last place word ("to the right of the box": right; "on the plate": on).
+carry: place); the objects are the world's objects whose type words (the lexicon's,
+`named_types`) the command names, in order (the first is taken, the last other one is the
+place's landmark), and the place relation is the command's last place word ("to the right of
+the box": right; "on the plate": on).
 
 `apply_symbols` applies a correction's symbols as `merge` does in the corrections DCG:
 
@@ -30,17 +31,17 @@ from dataclasses import dataclass, field, replace
 
 from sim_grasp.scenes.grasp_parts import PARTS
 from vlgrasp.core.world import World
+from vlgrasp.language.catalogue_words import type_words, types_of
+from vlgrasp.language.lexicon import MAX_PHRASE
 from vlgrasp.language.utterance import normalise
+from vlgrasp.tabletop.catalog import TYPES
 
 SLOW_FACTOR = 0.5  # "slower": half the speed (twice the remaining duration)
 FAST_FACTOR = 1.6  # "faster": 1.6 times, capped at 90 % of each joint's URDF velocity limit
 PLACE_VERBS = ("move", "put", "place", "carry", "bring", "set", "take")
 PLACE_WORDS = {"left": "left", "right": "right", "front": "front", "behind": "back",
                "back": "back", "on": "on", "onto": "on", "top": "on"}
-TYPE_WORDS = {"cup": "mug", "mug": "mug", "cube": "cube", "block": "cube", "box": "box",
-              "cylinder": "cylinder", "can": "cylinder", "sphere": "sphere", "ball": "sphere",
-              "duck": "duck", "teddy": "teddy", "bear": "teddy", "lego": "lego",
-              "jenga": "jenga", "domino": "domino"}
+TYPE_WORDS = type_words(TYPES)  # the lexicon's words of the catalogue's types → their type
 REGIONS = ("above", "back", "front", "left", "right", "near", "around", "away")
 
 
@@ -76,12 +77,28 @@ def _words(text: str) -> list[str]:
     return re.findall(r"[a-z]+", normalise(text).lower())
 
 
+def named_types(words: list[str], world: World) -> list[str]:
+    """The object types `words` name, in order: at each word the lexicon's longest entry
+    ("jenga block" is one noun); a word naming several types ("block": cube, jenga) takes the
+    first the world holds (the scene decides), else the first in the catalogue's order."""
+    present = {o.type for o in world.objects}
+    out, i = [], 0
+    while i < len(words):
+        for n in range(min(MAX_PHRASE, len(words) - i), 0, -1):
+            types = types_of(" ".join(words[i:i + n]), TYPES)
+            if types:
+                out.append(next((t for t in types if t in present), types[0]))
+                break
+        i += n
+    return out
+
+
 def task_from_command(command: str | None, world: World, context_symbols=()) -> TaskSettings:
     """The task of `command` in `world` (module docstring); `TaskError` when there is none."""
     if not command or not command.strip():
         raise TaskError("a correction needs a running command (give --command)")
     words = _words(command)
-    named = [TYPE_WORDS[w] for w in words if w in TYPE_WORDS]
+    named = named_types(words, world)
     ids = []
     for type_ in named:
         match = [o.id for o in world.objects if o.type == type_]

@@ -2,16 +2,18 @@
 
 "the flurb", "the red flurb", "the flurb left of the mug", "it": the head words are matched
 against each object's *taught name* (recognised from its pixels, `Recogniser`) or, for the
-catalogue's words, its perceived type; colour and size words filter by the world's perceived
-colour and size; a relation (left of / right of / in front of / behind / near) picks, among the
-matches, the one that stands so to the landmark (image coordinates, docs/design.md).  These are
-rules; the DCG path (`teaching.taught`) grounds the same phrases with the trained grounder.
+catalogue's words (the lexicon's, `catalogue_words`), its perceived type; colour and size
+words filter by the world's perceived colour and size; a relation (left of / right of / in
+front of / behind / near) picks, among the matches, the one that stands so to the landmark
+(image coordinates, docs/design.md).  These are rules; the DCG path (`teaching.taught`) grounds
+the same phrases with the trained grounder.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from vlgrasp.language.catalogue_words import GENERIC, symbols_of
 from vlgrasp.tabletop.catalog import COLORS, SIZES
 from vlgrasp.teaching.dialogue import content_words, lemma
 
@@ -30,12 +32,16 @@ def _centre(obj) -> np.ndarray:
 
 
 def _matches(word: str, obj, name: str | None) -> bool:
+    """Whether `word` (or its lemma) is the object's taught name, its type, a lexicon word of
+    its type ("cup" for a mug, "block" for a cube or a jenga piece), or a generic noun."""
     w = lemma(word)
     if name is not None and (word == name or w == lemma(name)):
         return True
     t = (obj.type or "").lower()
-    return t not in ("", "unknown") and (word == t or w == lemma(t) or word in ("object",
-                                                                                "thing"))
+    if t in ("", "unknown"):
+        return False
+    named = set(symbols_of(word)) | set(symbols_of(w))
+    return word == t or w == lemma(t) or bool(named & {f"type:{t}", GENERIC})
 
 
 def _select(words: list[str], objects, names: dict[str, str | None]):

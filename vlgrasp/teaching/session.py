@@ -21,10 +21,13 @@ the line teaches something.  Replies are dicts ``{"reply", "object_ids", "plan",
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import numpy as np
 
+from vlgrasp.language.lexicon import Lexicon, build_lexicon
+from vlgrasp.language.wordnet_source import WordNetUnavailable
 from vlgrasp.teaching.appearance.recognition import Recogniser, Scene, best_name
 from vlgrasp.teaching.commands import (
     HERE,
@@ -52,6 +55,29 @@ def rule_grounder(phrase: str, scene: Scene, names: dict[str, str | None],
                   previous: str | None = None) -> str:
     """`teaching.phrases.ground_phrase` on the scene's world (the session's default)."""
     return ground_phrase(phrase, scene.world, names, previous)
+
+
+# Lexicon categories whose words can say what kind of thing an object phrase means ("the
+# ball", "the biggest", "the red one"); a noun read only as a verb or a correction is no thing.
+THING_CATEGORIES = frozenset({"type", "generic", "color", "size", "shape", "superlative",
+                              "comparative", "place", "part"})
+
+
+@functools.lru_cache(maxsize=1)
+def _lexicon() -> Lexicon:
+    """The package's lexicon, with WordNet when it is installed (loaded once per process)."""
+    try:
+        return build_lexicon()
+    except WordNetUnavailable:
+        return build_lexicon(database=None)
+
+
+def lexicon_places(word: str) -> bool:
+    """Whether the lexicon reads `word` as a kind of thing (`THING_CATEGORIES`): as written,
+    as an inflection or through WordNet.  A misspelling does not count: a new word one edit
+    from a known one ("blick", "block") is a word to be taught, not a typo to be guessed."""
+    return any(r.source != "spelling" and r.category in THING_CATEGORIES
+               for r in _lexicon().readings(word))
 
 
 def _and(items: list[str]) -> str:
@@ -146,11 +172,12 @@ class TeachingSession:
 
     def _knows(self, noun: str) -> bool:
         """Whether `noun` names a kind of thing the session knows: a taught name or
-        category, a catalogue type, a generic noun ("block", "item"), or a type word of the
-        grounder (its ``known_words``, e.g. the DCG's "ball")."""
-        from vlgrasp.dcg.wordmatch import BASE_FORMS
-        known = self._vocabulary() | {lemma(w) for w in BASE_FORMS}
-        return lemma(noun) in known or noun in getattr(self.ground, "known_words", ())
+        category, a catalogue type, a type word of the grounder (its ``known_words``, e.g. the
+        DCG's "ball"), or a word the lexicon places (`lexicon_places`: "block", "items",
+        "biggest")."""
+        return (lemma(noun) in self._vocabulary()
+                or noun in getattr(self.ground, "known_words", ())
+                or lexicon_places(noun) or lexicon_places(lemma(noun)))
 
     def _unknown_noun(self, phrases: list[str]) -> str | None:
         """The first noun of `phrases` (`phrases.object_nouns`) the session does not know."""

@@ -27,7 +27,9 @@ import numpy as np
 
 from vlgrasp.core.world import World
 from vlgrasp.data.synthetic import template
+from vlgrasp.language.catalogue_words import color_words, nouns_by_type
 from vlgrasp.language.semantics import UNKNOWN_TYPE, Ref, clear_referent, matches_words
+from vlgrasp.tabletop.catalog import COLORS, TYPES
 
 PHRASINGS = ("template", "rich", "heldout")
 
@@ -60,6 +62,12 @@ class Grammar:
 
 
 _COLORS = {c: (c,) for c in template.COLORS_WORDS}
+# The rich grammar's nouns beyond the template's, in the order it draws them (per type, after
+# the template's); what each names is the lexicon's.  "block" names the cube and the jenga
+# piece: `noun_options` writes it only where the other type is absent.
+RICH_NOUN_WORDS = ("wooden block", "block", "square block", "crate", "can", "tube", "coffee cup",
+                   "ducky", "toy bear", "brick", "tile", "item")
+
 
 def _more(base: dict, extra: dict) -> dict:
     """`base`'s words per key, then `extra`'s new ones (the rich grammar keeps the template's)."""
@@ -68,14 +76,10 @@ def _more(base: dict, extra: dict) -> dict:
 
 RICH = Grammar(
     name="rich",
-    nouns=_more(template.NOUNS, {
-        "cube": ("block", "square block"), "box": ("crate",), "cylinder": ("can", "tube"),
-        "mug": ("coffee cup",), "duck": ("ducky",), "teddy": ("toy bear",),
-        "lego": ("brick",), "jenga": ("wooden block", "block"), "domino": ("tile",),
-        None: ("item",)}),
+    nouns=nouns_by_type(template.NOUN_WORDS + RICH_NOUN_WORDS, TYPES),
     unknown_nouns=("odd-shaped thing", "irregular piece", "weird shape"),
     sizes={"small": ("small", "little", "tiny"), "large": ("large", "big")},
-    colors={**_COLORS, "purple": ("purple", "violet")},
+    colors=color_words(COLORS),  # every word of each colour ("purple", "violet")
     places=_more(template.PLACE_WORDS, {
         "left": ("on the left side",), "right": ("on the right side",),
         "front": ("at the front of the table",), "back": ("at the back of the table",),
@@ -95,6 +99,8 @@ RICH = Grammar(
                                   "get {np} for me", "can you pick up {np}"),
     typo_rate=0.05)
 
+# Held out on purpose: these words are written apart from the lexicon (which must not hold
+# them; WordNet has to find them), so the table of nouns per type below stays here.
 HELDOUT = Grammar(
     name="heldout",
     nouns={"cube": ("cuboid", "square piece"), "box": ("carton", "package"),

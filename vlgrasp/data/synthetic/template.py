@@ -3,21 +3,24 @@ colours and commands, and `realize` / `command_text` that put a `Ref` into them.
 
 `expressions` (what to say, and `parse`, which reads these sentences back) and `phrasing` (the
 other grammars, which build on these words) both import them from here; `expressions`
-re-exports them, so ``expressions.NOUNS`` and ``expressions.realize`` keep working.
+re-exports them, so ``expressions.NOUNS`` and ``expressions.realize`` keep working.  Which type a
+noun names and which words a colour has are the lexicon's (`vlgrasp/language/lexicon.yaml`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from vlgrasp.language.catalogue_words import nouns_by_type, words_of
 from vlgrasp.language.semantics import Ref
+from vlgrasp.tabletop.catalog import COLORS, TYPES
 
-NOUNS: dict[str | None, tuple[str, ...]] = {
-    "cube": ("cube",), "box": ("box",), "cylinder": ("cylinder",), "sphere": ("ball", "sphere"),
-    "mug": ("mug", "cup"), "duck": ("duck", "rubber duck"), "teddy": ("teddy bear", "teddy"),
-    "lego": ("lego brick", "lego"), "jenga": ("jenga block",), "domino": ("domino",),
-    None: ("object", "thing"),
-}
+# The nouns this grammar says, in the order it draws them; what each names is the lexicon's
+# (`catalogue_words`).  It says no word that names two of the catalogue's types ("block").
+NOUN_WORDS = ("cube", "box", "cylinder", "ball", "sphere", "mug", "cup", "duck", "rubber duck",
+              "teddy bear", "teddy", "lego brick", "lego", "jenga block", "domino", "object",
+              "thing")
+NOUNS: dict[str | None, tuple[str, ...]] = nouns_by_type(NOUN_WORDS, TYPES)  # type → nouns
 PLACE_WORDS = {"left": ("on the left",), "right": ("on the right",),
                "front": ("in the front", "at the front"), "back": ("at the back", "in the back"),
                "middle": ("in the middle", "in the center")}
@@ -28,7 +31,8 @@ RELATION_WORDS = {"left_of": ("to the left of", "left of"),
 ORDINALS = ("first", "second", "third")
 COMMANDS = ("{np}", "pick up {np}", "grasp {np}", "hand me {np}", "could you get {np}",
             "pick {np} up", "please grasp {np}")
-COLORS_WORDS = ("red", "green", "blue", "yellow", "orange", "purple", "white", "black")
+# each catalogue colour by the lexicon's first word for it, in the catalogue's order
+COLORS_WORDS = tuple(words_of(f"color:{c}")[0] for c in COLORS)
 
 
 def realize(ref: Ref, rng: np.random.Generator) -> str:

@@ -27,23 +27,29 @@ from vlgrasp.dcg.core import symbols as sym
 from vlgrasp.dcg.core.scene import GroundingScene
 from vlgrasp.dcg.core.space import context_objects
 from vlgrasp.dcg.core.symbols import Symbol
+from vlgrasp.language.catalogue_words import GENERIC, words_of
 from vlgrasp.language.parser import Tree
 from vlgrasp.language.semantics import DIRECTIONS, PLACES, Ref, matches_words
+from vlgrasp.tabletop.catalog import COLORS, SIZES
 
 PARTS = ("top", "side", "handle", "bottom", "opposite_handle")
 
 
+def _words_to(category: str, values) -> dict[str, str]:
+    """word → value for every lexicon word of "category:value", for each of `values`."""
+    return {w: v for v in values for w in words_of(f"{category}:{v}")}
+
+
 @dataclass(frozen=True)
 class Lexicon:
-    """The annotator's word list (what a person knows the words mean)."""
+    """The annotator's word list (what a person knows the words mean).  Nouns, the generic
+    nouns, colours, sizes and superlatives are the lexicon's words (`catalogue_words`); the
+    rest are the annotation conventions of the module docstring."""
 
-    nouns: dict  # word → object type
-    generic: frozenset = frozenset({"object", "thing", "one", "item", "piece"})
-    colors: dict = field(default_factory=lambda: {c: c for c in (
-        "red", "green", "blue", "yellow", "orange", "purple", "white", "black")})
-    sizes: dict = field(default_factory=lambda: {"small": "small", "little": "small",
-                                                 "tiny": "small", "large": "large",
-                                                 "big": "large", "huge": "large"})
+    nouns: dict  # word → object type (`catalogue_words.type_words`)
+    generic: frozenset = field(default_factory=lambda: frozenset(words_of(GENERIC)))
+    colors: dict = field(default_factory=lambda: _words_to("color", COLORS))
+    sizes: dict = field(default_factory=lambda: _words_to("size", SIZES))
     rel_nouns: dict = field(default_factory=lambda: {
         "left": "left", "right": "right", "front": "front", "back": "back", "rear": "back",
         "middle": "middle", "center": "middle", "centre": "middle", "top": "top",
@@ -52,8 +58,7 @@ class Lexicon:
         "behind": "back", "over": "above", "above": "above", "around": "around",
         "beside": "near", "near": "near", "next": "near", "close": "near", "closest": "near",
         "between": "between", "left": "left", "right": "right"})
-    superlatives: dict = field(default_factory=lambda: {
-        "leftmost": "left", "rightmost": "right", "frontmost": "front", "backmost": "back"})
+    superlatives: dict = field(default_factory=lambda: _words_to("superlative", DIRECTIONS))
     ordinals: dict = field(default_factory=lambda: {"first": 1, "second": 2, "third": 3,
                                                     "fourth": 4, "last": -1})
     grasp_verbs: frozenset = frozenset({"pick", "grasp", "grab", "take", "get", "hand",

@@ -19,12 +19,13 @@ from vlgrasp.dcg.core.corpus import Corpus, Example, annotations_from_tree
 from vlgrasp.dcg.core.scene import build_scene
 from vlgrasp.dcg.corpora.annotate import Annotator, Lexicon
 from vlgrasp.dcg.corpora.worlds import default_camera, place_object, table_world
+from vlgrasp.language.catalogue_words import type_words
 from vlgrasp.language.parser import parse
 
-LEXICON = Lexicon(nouns={"banana": "banana", "baseball": "baseball", "ball": "baseball",
-                         "apple": "apple", "cup": "cup", "mug": "cup", "glass": "glass",
-                         "wine": "glass", "box": "box", "teabox": "teabox",
-                         "cube": "cube", "block": "cube"})
+# The worlds' object types, here and in `corrections_people`; the paper's "cup" is the
+# lexicon's mug, so every word of the mug names "cup" ("ball": the baseball, "block": the cube).
+TYPES = ("banana", "baseball", "apple", "cup", "glass", "box", "teabox", "cube")
+LEXICON = Lexicon(nouns=type_words(TYPES))
 
 # world name → [(id, type, colour, (x, y) on the table, extent)]
 _RIGHT, _MIDDLE = (0.5, -0.14), (0.5, 0.0)

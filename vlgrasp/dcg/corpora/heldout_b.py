@@ -26,6 +26,8 @@ from vlgrasp.dcg.corpora.paraphrase import (
 from vlgrasp.dcg.corpora.worlds import default_camera, place_object, table_world
 from vlgrasp.language.semantics import Ref, clear_referent, denote
 
+# A held-out test set: its words are written apart from the lexicon (lexicon.yaml) on
+# purpose, so they stay here and never come from it.
 COLORS = ("red", "green", "blue", "yellow", "orange", "purple", "white", "black")
 COLOR_WORDS = {"red": ("red", "scarlet"), "blue": ("blue", "navy"), "purple": ("purple", "violet"),
                "white": ("white", "ivory")}

@@ -23,6 +23,8 @@ from vlgrasp.core.io import atomic_write_text
 from vlgrasp.dcg.corpora.worlds import default_camera, place_object, scatter, table_world
 from vlgrasp.language.semantics import Ref, clear_referent, denote
 
+# A held-out test set: its words are written apart from the lexicon (lexicon.yaml) on
+# purpose, so they stay here and never come from it.
 COLORS = ("red", "green", "blue", "yellow", "orange", "purple", "white", "black")
 TYPES = ("cube", "box", "cylinder", "sphere", "mug", "duck")
 NOUN_WORDS = {"cube": ("block", "cube"), "box": ("box",), "cylinder": ("cylinder",),

@@ -21,14 +21,16 @@ from vlgrasp.dcg.core.inference import Hypothesis, PhraseResult
 from vlgrasp.dcg.core.scene import build_scene
 from vlgrasp.dcg.corpora.annotate import Annotator, Lexicon
 from vlgrasp.dcg.grounder import answer_of
+from vlgrasp.language.catalogue_words import type_words
 from vlgrasp.language.parser import parse
 from vlgrasp.language.semantics import Ref, clear_referent
+from vlgrasp.tabletop.catalog import TYPES
 from vlgrasp.tabletop.scene import CameraSpec, TableScene
 
-LEXICON = Lexicon(nouns={
-    "cube": "cube", "box": "box", "cylinder": "cylinder", "ball": "sphere", "sphere": "sphere",
-    "mug": "mug", "cup": "mug", "duck": "duck", "teddy": "teddy", "bear": "teddy",
-    "lego": "lego", "brick": "lego", "jenga": "jenga", "block": "jenga", "domino": "domino"})
+# The annotator reads a leaf NP word by word, so the generator's "jenga block" is the jenga
+# piece only if "block" (the cube's word too, in the lexicon) reads as the jenga piece here:
+# jenga comes first among the catalogue's types.
+LEXICON = Lexicon(nouns=type_words(("jenga", *TYPES)))
 VARIANT_COMMANDS = ("grab {np}", "take {np}", "fetch {np}", "give me {np}", "bring me {np}",
                     "I want {np}", "get {np} please", "can you pick up {np}", "lift {np}",
                     "select {np}", "{np} please", "Grab {np}!", "pick up {np} now")

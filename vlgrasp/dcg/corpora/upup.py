@@ -22,12 +22,18 @@ from vlgrasp.dcg.core.corpus import Corpus, Example, annotations_from_tree
 from vlgrasp.dcg.core.scene import HYPOTHETICAL_PREFIX, build_scene
 from vlgrasp.dcg.corpora.annotate import Annotator, Lexicon
 from vlgrasp.dcg.corpora.worlds import default_camera, place_object, scatter, table_world
+from vlgrasp.language.catalogue_words import nouns_by_type, type_words, words_of
 from vlgrasp.language.parser import parse
 
-KNOWN = ("cube", "sphere", "cylinder")
+KNOWN = ("cube", "sphere", "cylinder")  # type symbols of the lexicon
 UNKNOWN = ("cone", "fire hydrant", "drill", "mailbox", "door handle")
-COLORS = ("red", "green", "blue")
-NOUNS = {"cube": ("cube",), "sphere": ("sphere", "ball"), "cylinder": ("cylinder",),
+COLORS = ("red", "green", "blue")  # colour symbols; each said by the lexicon's first word
+COLOR_WORDS = {c: words_of(f"color:{c}")[0] for c in COLORS}
+# The known types' nouns this corpus says (their meanings are the lexicon's); the unknown
+# types' nouns are written apart from the lexicon on purpose: the robot has no grounding for
+# them (`unknown_words`), which DCG-UPUP-Away learns online.
+KNOWN_NOUN_WORDS = ("cube", "sphere", "ball", "cylinder")
+NOUNS = {**nouns_by_type(KNOWN_NOUN_WORDS, KNOWN, generic=False),
          "cone": ("cone", "traffic cone", "traffic safety cone"),
          "fire hydrant": ("fire hydrant", "hydrant"),
          "drill": ("drill", "power drill", "cordless drill"),
@@ -42,8 +48,7 @@ TEMPLATES = ("pick up the {np}", "grab the {np}", "get the {np}", "fetch the {np
              "bring me the {np}", "please pick up the {np}", "Pick up the {np}.")
 P_INCLUDE, P_AWAY = 0.15, 0.87
 APPEARANCE_NOISE = 0.08
-LEXICON = Lexicon(nouns={"cube": "cube", "sphere": "sphere", "ball": "sphere",
-                         "cylinder": "cylinder"})
+LEXICON = Lexicon(nouns=type_words(KNOWN))
 
 
 def appearance_prototypes(seed: int = 1) -> dict[str, np.ndarray]:
@@ -87,7 +92,7 @@ def _scene(rng, camera, protos):
 def _description(rng, target_type: str, color: str, truth: dict, objects) -> str:
     same_type = sum(truth[o.id] == target_type for o in objects)
     noun = NOUNS[target_type][int(rng.integers(len(NOUNS[target_type])))]
-    words = f"{color} {noun}" if same_type > 1 or rng.random() < 0.7 else noun
+    words = f"{COLOR_WORDS[color]} {noun}" if same_type > 1 or rng.random() < 0.7 else noun
     return TEMPLATES[int(rng.integers(len(TEMPLATES)))].format(np=words)
 
 
@@ -104,7 +109,7 @@ def _ambiguous(text: str, target, world, truth: dict, in_view: bool) -> bool:
     perceived object as well (same colour, or no colour word at all)."""
     if truth[target.id] in KNOWN:
         return False
-    color = next((c for c in COLORS if c in text.lower().split()), None)
+    color = next((c for c in COLORS if COLOR_WORDS[c] in text.lower().split()), None)
     others = [o for o in world.objects if o.type == "unknown" and o.id != target.id
               and (color is None or o.color == color)]
     return bool(others)
