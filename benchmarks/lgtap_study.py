@@ -27,6 +27,7 @@ from vlgrasp.core.io import atomic_write_json
 from vlgrasp.lgtap.episodes.reader import load_episode
 from vlgrasp.lgtap.episodes.scoring import answer_from_output
 from vlgrasp.lgtap.language.models import build_models
+from vlgrasp.lgtap.language.nouns import lexicon
 from vlgrasp.lgtap.loop import EpisodeObservation
 from vlgrasp.resolvers import build_resolver
 
@@ -243,10 +244,14 @@ def main(argv=None) -> int:
         p.error(f"--episodes {args.episodes}: no complete episode (objects_*/episode.json)")
     args.out.mkdir(parents=True, exist_ok=True)
     models = build_models()
+    # The lexicon (with WordNet) loads once per process: before the clock of any answer runs,
+    # as the DCGs are trained or loaded before it.
+    lexicon_load_s = sum(lexicon().load_seconds.values())
     rows = run(dirs, models, args.ablation_every)
     summary = summarise(rows)
     summary["ablation_every"] = args.ablation_every
     summary["dcg_training"] = models.reports
+    summary["lexicon_load_s"] = round(lexicon_load_s, 3)
     summary["episodes"] = [d.name for d in dirs]
     summary["command"] = ("python -m vlgrasp.lgtap.episodes --out DIR --objects "
                           "10,20,30,40,50,60,70,80 --duration 180 --rate 2 --seed 0; "

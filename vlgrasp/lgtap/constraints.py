@@ -3,7 +3,9 @@
 GCI infers, from the words alone, what a correct answer must look like; GCC checks NLU's
 answer against it in the windowed world:
 
-* ``con:type:T``   — every answer object is of type T (LG-TAP's ∃! γ_o | type(o) = T);
+* ``con:type:T``   — every answer object is of type T (LG-TAP's ∃! γ_o | type(o) = T); with
+  several (a noun of several readings, "block": cube or jenga) of one of them — the scene
+  decides which;
 * ``con:count:k``  — |Γ| = k;
 * ``con:action:moved`` — every answer object shows a move in the window's history;
 * ``con:action:not_moved`` — no answer object shows a move ("the cube that was not moved");
@@ -77,11 +79,12 @@ def check(constraints, answer_ids, histories_by_id: dict, window: tuple[float, f
     for k in counts:
         if len(objs) != k:
             failed.append(f"|Γ| = {len(objs)}, expected {k}")
+    types = sorted(s.split(":", 2)[2] for s in constraints if s.startswith("con:type:"))
+    if types and any(o.type not in types for o in objs):
+        failed.append(f"an answer object is not a {' or a '.join(types)}")
     for s in constraints:
         _, kind, value = s.split(":", 2)
-        if kind == "type" and any(o.type != value for o in objs):
-            failed.append(f"an answer object is not a {value}")
-        elif kind == "action" and value == "moved" and not all(rel.moved(o) for o in objs):
+        if kind == "action" and value == "moved" and not all(rel.moved(o) for o in objs):
             failed.append("an answer object shows no move")
         elif kind == "action" and value == "not_moved" and any(rel.moved(o) for o in objs):
             failed.append("an answer object shows a move")

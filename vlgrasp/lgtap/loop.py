@@ -13,13 +13,20 @@ each factor's world-independent atoms between iterations (`spaces.Context.cache`
 full world, no loop.  **Exhaustive + SSP**: the same, with the world's objects pruned after
 perception to the types the sentence names (and containers it names), before NLU.
 
+An ordinal or superlative ("the second cup from the left", "the first cylinder that was
+moved", "the closest to the bowl") is taken out of the sentence first (`selection`): the DCGs
+ground the rest, and the one object it picks among their answer is computed from the tracks.
+
 Every resolver answers with `object_ids` (track ids of the world it grounded in), `objects`
 (their type, colour and position), `confidence`, `confident` (a non-empty answer that meets
 its constraints at `refusal.THRESHOLD` or above), `constraints`, `satisfied`, `window`,
-`iterations`, `world_objects`, `frames_perceived`, `frames_skipped` and `ms` (perception,
-grounding, total).  An empty answer is a refusal (`refusal`): `object_ids` empty, `confident`
-false, `confidence` `refusal.REFUSED_CONFIDENCE`, and `refusal` one sentence saying why ("I do
-not see a banana here").  A refusal the words decide (a type the episode's detectors do not
+`iterations`, `world_objects`, `frames_perceived`, `frames_skipped`, `ms` (perception,
+grounding, total) and `lexicon` ({word: path} for each word the lexicon read through WordNet,
+an inflection or a misspelling, e.g. ``{"carton": "type:box (hypernym: carton → box)"}``; the
+confidence is multiplied by the least confidence of those readings).  An empty answer is a
+refusal (`refusal`): `object_ids` empty, `confident` false, `confidence`
+`refusal.REFUSED_CONFIDENCE`, and `refusal` one sentence saying why ("I do not see a banana
+here").  A refusal the words decide (a type the episode's detectors do not
 know, a noun that is no catalogue type, an unknown word) comes before any perception.
 """
 
@@ -35,11 +42,12 @@ from vlgrasp.lgtap import relations as rel
 from vlgrasp.lgtap.constraints import check, grammatical, readable
 from vlgrasp.lgtap.episodes.reader import Episode
 from vlgrasp.lgtap.episodes.recorder import CLASSES
-from vlgrasp.lgtap.language.graph import HEAD
+from vlgrasp.lgtap.language.graph import HEAD, lexicon_report
 from vlgrasp.lgtap.language.models import Models
 from vlgrasp.lgtap.language.spaces import Context
 from vlgrasp.lgtap.perception.lifting import DepthPerception
 from vlgrasp.lgtap.perception.tracking import Tracker
+from vlgrasp.lgtap.selection import Selection, pick_ids, plan
 
 WINDOW0 = 10.0  # s: the first window before the utterance
 GROWTH = 2.0  # each extension doubles the window ...
@@ -109,18 +117,42 @@ def histories_of(world) -> list[rel.History]:
             for o in world.objects]
 
 
-def _answer(models: Models, text: str, histories, cache) -> tuple[list[str], float]:
+def _answer(models: Models, text: str, histories, cache, sel: Selection | None = None
+            ) -> tuple[list[str], float]:
+    """NLU's head objects and its confidence, times the confidence of the lexicon's readings
+    of the words the corpora never used (a WordNet path or a misspelling is a guess) and of
+    the selection's word ("closest": the superlative of "close")."""
     ctx = Context(histories, cache)
     result = models.nlu.infer(text, ctx)
     ids = [s[4:] for s in result.symbols.get(HEAD, ()) if s.startswith("obj:")]
-    return ids, result.confidence
+    _, read = lexicon_report(text, models.nlu.known_words)
+    return ids, result.confidence * read * (sel.confidence if sel is not None else 1.0)
 
 
-def _constraints(models: Models, text: str) -> list[str]:
-    """GCI's symbols with the sentence's grammar applied (`constraints.grammatical`)."""
+def _read(models: Models, text: str, sel: Selection | None = None) -> dict:
+    """The output's `lexicon`: {word as said: the lexicon's path} for every word read through
+    WordNet, an inflection or a misspelling ({} when there is none)."""
+    try:
+        out = dict(lexicon_report(text, models.nlu.known_words)[0])
+    except ValueError:  # an empty utterance: nothing was read
+        return {}
+    if sel is not None and "(lexicon)" not in sel.path:
+        out[sel.word] = sel.path
+    return out
+
+
+def _constraints(models: Models, text: str, sel: Selection | None = None) -> list[str]:
+    """GCI's symbols with the sentence's grammar applied (`constraints.grammatical`); with a
+    selection ("the second cup ...") the count is the selection's, not the candidates', and
+    an order by first moves needs the whole history."""
     result = models.gci.infer(text)
-    return grammatical({s for syms in result.symbols.values() for s in syms},
-                       models.gci.phrases(text))
+    out = grammatical({s for syms in result.symbols.values() for s in syms},
+                      models.gci.phrases(text))
+    if sel is not None:
+        out = [s for s in out if not s.startswith("con:count:")]
+        if sel.needs_full_history:
+            out = sorted({*out, "con:span:full"})
+    return out
 
 
 def _classes(ep: Episode) -> tuple[str, ...]:
@@ -135,9 +167,13 @@ def _refusal(models: Models, text: str, ids, histories) -> str | None:
     return reason
 
 
-def _detectors(models: Models, text: str) -> tuple[str, ...]:
+def _detectors(models: Models, text: str, sel: Selection | None = None) -> tuple[str, ...]:
+    """LGP's detectors, and those of a selection's landmark ("closest to the bowl")."""
     result = models.lgp.infer(text)
-    return tuple(sorted({s[4:] for syms in result.symbols.values() for s in syms}))
+    named = {s[4:] for syms in result.symbols.values() for s in syms}
+    if sel is not None:
+        named |= set(sel.landmark) & set(CLASSES)
+    return tuple(sorted(named))
 
 
 def _output(name, ids, confidence, constraints, ok, window, iterations, histories,
@@ -183,15 +219,17 @@ class LGTAP:
         ep = observation.episode
         t = ep.check_time(observation.time)
         g0 = time.perf_counter()
-        detectors = _detectors(self.models, utterance) if self.use_lgp else ep.classes
-        constraints = _constraints(self.models, utterance)
-        said = refuse.before_perception(utterance, self.models.nlu.known_words, _classes(ep))
+        text, sel = plan(utterance)
+        detectors = _detectors(self.models, text, sel) if self.use_lgp else ep.classes
+        constraints = _constraints(self.models, text, sel)
+        said = refuse.before_perception(text, self.models.nlu.known_words, _classes(ep))
+        read = _read(self.models, utterance, sel)
         grounding_s = time.perf_counter() - g0
         perceiver = Perceiver(ep, detectors)
         if said is not None:  # the words decide: nothing to perceive
             return _output(self.name, [], 0.0, constraints, False, (t, t), 0, [], perceiver,
                            t_start, grounding_s, {"detectors": list(detectors),
-                                                  "unsatisfied": []}, said)
+                                                  "unsatisfied": [], "lexicon": read}, said)
         cache = {} if self.use_egu else None
         last = ep.frame_index(t)
         done_from = last + 1  # frames [done_from, last] are perceived
@@ -206,7 +244,8 @@ class LGTAP:
             done_from = min(done_from, first)
             g0 = time.perf_counter()
             histories = histories_of(perceiver.world(t))
-            ids, confidence = _answer(self.models, utterance, histories, cache)
+            ids, confidence = _answer(self.models, text, histories, cache, sel)
+            ids = pick_ids(sel, ids, histories)
             result = check(constraints, ids, {h.id: h for h in histories},
                            (float(ep.times[first]), t), ep.t0)
             grounding_s += time.perf_counter() - g0
@@ -215,8 +254,8 @@ class LGTAP:
         return _output(self.name, ids, confidence, constraints, result.satisfied,
                        (float(ep.times[first]), t), iterations, histories, perceiver, t_start,
                        grounding_s, {"detectors": list(detectors),
-                                     "unsatisfied": list(result.failed)},
-                       _refusal(self.models, utterance, ids, histories))
+                                     "unsatisfied": list(result.failed), "lexicon": read},
+                       _refusal(self.models, text, ids, histories))
 
 
 class Exhaustive:
@@ -251,28 +290,32 @@ class Exhaustive:
     def __call__(self, utterance: str, observation: EpisodeObservation) -> dict:
         ep = observation.episode
         t = ep.check_time(observation.time)
-        said = refuse.before_perception(utterance, self.models.nlu.known_words, _classes(ep))
+        text, sel = plan(utterance)
+        said = refuse.before_perception(text, self.models.nlu.known_words, _classes(ep))
+        read = _read(self.models, utterance, sel)
         if said is not None:  # the words decide: nothing to perceive
             t_start = time.perf_counter()
-            return _output(self.name, [], 0.0, _constraints(self.models, utterance), False,
+            return _output(self.name, [], 0.0, _constraints(self.models, text, sel), False,
                            (ep.t0, t), 0, [], Perceiver(ep, None), t_start, 0.0,
-                           {"unsatisfied": []}, said)
+                           {"unsatisfied": [], "lexicon": read}, said)
         perceiver = self._perceive(ep, t)
         # the total charges the perception's measured time, reused or not
         t_start = time.perf_counter() - perceiver.seconds
         g0 = time.perf_counter()
         histories = histories_of(perceiver.world(t))
         if self.ssp:
-            named = {ty for p in self.models.nlu.phrases(utterance).values() for ty in p.types()}
+            named = {ty for p in self.models.nlu.phrases(text).values() for ty in p.types()}
+            named |= set(sel.landmark) if sel is not None else set()
             histories = [h for h in histories if h.type in named]
-        constraints = _constraints(self.models, utterance)
-        ids, confidence = _answer(self.models, utterance, histories, None)
+        constraints = _constraints(self.models, text, sel)
+        ids, confidence = _answer(self.models, text, histories, None, sel)
+        ids = pick_ids(sel, ids, histories)
         result = check(constraints, ids, {h.id: h for h in histories}, (ep.t0, t), ep.t0)
         grounding_s = time.perf_counter() - g0
         return _output(self.name, ids, confidence, constraints, result.satisfied, (ep.t0, t),
                        1, histories, perceiver, t_start, grounding_s,
-                       {"unsatisfied": list(result.failed)},
-                       _refusal(self.models, utterance, ids, histories))
+                       {"unsatisfied": list(result.failed), "lexicon": read},
+                       _refusal(self.models, text, ids, histories))
 
 
 # The registry's factories (`vlgrasp.resolvers`: lgtap, exhaustive, exhaustive-ssp); without

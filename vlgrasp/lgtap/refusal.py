@@ -3,10 +3,12 @@
 
 Three checks, in the order a resolver meets them:
 
-* `before_perception` — the words alone: the sentence names a catalogue type the episode's
-  detectors do not know ("the ball ...": no `sphere` class), or its head noun is a noun of the
-  package's lexicon that is no catalogue type ("the banana ...": `vlgrasp.language.grammar`),
-  or a word the resolver has never met ("the zorble ..." → "I do not know 'zorble'");
+* `before_perception` — the words alone: the sentence names a type the episode's detectors do
+  not know ("the ball ...": no `sphere` class), or its head noun is one the lexicon reads as a
+  type no LG-TAP table holds ("the banana ...", "the bannana ...": `nouns.lexicon`) or a noun
+  of the POS grammar that is no type (`vlgrasp.language.grammar`), or a word nothing reads —
+  neither the corpora, the lexicon (with WordNet and spelling) nor the grammar ("the zorble
+  ..." → "I do not know 'zorble'");
 * `after_perception` — the world: no perceived object is of the head's type and colour (or of
   an object landmark's type): "I do not see a blue mug here";
 * `empty_answer` — any other empty answer says what found nothing.
@@ -21,7 +23,6 @@ from vlgrasp.lgtap.language.graph import (
     HEAD,
     LEXICON_WORDS,
     LM,
-    TYPE_WORDS,
     head_span,
     normalise,
     tokenize,
@@ -41,22 +42,29 @@ def _a(words: str, many: bool) -> str:
 
 def _is_plural_noun(word: str) -> bool:
     tags = PACKAGE_LEXICON.get(word, {})
-    return "NNS" in tags or (word in TYPE_WORDS and TYPE_WORDS[word] != word)
+    return "NNS" in tags or nouns.is_plural(word)
+
+
+def _other_type(word: str) -> str | None:
+    """The word a person would use for a type the lexicon reads `word` as that no LG-TAP
+    table holds ("banana"; "bannana" → "banana"), or None."""
+    for r in nouns.lexicon().readings(word):
+        if r.category == "type" and r.symbol.split(":", 1)[1] not in nouns.TYPES:
+            return word if r.source in ("lexicon", "inflection") else r.symbol.split(":", 1)[1]
+    return None
 
 
 def before_perception(text: str, known: frozenset[str], classes) -> str | None:
     """The refusal the words alone decide (see the module), or None.  `known`: the DCGs'
     corpus words; `classes`: the episode's detector classes."""
     raw = tokenize(text)
-    said = nouns.said(raw)
+    for n in nouns.read(raw):
+        if nouns.GENERIC not in n.types and not set(n.types) & set(classes):
+            return f"I do not see {_a(n.said, n.plural)} here"
     words = nouns.canonical(raw)  # the words `normalise` maps one to one
     fixed = normalise(raw, known)
-    for w in fixed:
-        type_ = TYPE_WORDS.get(w)
-        if type_ is not None and type_ != nouns.GENERIC and type_ not in classes:
-            return f"I do not see {_a(said.get(w, w), TYPE_WORDS[w] != w)} here"
     start, end = head_span(fixed)
-    if any(w in TYPE_WORDS for w in fixed[start:end]):
+    if any(nouns.types_of(w) for w in fixed[start:end]):
         return None
     # Where the head's noun should be: the word after its modifiers, or a word before them
     # ("banana that was moved": the head found is "that").
@@ -64,9 +72,13 @@ def before_perception(text: str, known: frozenset[str], classes) -> str | None:
         if i >= len(fixed):
             continue
         word, person = fixed[i], words[i]
+        other = _other_type(person)
+        if other is not None:
+            return f"I do not see {_a(other, _is_plural_noun(person))} here"
         if _is_noun(person):
             return f"I do not see {_a(person, _is_plural_noun(person))} here"
-        if word not in known | LEXICON_WORDS and person not in PACKAGE_LEXICON:
+        if (word not in known | LEXICON_WORDS and person not in PACKAGE_LEXICON
+                and not nouns.lexicon().readings(person)):
             return f"I do not know '{person}'"
     return None
 

@@ -2,20 +2,21 @@
 
 `absent_type_sentences(truth, rng, n)` writes `n` referring expressions in the expression
 grammar's training phrasings (`phrasings.TRAIN`: moved, moved first / last, on / was on a
-container or a table half, has) whose head is a type of the catalogue (`nouns.TYPES`) that no
-object of `truth.json` has, said with the catalogue's own words for it ("cup", "teddy bear",
-"ball", ...).  Landmarks are the episode's own containers, so only the head is missing: a
-resolver that answers anything for one of them is wrong.  Types the episode's detectors do not
-know (the sphere) and types they know but this table lacks are both drawn.
+container or a table half, has) whose head is a type LG-TAP's tables can hold (`nouns.TYPES`,
+the lexicon's) that no object of `truth.json` has, said with one of the lexicon's words for it
+("cup", "teddy bear", "ball", ...).  A word that also names a type the table has ("block" for
+the cube when a jenga piece stands there) is never said: the scene could answer it.  Landmarks
+are the episode's own containers, so only the head is missing: a resolver that answers
+anything for one of them is wrong.  Types the episode's detectors do not know (the sphere) and
+types they know but this table lacks are both drawn.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from vlgrasp.data.synthetic.template import NOUNS
 from vlgrasp.lgtap.episodes.table import CONTAINER_TYPES
-from vlgrasp.lgtap.language.nouns import TYPES
+from vlgrasp.lgtap.language import nouns
 from vlgrasp.lgtap.language.phrasings import TRAIN, realise
 from vlgrasp.lgtap.relations import REGIONS
 from vlgrasp.tabletop.catalog import COLORS
@@ -24,9 +25,20 @@ _RELATIONS = ("moved", "moved_last", "moved_first", "on", "was_on", "has")
 
 
 def absent_types(truth: dict) -> list[str]:
-    """Catalogue types no object of the episode has, in catalogue order."""
+    """Types of `nouns.TYPES` no object of the episode has, in their order."""
     present = {o["type"] for o in truth["objects"]}
-    return [t for t in TYPES if t not in present]
+    return [t for t in nouns.TYPES if t not in present]
+
+
+def absent_words(type_: str, truth: dict) -> list[str]:
+    """The lexicon's words for `type_` that name no type the episode has."""
+    present = {o["type"] for o in truth["objects"]}
+    out = []
+    for word in nouns.words_for(type_):
+        found = nouns.read(word.split())
+        if len(found) == 1 and type_ in found[0].types and not set(found[0].types) & present:
+            out.append(word)
+    return out
 
 
 def _meaning(type_: str, noun: str, relation: str, truth: dict, rng: np.random.Generator
@@ -54,12 +66,12 @@ def _meaning(type_: str, noun: str, relation: str, truth: dict, rng: np.random.G
 
 def absent_type_sentences(truth: dict, rng: np.random.Generator, n: int) -> list[dict]:
     """`n` sentences ({"text", "type", "noun"}) naming types absent from `truth` (see the
-    module); [] when the episode has every catalogue type."""
-    types = absent_types(truth)
+    module); [] when the episode has every type."""
+    types = [t for t in absent_types(truth) if absent_words(t, truth)]
     out = []
     while types and len(out) < n:
         type_ = types[int(rng.integers(len(types)))]
-        words = (type_, *NOUNS.get(type_, ()))
+        words = absent_words(type_, truth)
         noun = str(words[int(rng.integers(len(words)))])
         relation = str(rng.choice(_RELATIONS))
         text = realise(_meaning(type_, noun, relation, truth, rng), TRAIN, rng)

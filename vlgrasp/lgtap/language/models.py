@@ -3,7 +3,7 @@
 `build_models()` trains each DCG with the core's L-BFGS on the ``train`` split of its corpus
 in `data/corpora/` the first time and keeps the weights in ``$VLGRASP_CACHE`` (the core's
 cache folder), keyed by the corpora's bytes and the source of this package's language code,
-so later calls load them in milliseconds; the cache is only an optimisation.
+and the lexicon's file, so later calls load them in milliseconds; the cache is only an optimisation.
 `accuracy(dcg, examples, contexts)` is the share of utterances whose every phrase grounds to
 exactly its annotation (the held-out numbers of docs/experiments.md).
 """
@@ -18,6 +18,7 @@ from pathlib import Path
 from vlgrasp.core.cache import cache_dir
 from vlgrasp.core.io import atomic_write_json, read_json
 from vlgrasp.dcg.core.model import LogLinearModel
+from vlgrasp.language.lexicon import DEFAULT_PATH as LEXICON_PATH
 from vlgrasp.lgtap.language.corpora import ANNOTATIONS, CORPUS_SCHEMA, world_from_dict
 from vlgrasp.lgtap.language.dcg import PhraseDCG, train_dcg
 from vlgrasp.lgtap.language.spaces import SPACES, Context
@@ -53,6 +54,7 @@ def _fingerprint(paths) -> str:
     here = Path(__file__).resolve().parents[1]
     for name in _SOURCES:
         h.update((here / name).read_bytes())
+    h.update(LEXICON_PATH.read_bytes())  # the words the phrases are normalised with
     for p in paths:
         h.update(Path(p).read_bytes())
     return h.hexdigest()[:20]
