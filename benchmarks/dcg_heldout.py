@@ -10,8 +10,9 @@ test split, the corrections paper's corpus (training accuracy), the UPUP corpus 
 through the UPUP grounder.  A referring answer is right when confident with exactly the expected
 objects; a correction when its planner symbols are exactly the expected ones; a UPUP sequence when
 every step has the expected kind, objects and action (one grounder and one memory file per
-sequence).  `--failures` writes every wrong answer (split, set, id, text, expected, got) for
-analysis.  `--lexical` measures DCG-UPUP's lexical features alone.  Writes
+sequence).  `--failures` writes every wrong answer (split, set, id, text, expected, got; a
+referring one with the words read through the package lexicon and their paths) for analysis.
+`--lexical` measures DCG-UPUP's lexical features alone.  Writes
 benchmarks/results/dcg_heldout.json (or dcg_heldout_lexical.json).
 """
 
@@ -53,7 +54,7 @@ def referring(dcg, cases, failed: list) -> dict:
                            "text": c["text"], "expected": c["answer"]["object_ids"],
                            "got": g.object_ids, "guess": g.best_guess,
                            "confidence": round(g.confidence, 3), "message": g.message,
-                           "tree": g.tree})
+                           "tree": g.tree, "lexicon": g.extras.get("lexicon", {})})
         right += ok
         by_form[c["form"]] += ok
         total[c["form"]] += 1

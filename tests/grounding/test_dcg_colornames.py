@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from vlgrasp.dcg.vocabulary import Vocabulary
+from vlgrasp.dcg.words.vocabulary import Vocabulary
 from vlgrasp.language.colornames import basic_color
 
 BASIC = ("red", "green", "blue", "yellow", "orange", "purple", "white", "black")

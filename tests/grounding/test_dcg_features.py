@@ -10,7 +10,7 @@ from vlgrasp.dcg.core import symbols as sym
 from vlgrasp.dcg.core.features import candidate_atoms, child_geometry, phrase_info
 from vlgrasp.dcg.core.scene import build_scene, is_unknown_object
 from vlgrasp.dcg.core.space import NO_CHILDREN, SymbolSpace, candidates, summarize
-from vlgrasp.dcg.vocabulary import Vocabulary
+from vlgrasp.dcg.words.vocabulary import Vocabulary
 from vlgrasp.language.parser import parse
 
 CAM = Camera(100, 100, np.eye(3).tolist(), np.eye(4).tolist())

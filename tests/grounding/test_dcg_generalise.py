@@ -7,7 +7,7 @@ import pytest
 from vlgrasp.core.world import WorldObject
 from vlgrasp.dcg.build import build_dcg_grounder
 from vlgrasp.dcg.corpora.worlds import default_camera, table_world
-from vlgrasp.dcg.wordmatch import lemma_candidates, spelling_match, squeezed
+from vlgrasp.dcg.words.wordmatch import lemma_candidates, spelling_match, squeezed
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 
@@ -51,7 +51,8 @@ def test_resolution_says_how(dcg):
     v = dcg.vocab
     assert v.resolve("cubes") == ("cube", "lemma")
     assert v.resolve("grean") == ("green", "spelling")
-    assert v.resolve("huge") == ("large", "similar")
+    assert v.resolve("huge") == ("large", "lexicon")  # the package lexicon before MiniLM
+    assert v.resolve("cubelet") == ("cube", "similar")  # a word WordNet does not place
     assert v.resolve("xqzzy") is None
 
 

@@ -14,7 +14,7 @@ from vlgrasp.dcg.core.corpus import load_corpus
 from vlgrasp.dcg.corpora.absent import absent_object_sentences, absent_types, plural
 from vlgrasp.dcg.corpora.worlds import default_camera, place_object, table_world
 from vlgrasp.dcg.grounder import CONFIDENCE_THRESHOLD
-from vlgrasp.dcg.wordmatch import reading_probability
+from vlgrasp.dcg.words.wordmatch import reading_probability
 
 pytestmark = pytest.mark.usefixtures("dcg_cache")
 CAM = default_camera()

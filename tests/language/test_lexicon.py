@@ -12,7 +12,7 @@ from sim_grasp.corrections.task_terms import TYPE_WORDS as TASK_TYPE_WORDS
 from vlgrasp.data.synthetic import template
 from vlgrasp.data.synthetic.phrasing import HELDOUT, RICH
 from vlgrasp.dcg.corpora import referring, upup
-from vlgrasp.dcg.wordmatch import BASE_FORMS
+from vlgrasp.dcg.words.wordmatch import BASE_FORMS
 from vlgrasp.language.lexicon import EDGE_DECAY, build_lexicon
 from vlgrasp.lgtap.language import nouns as lgtap_nouns
 

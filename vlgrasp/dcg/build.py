@@ -25,7 +25,7 @@ from vlgrasp.dcg.core.space import SymbolSpace
 from vlgrasp.dcg.corrections import CORRECTION_SPACE, CorrectionsGrounder
 from vlgrasp.dcg.grounder import CONFIDENCE_THRESHOLD, DCGGrounder
 from vlgrasp.dcg.upup import UPUP_SPACE, UpupGrounder, load_memory
-from vlgrasp.dcg.vocabulary import Vocabulary
+from vlgrasp.dcg.words.vocabulary import Vocabulary
 from vlgrasp.language.parser import tokenize
 from vlgrasp.tabletop.catalog import TYPES
 

@@ -29,14 +29,14 @@ from dataclasses import dataclass, field
 
 from vlgrasp.core.world import World
 from vlgrasp.dcg import operators as ops
-from vlgrasp.dcg import presence
+from vlgrasp.dcg import ordering, presence, rewording
 from vlgrasp.dcg.core.inference import DEFAULT_BEAM, Hypothesis, infer
 from vlgrasp.dcg.core.model import LogLinearModel
 from vlgrasp.dcg.core.scene import UNKNOWN_PERCEIVED, GroundingScene, build_scene
 from vlgrasp.dcg.core.space import SymbolSpace
 from vlgrasp.dcg.core.symbols import Symbol
-from vlgrasp.dcg.vocabulary import Vocabulary
-from vlgrasp.language.parser import Tree, is_known_word, parse, tokenize
+from vlgrasp.dcg.words.vocabulary import Vocabulary
+from vlgrasp.language.parser import Tree, parse, tokenize
 from vlgrasp.language.utterance import normalise, sentences
 
 CONFIDENCE_THRESHOLD = 0.75
@@ -128,8 +128,18 @@ class DCGGrounder:
         elif (conj := ops.conjuncts(text)) is not None:
             g = self._coordinated(conj, world, context)
         else:
-            g = self.ground_sentence(text, world, context)
+            g = self.ordered(text, world, context) or self.ground_sentence(text, world, context)
         return _checked_count(g, tokenize(text))
+
+    def ordered(self, text: str, world: World, context=()) -> Grounding | None:
+        """An ordinal / superlative sentence's object computed from the scene's order
+        (`ordering`), or None when there is no order word or it does not decide."""
+        order = ordering.parse_order(text) if self.vocab.generalise != "off" else None
+        if order is None:
+            return None
+        return ordering.ground_ordered(order, text, world, self.scene(world),
+                                       lambda t: self.ground_sentence(t, world, context),
+                                       self.threshold)
 
     def _coordinated(self, texts: list[str], world: World, context) -> Grounding:
         """The union of the conjuncts' objects; the least confident conjunct decides."""
@@ -142,6 +152,7 @@ class DCGGrounder:
         out.phrases = [{**p, "conjunct": k} for k, g in enumerate(gs) for p in g.phrases]
         out.tree = " ".join(g.tree for g in gs)
         out.extras["conjuncts"] = texts
+        _merge_lexicon(out, gs)
         out.object_ids, out.best_guess = (ids, []) if out.confident else ([], ids)
         out.message = "; ".join(g.message for g in gs if g.message)
         out.refusal = next((g.refusal for g in gs if g.refusal), "")
@@ -158,6 +169,7 @@ class DCGGrounder:
         excluded = {i for a in gs for i in (a.object_ids or a.best_guess)}
         ids = [i for i in (b.object_ids or b.best_guess) if i not in excluded]
         b.extras["negation"] = {"base": base, "excluded": sorted(excluded)}
+        _merge_lexicon(b, gs)
         if excluded:
             b.confidence = min([b.confidence] + [a.confidence for a in gs])
         b.confident = bool(ids) and b.confidence >= self.threshold
@@ -171,12 +183,21 @@ class DCGGrounder:
 
     def ground_sentence(self, text: str, world: World,
                         context: tuple[Symbol, ...] = ()) -> Grounding:
-        """Ground one sentence as written (no splitting, no normalisation)."""
+        """Ground one sentence as written (no splitting, no normalisation): each of its
+        wordings (`rewording`: a word of several lexicon readings gives several), the best
+        kept (`rewording.pick`).  The answer's ``lexicon`` maps each word read through the
+        lexicon to its path ("carton": "type:box (hypernym: carton → box)")."""
         t0 = time.perf_counter()
-        tree, readings = self.read(text)
         scene = self.scene(world)
-        best = self.infer(tree, scene, context)[0]
-        result = self.answer(tree, scene, best, readings)
+        results = []
+        for wording in rewording.wordings(text, self.vocab):
+            tree = parse(wording.text)
+            best = self.infer(tree, scene, context)[0]
+            g = self.answer(tree, scene, best, wording.readings)
+            if wording.lexicon:
+                g.extras["lexicon"] = dict(wording.lexicon)
+            results.append(g)
+        result = results[rewording.pick(results)]
         result.ms = (time.perf_counter() - t0) * 1000.0
         return result
 
@@ -185,22 +206,15 @@ class DCGGrounder:
         return self.read(text)[0]
 
     def read(self, text: str) -> tuple[Tree, list[presence.Reading]]:
-        """(parse, readings of the respelt words) of `text`: a word the POS lexicon does not
-        know that the vocabulary reads as a misspelling or a colour name of a known word
-        ("bule", "scarlet", "teh") is parsed as that word, so it gets the known word's tag (an
-        adjective, not the noun an unknown word's suffix suggests).  Inflections and similar
-        words keep their own form (the plural, the NNS tag, matter).  The tree shows the
-        respelt words; the readings say what was respelt and how surely."""
-        words = tokenize(text)
-        respelt, readings = [], []
-        for w in words:
-            r = None if is_known_word(w) else self.vocab.resolve(w)
-            if r is not None and r[1] in ("spelling", "color"):
-                respelt.append(r[0])
-                readings.append(presence.word_reading_of(w, *r))
-            else:
-                respelt.append(w)
-        return parse(" ".join(respelt) if respelt != words else text), readings
+        """(parse, readings of the respelt words) of the most likely wording of `text`
+        (`rewording`): a word the POS lexicon does not know that the vocabulary reads as a
+        misspelling, a colour name or a lexicon reading of a known word ("bule", "scarlet",
+        "carton") is parsed as that word, so it gets the known word's tag (an adjective, not
+        the noun an unknown word's suffix suggests).  Inflections and similar words keep their
+        own form (the plural, the NNS tag, matter).  The tree shows the respelt words; the
+        readings say what was respelt and how surely."""
+        wording = rewording.wordings(text, self.vocab)[0]
+        return parse(wording.text), wording.readings
 
     def answer(self, tree: Tree, scene: GroundingScene, best: Hypothesis,
                readings=()) -> Grounding:
@@ -295,7 +309,17 @@ def merge_sentences(results: list[Grounding], threshold: float) -> Grounding:
         out.object_ids = []
     out.message = "; ".join(notes)
     out.refusal = next((g.refusal for g in said if g.refusal), "")
+    _merge_lexicon(out, results)
     return out
+
+
+def _merge_lexicon(out: Grounding, parts) -> None:
+    """`out`'s ``lexicon`` report with those of the groundings it was made of."""
+    merged = {}
+    for g in [out, *parts]:
+        merged.update(g.extras.get("lexicon", {}))
+    if merged:
+        out.extras["lexicon"] = merged
 
 
 def confidence_of(h: Hypothesis) -> float:

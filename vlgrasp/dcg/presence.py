@@ -16,9 +16,10 @@ symbols (their types) — and the answer is refused (`refusal`) when
 DCG-UPUP answering an unknown perceived object is its learning step (an unknown noun for an
 object perception could not classify) and is never refused here.
 
-Readings: every word the grounder reads as another known word — a misspelling, a colour name,
-a similar word — is reported with the probability that the reading is right (a misspelling:
-`wordmatch.reading_probability`; the other readings are the model's to weigh, 1), and so is a
+Readings: every word the grounder reads as another known word — a misspelling, a lexicon
+reading, a colour name, a similar word — is reported with the probability that the reading is
+right (a misspelling: `wordmatch.reading_probability`; a lexicon reading: its confidence,
+`lexicon_words`; the other readings are the model's to weigh, 1), and so is a
 word of a noun phrase it cannot read at all beside a head noun it can ("the xqz cube": the
 modifier may pick out one of the cubes, `UNREAD_P`).  The answer's confidence is at most the
 product of its readings' probabilities: a misread word lowers it, it never widens the answer.
@@ -31,8 +32,8 @@ from dataclasses import dataclass
 from vlgrasp.dcg.core.features import NOUN_TAGS, word_reading
 from vlgrasp.dcg.core.scene import GroundingScene
 from vlgrasp.dcg.operators import OPERATOR_WORDS
-from vlgrasp.dcg.vocabulary import Vocabulary
-from vlgrasp.dcg.wordmatch import BASE_FORMS, lemma_candidates, reading_probability
+from vlgrasp.dcg.words.vocabulary import Vocabulary
+from vlgrasp.dcg.words.wordmatch import BASE_FORMS, lemma_candidates, reading_probability
 from vlgrasp.language import grammar
 from vlgrasp.language.parser import Tree
 
@@ -48,7 +49,7 @@ class Reading:
 
     word: str
     read_as: str | None
-    how: str  # spelling | similar | color | unknown
+    how: str  # spelling | lexicon | similar | color | unknown
     p: float
 
     def to_dict(self) -> dict:
@@ -137,14 +138,18 @@ def _article(noun: str) -> str:
 
 
 def tree_readings(tree: Tree, vocab: Vocabulary, heads: list[HeadNoun]) -> list[Reading]:
-    """Readings of the tree's own words (see the module docstring): misspellings, colour
-    names and similar words, and the unreadable modifiers of a readable head noun."""
+    """Readings of the tree's own words (see the module docstring): misspellings, lexicon
+    readings, colour names and similar words, and the unreadable modifiers of a readable head
+    noun."""
     out = []
     for node in tree.phrases():
         for word, tag in node.own_words():
             r = word_reading(word, tag, vocab)
             if r is not None and r[1] in ("spelling", "similar", "color"):
                 out.append(word_reading_of(word, *r))
+            elif r is not None and r[1] == "lexicon":  # a word the parse kept as written
+                p = vocab.lexicon_readings(word)[0].confidence
+                out.append(Reading(word, r[0], "lexicon", p))
     unreadable_heads = {id(h.phrase) for h in heads if h.status != TYPE_WORD}
     for node in tree.phrases():
         if node.label != "NP" or id(node) in unreadable_heads:

@@ -49,7 +49,7 @@ from vlgrasp.dcg.core.scene import (
 from vlgrasp.dcg.core.space import SymbolSpace
 from vlgrasp.dcg.core.training import DEFAULT_L2, fit
 from vlgrasp.dcg.grounder import DCGGrounder, Grounding
-from vlgrasp.dcg.vocabulary import Vocabulary
+from vlgrasp.dcg.words.vocabulary import Vocabulary
 from vlgrasp.language.parser import parse
 from vlgrasp.language.utterance import normalise, sentences
 

@@ -1,7 +1,7 @@
 """Misspellings: the words a typed word is a few edits from, by RapidFuzz's optimal string
 alignment distance (a transposition is one edit).
 
-How many edits a word may carry grows with its length, as `vlgrasp.dcg.wordmatch` allows: a
+How many edits a word may carry grows with its length, as `vlgrasp.dcg.words.wordmatch` allows: a
 word of 3 or 4 letters only a swap of two neighbours ("rde" → "red", "cueb" → "cube"), one
 edit from 5 letters, two from 8.  Short words sit one edit apart ("cone" is one deletion from
 "one"), and a noun nothing knows must stay unknown.  Below 8 letters the first letter must

@@ -32,7 +32,7 @@ from vlgrasp.dcg.core.scene import (
 )
 from vlgrasp.dcg.core.space import Children, context_objects
 from vlgrasp.dcg.core.symbols import Symbol
-from vlgrasp.dcg.vocabulary import UNK, Vocabulary
+from vlgrasp.dcg.words.vocabulary import UNK, Vocabulary
 from vlgrasp.language.parser import Tree
 from vlgrasp.language.semantics import DIRECTIONS, PLACES
 

@@ -23,7 +23,7 @@ from vlgrasp.dcg.core.model import LogLinearModel
 from vlgrasp.dcg.core.scene import GroundingScene
 from vlgrasp.dcg.core.space import Children, SymbolSpace, candidates, summarize
 from vlgrasp.dcg.core.symbols import Symbol
-from vlgrasp.dcg.vocabulary import Vocabulary
+from vlgrasp.dcg.words.vocabulary import Vocabulary
 from vlgrasp.language.parser import Tree
 
 DEFAULT_BEAM = 4

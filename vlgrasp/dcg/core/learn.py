@@ -20,7 +20,7 @@ from vlgrasp.dcg.core.scene import GroundingScene, build_scene
 from vlgrasp.dcg.core.space import SymbolSpace, summarize
 from vlgrasp.dcg.core.symbols import Symbol
 from vlgrasp.dcg.core.training import DEFAULT_L2, DEFAULT_MAX_ITER, Factor, fit
-from vlgrasp.dcg.vocabulary import Vocabulary, estimate_lexicon
+from vlgrasp.dcg.words.vocabulary import Vocabulary, estimate_lexicon
 from vlgrasp.language.parser import Tree, parse, tokenize
 
 
@@ -70,7 +70,8 @@ def build_vocabulary(prepared: list[Prepared], unknown_words=frozenset()) -> Voc
             words.update(leaf.word for leaf in p.context_tree.leaves())
     known = frozenset(words - set(unknown_words))
     first = Vocabulary(known, estimate_lexicon(_phrase_values(prepared, None), known))
-    return Vocabulary(known, estimate_lexicon(_phrase_values(prepared, first), known))
+    return Vocabulary(known, estimate_lexicon(_phrase_values(prepared, first), known),
+                      unknown=frozenset(unknown_words) - known)
 
 
 def _phrase_values(prepared: list[Prepared], vocab: Vocabulary | None) -> list:

@@ -17,13 +17,12 @@ from __future__ import annotations
 
 import re
 
-# Words the corpora do not use whose base form they do: a generic noun stands for "object", a
-# graded size adjective for its size (which one is the *most* is the operators' question).
-BASE_FORMS = {"one": "object", "ones": "object", "thing": "object", "things": "object",
-              "item": "object", "items": "object", "piece": "object", "pieces": "object",
-              "block": "cube", "blocks": "cube",
-              "biggest": "large", "largest": "large", "bigger": "large", "larger": "large",
-              "smallest": "small", "smaller": "small", "tinier": "small", "tiniest": "small"}
+from vlgrasp.dcg.words.lexicon_words import derived_base_forms
+
+# The lexicon's generic nouns, nouns of several types and graded size words → their base word
+# ("thing" → "object", "block" → "cube", "biggest" → "large"), derived from lexicon.yaml; the
+# grounders read unknown words through the lexicon itself (`lexicon_words`).
+BASE_FORMS = derived_base_forms()
 
 
 def lemma_candidates(word: str) -> list[str]:

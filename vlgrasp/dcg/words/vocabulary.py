@@ -12,17 +12,22 @@ property-match features read the lexicon, so a word learned online (DCG-UPUP) is
 before any retraining.
 
 `resolve(word)` generalises beyond the list: an unknown word that is an inflection ("cubes")
-or a misspelling ("cbue", `wordmatch`) of a lexicon word — else of any known word ("teh") —
-stands for it outright: the features are the known word's (the grounder lowers its confidence
-by the misspelling's `wordmatch.reading_probability`).  When `generalise` is "similar", a word
-that is neither but is near a lexicon word by MiniLM cosine ("tiny" → "small", `similarity`)
+of a known word stands for it outright; a colour name ("scarlet", "navy") for the colour word
+its RGB falls under (`colornames`); else the package lexicon (`lexicon_words`: the
+catalogue's words, WordNet's synonyms and hypernyms, their misspellings) reads it as the corpus
+word that names its symbol ("carton" → type:box → "box", with the reading's confidence and
+path, `lexicon_readings` lists every reading the grounder may try); else a misspelling of a
+lexicon word ("cbue", `wordmatch`) — or of any known word ("teh") — stands for it, and only
+then a misspelling of a word the package lexicon alone has ("caron" → carton → box) (the
+grounders lower their confidence by the misspelling's `wordmatch.reading_probability`, and a
+lexicon reading's by its confidence).  When `generalise` is "similar", a word nothing of that
+places but that is near a lexicon word by MiniLM cosine ("cuboid" → "cube", `similarity`)
 brings that word's meanings and its ``SIM:`` similarity-class atom, which every known word also
 emits beside its own ``W:`` atom: the L-BFGS weights decide how much a similarity class is
-evidence.  Before that, a
-colour name ("scarlet", "navy") stands for the colour word its RGB falls under
-(`colornames`).
+evidence.  A word a corpus declares unknown (`unknown`: the UPUP corpus' novel nouns) is never
+read as anything: DCG-UPUP-Away learns it.
 `generalise` "off" is the lexical-only DCG (DCG-UPUP's features alone), "forms" adds lemmas,
-spelling and colour names.
+the lexicon, spelling and colour names.
 """
 
 from __future__ import annotations
@@ -31,8 +36,9 @@ import json
 from collections import Counter
 from dataclasses import dataclass, field
 
-from vlgrasp.dcg import similarity as sim
-from vlgrasp.dcg.wordmatch import BASE_FORMS, lemma_candidates, spelling_match, squeezed
+from vlgrasp.dcg.words import lexicon_words
+from vlgrasp.dcg.words import similarity as sim
+from vlgrasp.dcg.words.wordmatch import lemma_candidates, spelling_match, squeezed
 from vlgrasp.language import grammar
 from vlgrasp.language.colornames import basic_color
 
@@ -51,14 +57,16 @@ class Vocabulary:
     known: frozenset[str]
     lexicon: dict[str, dict[str, str]] = field(default_factory=dict)
     generalise: str = field(default="off", compare=False)  # off | forms | similar
+    unknown: frozenset[str] = field(default=frozenset(), compare=False)  # declared unknown
     _resolved: dict = field(default_factory=dict, compare=False, repr=False)
+    _placed: dict = field(default_factory=dict, compare=False, repr=False)
 
     def is_known(self, word: str) -> bool:
         return word in self.known
 
     def resolve(self, word: str) -> tuple[str, str] | None:
-        """(known word, how: known | lemma | spelling | similar | color) `word` stands for,
-        or None."""
+        """(known word, how: known | lemma | lexicon | spelling | color | similar) `word`
+        stands for, or None."""
         if word in self.known:
             return word, "known"
         if self.generalise == "off":
@@ -67,27 +75,53 @@ class Vocabulary:
             self._resolved[word] = self._resolve_unknown(word)
         return self._resolved[word]
 
+    def lexicon_readings(self, word: str) -> list[lexicon_words.Placed]:
+        """Every reading of an unknown `word` (or multi-word entry) through the package
+        lexicon that lands on a known word, best first (empty: known, declared unknown, or
+        nothing lands)."""
+        if (self.generalise == "off" or word in self.known or word in self.unknown
+                or not word.replace(" ", "").isalpha()):
+            return []
+        if word not in self._placed:
+            self._placed[word] = lexicon_words.placements(word, self._meanings_of_known())
+        return self._placed[word]
+
+    def type_alternatives(self, word: str) -> list[lexicon_words.Placed]:
+        """The other object types the lexicon gives a known word ("block": the cube beside
+        the corpus' jenga piece), each as the known word that names it."""
+        if self.generalise == "off" or word not in self.known:
+            return []
+        key = ("alternatives", word)
+        if key not in self._placed:
+            self._placed[key] = lexicon_words.type_alternatives(word, self._meanings_of_known())
+        return self._placed[key]
+
+    def _meanings_of_known(self) -> dict[str, dict[str, str]]:
+        return {w: self.lexicon.get(w, {}) for w in self.known}
+
     def _resolve_unknown(self, word: str) -> tuple[str, str] | None:
-        if not word.isalpha():
+        if not word.isalpha() or word in self.unknown:
             return None
-        base = BASE_FORMS.get(word)
-        if base is not None and base in self.known:
-            return base, "lemma"
         for form in squeezed(word):
             if form in self.known:
                 return form, "spelling"
         for form in lemma_candidates(word):
             if form in self.known:
                 return form, "lemma"
+        color = self._color_name(word)  # a curated table of colour names first
+        if color is not None:
+            return color
+        placed = self.lexicon_readings(word)
+        if placed and placed[0].source != "spelling":
+            return placed[0].read_as, "lexicon"
         # a lexicon word first ("bule" → "blue"), then any known word ("teh" → "the")
         for pool in (self.lexicon, self.known):
             match = spelling_match(word, [w for w in pool if len(w) > 2 and w.isalpha()],
                                    shortest=3)
             if match is not None:
                 return match, "spelling"
-        color = self._color_name(word)  # a curated table before a model's neighbourhood
-        if color is not None:
-            return color
+        if placed:  # a misspelling of a word only the lexicon has ("caron" → carton → box)
+            return placed[0].read_as, "lexicon"
         if self.generalise == "similar" and sim.env_enabled() and len(word) > 2:
             known = tuple((w, json.dumps(m, sort_keys=True)) for w, m in self.lexicon.items()
                           if w.isalpha() and len(w) > 2)
@@ -120,16 +154,17 @@ class Vocabulary:
         lexicon = {w: dict(m) for w, m in self.lexicon.items()}
         for w in words:
             lexicon.setdefault(w, {})[prop] = value
-        return Vocabulary(self.known | frozenset(words), lexicon, self.generalise)
+        return Vocabulary(self.known | frozenset(words), lexicon, self.generalise,
+                          self.unknown - frozenset(words))
 
     def to_dict(self) -> dict:
-        return {"known": sorted(self.known),
+        return {"known": sorted(self.known), "unknown": sorted(self.unknown),
                 "lexicon": {w: dict(sorted(m.items())) for w, m in sorted(self.lexicon.items())}}
 
     @classmethod
     def from_dict(cls, d: dict, generalise: str = "off") -> Vocabulary:
         return cls(frozenset(d["known"]), {w: dict(m) for w, m in d["lexicon"].items()},
-                   generalise)
+                   generalise, frozenset(d.get("unknown", ())))
 
 
 _CLOSED_TAGS = frozenset({"DT", "PRP", "MD", "CC", "TO", "WDT", "VBZ"})
