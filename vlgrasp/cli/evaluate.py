@@ -28,6 +28,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=None, help="folder for metrics.json and PNGs")
     add_precision_argument(p)
     p.add_argument("--pictures", type=int, default=6, help="queries to draw (0: none)")
+    p.add_argument("--normalise", action=argparse.BooleanOptionalAction, default=True,
+                   help="read each sentence into the generator's words first "
+                        "(vlgrasp.langgrasp.normalise); --no-normalise: as typed")
 
 
 def _refer_args(p: argparse.ArgumentParser) -> None:
@@ -120,11 +123,12 @@ def evaluate(args) -> dict:
     """The metrics of the subcommand `args.command` (also written to `args.out`)."""
     from vlgrasp.langgrasp.predictor import load_module
 
-    module = load_module(args.ckpt)
+    module = load_module(args.ckpt, normalise=args.normalise)
     if args.command == "grounding":
         m = _refer(args, module)
         result = {**m["grounding"], "ms_per_query": m["ms_per_query"], "split": args.split,
                   "dataset": args.dataset, "split_by": args.split_by,
+                  "normalise": args.normalise,
                   **_breakdowns(m, "grounding")}
         if args.out is not None:
             result["table"] = _grounding_table(args, result)

@@ -32,6 +32,7 @@ from vlgrasp.data.datasets.flickr30k import Flickr30kDataset
 from vlgrasp.data.datasets.image_io import read_depth, read_rgb
 from vlgrasp.data.datasets.pth_index import PthIndexDataset
 from vlgrasp.data.datasets.refcoco import ReferDataset
+from vlgrasp.data.lexicon_augment import LexiconAugment, build_lexicon_augment
 from vlgrasp.data.mirror import mirror_item
 from vlgrasp.data.scene_objects import ObjectTable
 from vlgrasp.data.text_augment import TextAugment
@@ -240,6 +241,10 @@ class ReferDataModule(L.LightningDataModule):
             (`vlgrasp.data.mirror`).
         text_word_dropout / text_synonym_prob: training sentences' word dropout and synonym
             swap probabilities (`vlgrasp.data.text_augment`; 0: off).
+        lexicon_augment: probability that a training sentence has one catalogue word swapped
+            for a WordNet lemma the lexicon places on the same symbol
+            (`vlgrasp.data.lexicon_augment`), drawn per (seed, epoch, sentence id) when the
+            batch reaches the module; 0: off (nothing is loaded).
     """
 
     def __init__(self, data_root: str = "data/generated/demo/refcoco",
@@ -249,11 +254,39 @@ class ReferDataModule(L.LightningDataModule):
                  seed: int = 0, source: str = "native", index_root: str | None = None,
                  image_root: str | None = None, cache_images: bool = True,
                  mirror_prob: float = 0.0, text_word_dropout: float = 0.0,
-                 text_synonym_prob: float = 0.0):
+                 text_synonym_prob: float = 0.0, lexicon_augment: float = 0.0):
         super().__init__()
         TextAugment(text_word_dropout, text_synonym_prob)  # bad probabilities fail here
+        if not 0.0 <= lexicon_augment <= 1.0:
+            raise ValueError(f"lexicon_augment must be in [0, 1], got {lexicon_augment}")
         self.save_hyperparameters()
         self._sets: dict[str, SceneQueryDataset] = {}
+
+    @property
+    def lexicon_augment(self) -> LexiconAugment | None:
+        """The training sentences' lexicon swap (None when `lexicon_augment` is 0)."""
+        return build_lexicon_augment(float(self.hparams.get("lexicon_augment", 0.0)),
+                                     int(self.hparams.seed))
+
+    def sentence_variants(self, sentences: list[str]) -> list[str]:
+        """Every sentence the lexicon swap may write for `sentences` (none when off): what a
+        text-feature cache fills before the fit."""
+        augment = self.lexicon_augment
+        return [] if augment is None else augment.variants(sentences)
+
+    def on_before_batch_transfer(self, batch, dataloader_idx: int):
+        """Training batches: the lexicon swap on each sentence, seeded by (seed, epoch,
+        sentence id) — here rather than in the collator because only the trainer knows the
+        epoch, and workers would not see it change."""
+        augment = self.lexicon_augment
+        trainer = getattr(self, "trainer", None)
+        if augment is None or trainer is None or not trainer.training:
+            return batch
+        epoch = int(trainer.current_epoch)
+        batch["sentences"] = [augment(s, epoch, int(i))
+                              for s, i in zip(batch["sentences"], batch["sent_ids"],
+                                              strict=True)]
+        return batch
 
     def split(self, name: str) -> SceneQueryDataset:
         if name not in self._sets:

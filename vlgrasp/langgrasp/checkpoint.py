@@ -5,7 +5,9 @@
 `ModelConfig` as a dict) and `CONFIDENCE_KEY` (the grounding confidence).  `load_module(ckpt)`
 reads it safely (`torch.load(weights_only=True)`), builds the model from `model` with
 `build_language_grasp` and returns a `QueryModel` in eval mode: what `answer`, evaluation and
-the `Predictor` run.
+the `Predictor` run.  `load_exported` (and `load_module` given a ``.safetensors`` file) builds
+the same from an exported weights folder (`vlgrasp.core.exported`, written by
+`python -m vlgrasp.weights`).
 """
 
 from __future__ import annotations
@@ -67,12 +69,54 @@ def epochs_trained(ckpt: str | Path) -> int:
             from None
 
 
-def load_module(ckpt: str | Path, map_location: str = "cpu") -> QueryModel:
+def load_module(ckpt: str | Path, map_location: str = "cpu", normalise: bool = True
+                ) -> QueryModel:
     """The `QueryModel` of a checkpoint, weights loaded, in eval mode (the speed-ups and the
-    text cache its hyper-parameters ask for, as in training)."""
+    text cache its hyper-parameters ask for, as in training; `normalise`: its sentences read
+    into the generator's words, `QueryModel`).  A ``.safetensors`` file is the model of an
+    exported weights folder (`load_exported`)."""
     path = Path(ckpt)
+    if path.suffix == ".safetensors":
+        return load_exported(path, normalise=normalise)
     state = read_checkpoint(path, map_location)
-    hp = state["hyper_parameters"]
+    module = _build_module(path, state["hyper_parameters"], state.get(CONFIDENCE_KEY),
+                           normalise)
+    missing, unexpected = module.load_state_dict(state["state_dict"], strict=False)
+    if missing or unexpected:
+        raise CheckpointError(f"{path}: weights do not fit the model it describes: "
+                              f"missing {missing[:5]}, unexpected {unexpected[:5]}")
+    return module.eval()
+
+
+def load_exported(path: str | Path, verify: bool = True, normalise: bool = True
+                  ) -> QueryModel:
+    """The `QueryModel` of an exported weights folder's model file (`vlgrasp.core.exported`):
+    its SHA-256 checked against the folder's record first (unless `verify` is False), the model
+    built from the record's hyper-parameters with the frozen text encoder from its package —
+    whose fingerprint must be the record's — and the stored tensors loaded as float32."""
+    from vlgrasp.core.exported.tensors import read_verified, tensors_sha256
+
+    path = Path(path)
+    record, tensors = read_verified(path, verify)
+    model = record["model"]
+    module = _build_module(path, model["hyper_parameters"], model.get("confidence"), normalise)
+    state = module.state_dict()
+    frozen, text = sorted(set(state) - set(tensors)), model["frozen"]
+    if len(frozen) != text["tensors"] or tensors_sha256(state, frozen) != text["sha256"]:
+        raise CheckpointError(f"{path}: the installed {text['package']} text encoder is not "
+                              f"the one these weights were trained with (version "
+                              f"{text['version']}): install that version")
+    unexpected = sorted(set(tensors) - set(state))
+    if unexpected:
+        raise CheckpointError(f"{path}: tensors the model does not have: {unexpected[:5]}")
+    module.load_state_dict({**state, **{k: v.to(state[k].dtype) for k, v in tensors.items()}})
+    return module.eval()
+
+
+def _build_module(path: Path, hp: dict, confidence: dict | None, normalise: bool
+                  ) -> QueryModel:
+    """The untrained `QueryModel` that hyper-parameters `hp` describe (CheckpointError naming
+    `path` when this version cannot build it)."""
     try:
         net = build_language_grasp(normalize_config(hp["model"] or {}))
     except (TypeError, ValueError) as exc:  # keys of another version, values out of range
@@ -80,9 +124,5 @@ def load_module(ckpt: str | Path, map_location: str = "cpu") -> QueryModel:
                               f"cannot build ({exc})") from None
     net.speed_up(hp.get("channels_last", False), hp.get("compile", False))
     cache = text_cache_for(net.text_encoder, hp.get("cache_text", True))
-    module = QueryModel(net, cache, GroundingConfidence.from_dict(state.get(CONFIDENCE_KEY)))
-    missing, unexpected = module.load_state_dict(state["state_dict"], strict=False)
-    if missing or unexpected:
-        raise CheckpointError(f"{path}: weights do not fit the model it describes: "
-                              f"missing {missing[:5]}, unexpected {unexpected[:5]}")
-    return module.eval()
+    return QueryModel(net, cache, GroundingConfidence.from_dict(confidence),
+                      normalise=normalise)

@@ -20,10 +20,18 @@ Three signals, kept apart because each is learnt or ruled differently:
   when no duck is in the image; the attribute head was trained to say what each token lies on
   and does not read the sentence.  Its factor is min(1, p / `presence_floor`).
 
-confidence = calibrated peak mass × known share × presence factor; `confident` when it reaches
-`threshold`.  An unconfident answer gets a `refusal` for people where a reason is known: the
-named type not seen at the answer, its factor alone below `threshold` ("I do not see a mug
-here"), or words never read ("I do not know 'zorble'").  A checkpoint without a calibration
+- **unplaced words** (a rule, given by the caller): words that nothing of the language knows —
+  not the lexicon, not a misspelling of it, not the POS grammar, not WordNet
+  (`vlgrasp.langgrasp.normalise`).  Such a word may be the very object asked for ("the
+  blicket left of the mug"): the model grounds the words it knows and its peak says nothing
+  about the one it does not, so each such word multiplies the confidence by
+  `UNPLACED_FACTOR`, below the threshold — never a confident answer.
+
+confidence = calibrated peak mass × known share × presence factor × unplaced factor;
+`confident` when it reaches `threshold`.  An unconfident answer gets a `refusal` for people
+where a reason is known: a word nothing knows ("I do not know 'blicket'"), the named type not
+seen at the answer, its factor alone below `threshold` ("I do not see a mug here"), or words
+never read ("I do not know 'zorble'").  A checkpoint without a calibration
 (older, or trained without validation) answers with the raw peak mass, and `calibrated:
 false`; without type probabilities (the caller has no attribute head) the factor is 1.
 """
@@ -49,6 +57,9 @@ THRESHOLD = 0.5
 # absent sentences, demo checkpoint): 0.9 puts as many absent sentences below the threshold
 # as 1.0 (96 %) and keeps more present answers confident and right (75 % against 70 %).
 PRESENCE_FLOOR = 0.9
+# Per word nothing knows (module docstring): below THRESHOLD, so one such word leaves no answer
+# confident whatever its peak.
+UNPLACED_FACTOR = 0.4
 # The attribute head's category classes of the synthetic layout: sorted COCO ids (the export's
 # `CATEGORY_IDS`), then the background class.  A checkpoint records no names of its own.
 SYNTHETIC_CATEGORIES = TYPES + (UNKNOWN,)
@@ -152,12 +163,14 @@ def fit_platt(mass, correct) -> tuple[float, float]:
 class GroundingConfidence:
     """The trust of one grounding; see the module docstring.  `vocabulary` None: every word
     counts as known; `platt` None: the raw peak mass (uncalibrated); `presence_floor`: the
-    type probability that keeps the whole confidence."""
+    type probability that keeps the whole confidence; `unplaced_factor`: the factor of each
+    word nothing knows."""
 
     vocabulary: frozenset[str] | None = None
     platt: tuple[float, float] | None = None
     threshold: float = THRESHOLD
     presence_floor: float = PRESENCE_FLOOR
+    unplaced_factor: float = UNPLACED_FACTOR
 
     def known(self, sentence: str) -> tuple[float, list[str]]:
         """(share of known words, the unknown ones)."""
@@ -167,15 +180,19 @@ class GroundingConfidence:
         unknown = [w for w in words if w not in self.vocabulary]
         return 1.0 - len(unknown) / len(words), unknown
 
-    def __call__(self, sentence: str, mass: float, type_probs: dict[str, float] | None = None
-                 ) -> dict:
-        """The confidence of an answer with peak mass `mass`.  `type_probs`: the attribute
-        head's probability of each category name at the answered place, or None (no factor).
+    def __call__(self, sentence: str, mass: float, type_probs: dict[str, float] | None = None,
+                 unplaced: tuple[str, ...] | list[str] | None = None) -> dict:
+        """The confidence of an answer with peak mass `mass` to `sentence` (the words the
+        model read).  `type_probs`: the attribute head's probability of each category name at
+        the answered place, or None (no factor).  `unplaced`: the words nothing of the
+        language knows (`Normalised.unknown`), or None: no such check was made.
 
         Keys: `confidence`, `confident`, `peak_mass`, `known_words`, `unknown_words`,
         `calibrated`; with `type_probs` and a catalogue noun, `named_type` and
-        `type_presence` (its probability); when unconfident for a known reason, `refusal`."""
+        `type_presence` (its probability); with `unplaced`, `unknown` (those words); when
+        unconfident for a known reason, `refusal`."""
         share, unknown = self.known(sentence)
+        unplaced = list(dict.fromkeys(unplaced)) if unplaced is not None else None
         if self.platt is None:
             p = float(mass)
         else:
@@ -192,9 +209,15 @@ class GroundingConfidence:
             confidence *= factor
             seen = factor >= self.threshold  # below it, no box could make the answer confident
             result.update(named_type=named[0], type_presence=round(presence, 4))
+        if unplaced is not None:
+            confidence *= self.unplaced_factor ** len(unplaced)
+            result["unknown"] = unplaced
+            result["unknown_words"] = list(dict.fromkeys(unknown + unplaced))
         confident = confidence >= self.threshold
         result = {"confidence": round(confidence, 4), "confident": confident, **result}
-        if not confident and not seen:
+        if not confident and unplaced:
+            result["refusal"] = "I do not know " + ", ".join(f"'{w}'" for w in unplaced)
+        elif not confident and not seen:
             result["refusal"] = f"I do not see {_article(named[1])} {named[1]} here"
         elif not confident and unknown:
             result["refusal"] = "I do not know " + ", ".join(f"'{w}'" for w in unknown)
@@ -243,3 +266,32 @@ class Calibrator:
         if len(self.mass) < self.min_answers:
             return None
         return fit_platt(self.mass, self.correct)
+
+class AnswerTypes:
+    """`(rgb (H, W, 3) uint8, box_xywh px) → {category: probability}`: the token attribute
+    head of a predictor's model at an answered box (`type_probs_at`).  The head is the
+    training aid that labels every visual token with what it lies on; it reads no sentence.
+
+    Build with `AnswerTypes.of(predictor)`, None where the model has no such head or its
+    categories are not the catalogue's."""
+
+    def __init__(self, net, categories: tuple[str, ...]):
+        self.net, self.categories = net, categories
+
+    @classmethod
+    def of(cls, predictor) -> AnswerTypes | None:
+        net = getattr(getattr(predictor, "module", None), "net", None)
+        head = getattr(net, "attribute_head", None)
+        if head is None or "category" not in head.heads:
+            return None
+        categories = categories_for(head.heads["category"].out_features)
+        return None if categories is None else cls(net, categories)
+
+    @torch.no_grad()
+    def __call__(self, rgb: np.ndarray, box_xywh) -> dict[str, float]:
+        from vlgrasp.data.transforms import rgb_to_tensor
+
+        images = rgb_to_tensor(rgb)[None].to(self.net.device)  # (1, 3, H, W)
+        out = self.net.classify_tokens(images)  # attr_category (1, N, C), grid (Hz, Wz)
+        return type_probs_at(out["attr_category"][0], out["grid"], box_xywh, rgb.shape[:2],
+                             self.categories)

@@ -5,7 +5,7 @@
 from its hyper-parameters) and returns a `Predictor`; `Predictor.predict(rgb, depth, text)`
 answers one query and `Predictor.grasps_in_box` grasps in a given box, both through the one
 query path `vlgrasp.langgrasp.query.answer`, its confidence with the type-presence factor
-where the model has a catalogue attribute head (`vlgrasp.langgrasp.answer_types`).  Used by
+where the model has a catalogue attribute head (`confidence.AnswerTypes`).  Used by
 `vlgrasp predict`, the simulator's neural and DCG planners and the neural resolver, so all of
 them get the same confidence and refusal.
 """
@@ -18,9 +18,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from vlgrasp.langgrasp.answer_types import AnswerTypes
 from vlgrasp.langgrasp.checkpoint import CONFIDENCE_KEY, CheckpointError, load_module
-from vlgrasp.langgrasp.confidence import GroundingConfidence
+from vlgrasp.langgrasp.confidence import AnswerTypes, GroundingConfidence
 from vlgrasp.langgrasp.query import QueryModel, answer
 
 # Where callers have always found them: the query path and the checkpoint reader.
@@ -49,7 +48,10 @@ class Predictor:
 
         Returns `box` [x, y, w, h] px, `confidence` in [0, 1] and `confident` (with
         `peak_mass`, `known_words`, `unknown_words`, `calibrated` and, with `self.types`,
-        `named_type` and `type_presence`: see `vlgrasp.langgrasp.confidence`), `refusal` (a
+        `named_type` and `type_presence`: see `vlgrasp.langgrasp.confidence`; where the
+        module normalises its sentences (`vlgrasp.langgrasp.normalise`), `lexicon` {word as
+        typed: lexicon path} of the rewritten words, `model_sentence` what the model read
+        and `unknown` the words nothing knows, which leave the answer unconfident), `refusal` (a
         sentence for people, only when unconfident for a known reason; the box and grasps
         stay, as the model's answer that is not trusted), `grasp` {x, y, theta, width,
         quality} (None without depth), `grasps` (top_n of them), all inside `box` (and
@@ -71,9 +73,14 @@ class Predictor:
             box = [float(v) for v in res["box_xywh"][0]]
             # The attribute head at the unrounded box, so every caller's digits give one answer.
             probs = None if self.types is None else self.types(rgb, box)
+            read = res["normalised"][0] if "normalised" in res else None
+            said = text if read is None else read.text  # the words the model read
+            unplaced = None if read is None else read.unknown
             result = {"box": box if digits is None else [round(v, digits) for v in box],
-                      **self.confidence(text, float(res["peak_mass"][0]), probs),
+                      **self.confidence(said, float(res["peak_mass"][0]), probs, unplaced),
                       "grasp": None, "grasps": [], "no_grasp": None}
+            if read is not None:
+                result.update(lexicon=dict(read.lexicon), model_sentence=read.text)
             if depth is not None:
                 grasps = res["grasps"][0]
                 result["grasps"] = [_grasp_dict(g, digits)
@@ -114,6 +121,8 @@ def _grasp_dict(g: list[float], digits: int | None = 2) -> dict:
             "width": round(w, digits), "quality": round(q, digits + 2)}
 
 
-def load_predictor(ckpt: str | Path, bf16: bool = False, presence: bool = True) -> Predictor:
-    """A `Predictor` for a checkpoint file (see `load_module` and `Predictor`)."""
-    return Predictor(load_module(ckpt), bf16=bf16, presence=presence)
+def load_predictor(ckpt: str | Path, bf16: bool = False, presence: bool = True,
+                   normalise: bool = True) -> Predictor:
+    """A `Predictor` for a checkpoint file (see `load_module` and `Predictor`; `normalise`
+    False: its sentences reach the model as typed)."""
+    return Predictor(load_module(ckpt, normalise=normalise), bf16=bf16, presence=presence)

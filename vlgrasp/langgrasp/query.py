@@ -6,9 +6,19 @@
 post-processors (`box_post`, `grasp_post`, `verify_post`, `vlgrasp.langgrasp.postprocess`), a
 `ground(batch, need_attention)` and a `device`: the `LanguageGraspModule` in training, a
 `QueryModel` (what `vlgrasp.langgrasp.checkpoint.load_module` builds) everywhere else.
+
+Before the text branch reads them, the sentences pass through the module's `normaliser`
+(`vlgrasp.langgrasp.normalise`: a person's words → the generator's words) where it has one: the
+`QueryModel`s of `load_module` do, unless built with `normalise=False`; the training module
+does not (its validation reads the generator's own sentences).  This is the one place that
+rewrites them, so evaluation, `vlgrasp predict`, the resolvers and the simulator's planners
+read a sentence alike; a caller that runs `answer` on another module gets the rewrite by
+giving that module a `normaliser` attribute.
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import torch
 from torch import nn
@@ -22,6 +32,9 @@ from vlgrasp.langgrasp.postprocess import (
     box_pixels,
 )
 from vlgrasp.langgrasp.text_cache import TextFeatureCache
+
+if TYPE_CHECKING:
+    from vlgrasp.langgrasp.normalise import SentenceNormaliser
 
 
 def object_rows(batch: dict) -> tuple[list[int], list[int]]:
@@ -55,10 +68,16 @@ def answer(module, batch: dict, boxes: torch.Tensor | None = None, grasps: bool 
     `module.verify_post` — and, with `keep_maps`, `maps` the decoder's (Q, 1, H, W) maps.
     Every grasp lies inside its query's box (`box_pixels`: the `box_xywh` reported) and, when
     the batch holds a `region` (B, 1, H, W) bool (e.g. a workspace mask), inside it; a query
-    with no peak there has no grasp (a (0, 6) tensor).
+    with no peak there has no grasp (a (0, 6) tensor).  With a `module.normaliser`, the
+    sentences are read through it first and `normalised` holds each one's `Normalised` (the
+    text the model read, the rewritten words' lexicon paths, the words nothing knows).
     """
     result = {}
     if boxes is None:
+        normaliser = getattr(module, "normaliser", None)
+        if normaliser is not None:
+            result["normalised"] = [normaliser(s) for s in batch["sentences"]]
+            batch = {**batch, "sentences": [n.text for n in result["normalised"]]}
         out = module.ground(batch, need_attention)
         H, W = batch["images"].shape[-2:]
         sizes = torch.tensor([[W, H]] * len(out["pred_boxes"]), device=module.device)
@@ -89,6 +108,8 @@ def evaluate_batch(module, batch: dict, grasps: bool = True, need_attention: boo
     with true `boxes` (Q, 4): `answer` on the sentences and on the true boxes."""
     res = answer(module, batch, grasps=grasps, need_attention=need_attention)
     result = {"box_xywh": res["box_xywh"], "out": res["out"], "peak_mass": res["peak_mass"]}
+    if "normalised" in res:
+        result["normalised"] = res["normalised"]
     if "grasps" in res:
         # The true box is the same for every sentence about one object: decode it once.
         rows, inverse = object_rows(batch)
@@ -109,13 +130,22 @@ class QueryModel(nn.Module):
         text_cache: frozen-BERT features kept per sentence (a frozen text branch only), or
             None: BERT runs on every call.
         confidence: the grounding confidence of the checkpoint (None: uncalibrated).
+        normalise: read each sentence into the generator's words before the model does
+            (`vlgrasp.langgrasp.normalise`); False: the sentences as typed.
+        normaliser: the normaliser to use (None: `build_normaliser()`, the package's
+            lexicon with WordNet, loaded once per process); unused without `normalise`.
     """
 
     def __init__(self, net: LanguageGrasp, text_cache: TextFeatureCache | None = None,
-                 confidence: GroundingConfidence | None = None):
+                 confidence: GroundingConfidence | None = None, normalise: bool = True,
+                 normaliser: SentenceNormaliser | None = None):
         super().__init__()
         self.net = net
         self.text_cache = text_cache
+        if normalise and normaliser is None:
+            from vlgrasp.langgrasp.normalise import build_normaliser
+            normaliser = build_normaliser()
+        self.normaliser = normaliser if normalise else None
         self.box_post = BoxPostProcessor()
         self.grasp_post = GraspPostProcessor()
         self.verify_post = VerifierPostProcessor(net.grasp_verifier)

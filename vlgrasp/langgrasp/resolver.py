@@ -6,10 +6,13 @@ Its referring box is mapped to the world object whose box overlaps it most (IoU,
 (`vlgrasp.langgrasp.confidence`), not the box's overlap with the chosen object: the box
 head's calibrated peak, the known-word share and, where the checkpoint has a token attribute
 head with the catalogue's categories, whether the answered place shows the type the sentence
-names (`vlgrasp.langgrasp.answer_types`) — all of it `Predictor.predict`'s, so the resolver
+names (`confidence.AnswerTypes`) — all of it `Predictor.predict`'s, so the resolver
 and `vlgrasp predict` give one confidence and refusal.  An unconfident answer with a known
 reason is a refusal (the package's convention: `object_ids` [], `confident` false, `refusal`
-a sentence for people).
+a sentence for people).  The sentence reaches the model in the generator's words
+(`vlgrasp.langgrasp.normalise`, in the query path); the answer keeps `lexicon` (the rewritten
+words' paths), `model_sentence` and `unknown` (words nothing knows: "I do not know
+'blicket'").
 """
 
 from __future__ import annotations
@@ -24,17 +27,19 @@ from vlgrasp.core.world import World
 from vlgrasp.dcg.core.scene import build_scene
 
 
-def neural_resolver(checkpoint: str | None = None, presence: bool = True) -> Resolver:
+def neural_resolver(checkpoint: str | None = None, presence: bool = True,
+                    normalise: bool = True) -> Resolver:
     """Answer from a checkpoint: predicted box → the world object of highest IoU.
     `presence` False leaves the type-presence factor out of the confidence (the answers of
-    before it existed, for comparison)."""
+    before it existed, for comparison); `normalise` False gives the model the sentences as
+    typed (`vlgrasp.langgrasp.normalise`)."""
     if not checkpoint:
         raise ValueError("the neural resolver needs a model checkpoint (--checkpoint)")
     try:
         from vlgrasp.langgrasp.predictor import load_predictor
     except ImportError as e:
         raise ValueError(f"the neural resolver needs vlgrasp.langgrasp.predictor ({e})") from None
-    predictor = load_predictor(checkpoint, presence=presence)
+    predictor = load_predictor(checkpoint, presence=presence, normalise=normalise)
 
     def resolve(utterance: str, observation: Observation) -> dict:
         if observation.rgb is None or observation.depth is None:
@@ -45,7 +50,7 @@ def neural_resolver(checkpoint: str | None = None, presence: bool = True) -> Res
         # The model's own trust in its box (not the box's overlap with the chosen object).
         out.update(confidence=pred["confidence"], confident=pred["confident"],
                    unknown_words=pred["unknown_words"])
-        for key in ("named_type", "type_presence"):
+        for key in ("named_type", "type_presence", "lexicon", "unknown", "model_sentence"):
             if key in pred:
                 out[key] = pred[key]
         if "refusal" in pred:

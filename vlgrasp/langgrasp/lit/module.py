@@ -351,16 +351,21 @@ class LanguageGraspModule(L.LightningModule):
             self.confidence.vocabulary = frozenset(vocabulary_of(sentences))
             if self.text_cache is not None and self.hparams.prefill_text \
                     and self.schedule.runs("ground"):
-                self.prefill_text_cache(sentences, dm.hparams.get("mirror_prob", 0.0) > 0)
+                self.prefill_text_cache(sentences, dm.hparams.get("mirror_prob", 0.0) > 0,
+                                        getattr(dm, "sentence_variants", None))
 
-    def prefill_text_cache(self, sentences: list[str], mirrored: bool) -> None:
+    def prefill_text_cache(self, sentences: list[str], mirrored: bool,
+                           variants=None) -> None:
         """BERT's features of every training sentence (and, with mirror augmentation, of its
-        mirror image) computed once, in batches of similar lengths, at the trainer's
+        mirror image; with `variants`, a function of the sentences, of what the data's lexicon
+        swap may write for them) computed once, in batches of similar lengths, at the trainer's
         precision: left to the steps, a step meeting new sentences runs BERT on them one
         small batch at a time, and sampling a few sentences per image per epoch meets new
         ones in every epoch.  Sentences that augmentation rewrites are still cached as met."""
         if mirrored:
             sentences = sentences + [mirror_sentence(s) for s in sentences]
+        if variants is not None:
+            sentences = sentences + variants(sentences)
         start, before = time.perf_counter(), len(self.text_cache.store)
         with self.trainer.precision_plugin.forward_context():
             self.text_cache.fill(self.net.text_encoder, sentences, self.device)
