@@ -11,7 +11,7 @@ PYTEST_ARGS ?=
 # training schedule to fit (0: the config's full schedule, unmeasured).
 DEMO_BUDGET_MIN ?= 30
 
-.PHONY: demo test test-fast lint layout install clean-demo
+.PHONY: demo test test-fast lint layout install clean-demo weights
 
 # WordNet 3.0 for the lexicon's open vocabulary (vlgrasp/language/wordnet_source.py): Debian's
 # wordnet-base and wordnet-sense-index, copied with the package's lexnames table into the
@@ -50,6 +50,25 @@ $(STAMP): pyproject.toml | $(WORDNET)/lexnames
 
 demo: $(STAMP)
 	$(PY) -m demo --budget-min $(DEMO_BUDGET_MIN)
+
+# The shipped weights (vlgrasp/weights/shipped): train the config's full schedule into
+# WEIGHTS_RUN at this commit (or reuse a finished run: make weights RUN=DIR COMMIT=SHA, the
+# commit it was trained at), export the trained tensors with their record, re-score them.
+WEIGHTS_RUN ?= runs/weights
+RUN ?=
+COMMIT ?=
+
+weights: $(STAMP)
+	@set -e; run="$(RUN)"; commit="$(COMMIT)"; \
+	if [ -z "$$run" ]; then \
+	  run="$(WEIGHTS_RUN)"; commit="$${commit:-$$(git rev-parse HEAD)}"; \
+	  git diff --quiet HEAD -- || echo "warning: uncommitted changes; the record names $$commit"; \
+	  echo "$(PY) -m demo --budget-min 0 --run $$run"; \
+	  $(PY) -m demo --budget-min 0 --run "$$run"; \
+	fi; \
+	echo "$(PY) -m vlgrasp.weights --run $$run $${commit:+--commit $$commit}"; \
+	$(PY) -m vlgrasp.weights --run "$$run" $${commit:+--commit "$$commit"}; \
+	$(PY) -m vlgrasp.weights --check
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)

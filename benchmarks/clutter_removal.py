@@ -2,7 +2,7 @@
 one run: grasp success rate and percent cleared per planner and scene (pile, packed), each
 planner with and without its clearance check (`--clearance on,off`).
 
-    python benchmarks/clutter_removal.py --ckpt C [--rounds 100] [--objects 5]
+    python benchmarks/clutter_removal.py [--ckpt C] [--rounds 100] [--objects 5]
         [--scenes pile,packed] [--planners oracle,neural,random] [--clearance on,off]
         [--workers 2] [--seed 0] [--run runs/clutter_removal] [--out FILE]
 
@@ -15,9 +15,10 @@ earlier planners).  The random planner has no check: it runs once, as `off`.
 Every planner sees the same rounds (`<scene>/<objects>/<seed>/<i>`, a pure function of the
 id).  The neural planner is asked `sim_grasp.trials.clutter.DEFAULT_PROMPT` ("Pick up the object.",
 the training grammar's generic noun) for every grasp: its grounding picks one object of the
-table and its grasp decoder grasps inside that box.  Without `--ckpt` the neural row is left
-out (and the result says so).  Each planner's run folder (rounds log, contact sheets,
-summary with provenance) is `<run>/<planner>_<scene>_<on|off>`.  Writes
+table and its grasp decoder grasps inside that box.  Without `--ckpt` the neural planner runs
+the demo's checkpoint when `make demo` has run, else the shipped weights
+(`vlgrasp.weights.resolve`; which ones is printed).  Each planner's run folder (rounds log,
+contact sheets, summary with provenance) is `<run>/<planner>_<scene>_<on|off>`.  Writes
 benchmarks/results/clutter_removal.json and a Markdown table beside it.
 """
 
@@ -33,6 +34,8 @@ from sim_grasp.trials.clutter import DEFAULT_PROMPT, SCENES
 from sim_grasp.trials.planners import make_planner
 from sim_grasp.trials.provenance import check_out_dir, provenance
 from sim_grasp.trials.run import run_clutter_removal
+from vlgrasp.core.exported.record import WeightsError
+from vlgrasp.weights.resolve import resolve_checkpoint, say_weights
 
 PLANNERS = ("oracle", "neural", "random")
 CHECKED = ("oracle", "neural")  # the planners with a clearance switch
@@ -44,7 +47,9 @@ KEYS = ("rounds", "attempts", "successes", "success_rate", "ci95", "objects", "r
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--ckpt", type=Path, help="the neural planner's checkpoint")
+    p.add_argument("--ckpt", type=Path, help="the neural planner's checkpoint (default: "
+                   "runs/demo/train/checkpoints/last.ckpt when present, else the shipped "
+                   "weights)")
     p.add_argument("--rounds", type=int, default=100, help="rounds per planner and scene")
     p.add_argument("--objects", type=int, default=5, help="objects a round")
     p.add_argument("--scenes", default=",".join(SCENES), help="comma-separated: pile, packed")
@@ -66,8 +71,11 @@ def parse_args(argv=None) -> argparse.Namespace:
     if args.ckpt is not None and not args.ckpt.is_file():
         p.error(f"--ckpt {args.ckpt}: no such file")
     if "neural" in args.planners and args.ckpt is None:
-        print("clutter_removal: no --ckpt, so no neural row", file=sys.stderr)
-        args.planners = [n for n in args.planners if n != "neural"]
+        try:
+            args.ckpt, what = resolve_checkpoint(None)
+        except WeightsError as e:
+            p.error(str(e))
+        say_weights("clutter_removal", "weights", what)
     try:
         check_out_dir(args.run, "--run")
         check_out_dir((args.out or RESULTS / "clutter_removal.json").parent, "--out")

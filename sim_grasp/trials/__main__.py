@@ -51,7 +51,9 @@ def build_parser() -> OneLineParser:
                    help="grasp: one referred object a trial; clutter-removal: grasp a scene "
                    "clear")
     p.add_argument("--planner", required=True, choices=sorted(PLANNERS))
-    p.add_argument("--ckpt", help="model checkpoint (neural; dcg's grasp decoder)")
+    p.add_argument("--ckpt", help="model checkpoint (neural; dcg's grasp decoder); neural "
+                   "without it: runs/demo/train/checkpoints/last.ckpt when present, else the "
+                   "shipped weights")
     p.add_argument("--seed", type=int, default=0, help="scene seed (≥ 0)")
     p.add_argument("--workers", type=int, default=1, help="trial processes (≥ 1)")
     p.add_argument("--out", type=Path,
@@ -128,7 +130,14 @@ def _check_planner(parser: OneLineParser, args) -> None:
         parser.error(f"--ckpt is used by {' and '.join(CHECKPOINT_PLANNERS)} only, not by "
                      f"--planner {args.planner}")
     if args.planner == "neural" and not args.ckpt:
-        parser.error("--planner neural needs --ckpt")
+        from vlgrasp.core.exported.record import WeightsError
+        from vlgrasp.weights.resolve import resolve_checkpoint, say_weights
+        try:
+            ckpt, what = resolve_checkpoint(None)
+        except WeightsError as e:
+            parser.error(str(e))
+        args.ckpt = str(ckpt)
+        say_weights(parser.prog, "weights", what)
     if args.ckpt and not Path(args.ckpt).is_file():
         parser.error(f"--ckpt {args.ckpt}: no such file")
     if args.task == "clutter-removal" and args.planner not in CLUTTER_PLANNERS:

@@ -73,11 +73,11 @@ def test_missing_appearance_network_says_how_to_train(tmp_path, capsys):
     assert "vlgrasp.teaching.appearance" in capsys.readouterr().err
 
 
-def test_neural_resolver_needs_its_checkpoint(tmp_path, capsys):
+def test_a_checkpoint_goes_with_the_neural_resolver_only(tmp_path, capsys):
+    # without --checkpoint the neural resolver takes the default weights
+    # (tests/weights/test_resolve.py); a checkpoint for another resolver is refused
     base = ["teach", "--batch", "x", "--out", str(tmp_path / "o"), "--memory",
             str(tmp_path / "m.json")]
-    assert main([*base, "--resolver", "neural"]) == 2
-    assert "--checkpoint" in capsys.readouterr().err
     assert main([*base, "--checkpoint", str(tmp_path / "c.ckpt")]) == 2
     assert "works with --resolver neural" in capsys.readouterr().err
     assert not (tmp_path / "m.json").exists()

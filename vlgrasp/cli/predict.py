@@ -1,6 +1,8 @@
-"""`vlgrasp predict --ckpt C --rgb a.png [--depth d.png --depth-scale 0.001] --text "…"` → one
+"""`vlgrasp predict [--ckpt C] --rgb a.png [--depth d.png --depth-scale 0.001] --text "…"` → one
 JSON object: the referred box [x, y, w, h] px, the grasps (x, y, θ, width px, quality) inside
-it, and timing; with `--intrinsics`, each grasp's metric pose in the camera frame.
+it, and timing; with `--intrinsics`, each grasp's metric pose in the camera frame.  Without
+`--ckpt`: the demo's checkpoint when `make demo` has run, else the shipped weights
+(`vlgrasp.weights.resolve`); which ones is said on stderr.
 
 A frame of any resolution is fitted to the model's input and the answer mapped back to the
 frame's pixels (`vlgrasp.camera.predict`). Depth is a float TIFF in metres or an
@@ -26,7 +28,9 @@ ANSWER = "prediction.json"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--ckpt", required=True, type=Path, help="checkpoint of train.py")
+    p.add_argument("--ckpt", type=Path, default=None,
+                   help="checkpoint of train.py (default: runs/demo/train/checkpoints/last.ckpt "
+                   "when present, else the shipped weights)")
     p.add_argument("--rgb", required=True, type=Path, help="RGB image (PNG/JPEG), any size")
     p.add_argument("--depth", type=Path, default=None,
                    help="depth image of the same size: float TIFF in metres, or an integer "
@@ -94,11 +98,14 @@ def run(args: argparse.Namespace) -> int:
     from vlgrasp.camera.fit import parse_crop
     from vlgrasp.camera.predict import predict_frame
     from vlgrasp.langgrasp.predictor import CheckpointError, load_predictor
+    from vlgrasp.weights.resolve import resolve_checkpoint, say_weights
 
     try:
         frame = _frame(args)
         crop = parse_crop(args.crop) if args.crop else None
-        predictor = load_predictor(args.ckpt, bf16=precision_from_args(args).bf16)
+        ckpt, weights = resolve_checkpoint(args.ckpt)
+        say_weights("vlgrasp predict", "weights", weights)
+        predictor = load_predictor(ckpt, bf16=precision_from_args(args).bf16)
         result = predict_frame(predictor, frame, args.text, top_n=args.top,
                                side=args.input_size, crop=crop)
         if args.out is not None:

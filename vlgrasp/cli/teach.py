@@ -14,7 +14,9 @@ counting the writes; several `vlgrasp teach` on one file at once all keep their 
 --execute each scene is rebuilt in the simulator from its world (with a tray, the "box") and
 plans run on the simulated Panda, each step's outcome in the line; the session then sees the
 simulator's own rendering of the scene.  Recognition uses the appearance network --appearance
-(train it with `python -m vlgrasp.teaching.appearance`).
+(train one with `python -m vlgrasp.teaching.appearance`); without it, and for the neural
+resolver's model without --checkpoint, the demo's own (after `make demo`) or else the shipped
+weights (`vlgrasp.weights.resolve`); which ones is said on stderr.
 """
 
 from __future__ import annotations
@@ -28,7 +30,6 @@ from pathlib import Path
 from vlgrasp.cli.batch import run_json_lines
 from vlgrasp.resolvers import TAUGHT, TAUGHT_PREFIX, resolver_names
 
-DEFAULT_APPEARANCE = "runs/appearance/appearance.pt"
 _POINT = re.compile(r"\s@(\S+)\s*$")
 EXIT_HELP = ("Exit status: 0 every line answered, 1 bad input (a bad memory file, a bad "
              "scene, or with --batch at least one failed line), 2 bad arguments.")
@@ -47,16 +48,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, help="with --batch: the reply lines")
     p.add_argument("--execute", action="store_true",
                    help="run plans on the simulated Panda (scenes rebuilt from their worlds)")
-    p.add_argument("--appearance", type=Path, default=Path(DEFAULT_APPEARANCE),
-                   help=f"appearance network checkpoint (default {DEFAULT_APPEARANCE})")
+    p.add_argument("--appearance", type=Path, default=None,
+                   help="appearance network checkpoint (default: "
+                   "runs/demo/teaching/appearance.pt when present, else the shipped one)")
     p.add_argument("--resolver", default="dcg",
                    choices=tuple(n.removeprefix(TAUGHT_PREFIX) for n in resolver_names(TAUGHT)),
                    help="grounds the objects of commands: the DCG with taught names as type "
                         "symbols (default), appearance matching with spatial rules, or the "
                         "Language-Grasp model (--checkpoint) with taught names described "
                         "in its words")
-    p.add_argument("--checkpoint", type=Path,
-                   help="with --resolver neural: the Language-Grasp checkpoint")
+    p.add_argument("--checkpoint", "--ckpt", type=Path, default=None,
+                   help="with --resolver neural: the Language-Grasp checkpoint (default: "
+                   "runs/demo/train/checkpoints/last.ckpt when present, else the shipped "
+                   "weights)")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulator's grasp sampler")
 
 
@@ -150,17 +154,28 @@ def interactive(runner: Runner) -> int:
     return 0
 
 
+def _resolve_weights(args) -> None:
+    """`args.appearance` and, for the neural resolver, `args.checkpoint` set to the weights
+    `vlgrasp.weights.resolve` picks (said on stderr); WeightsError when there are none."""
+    from vlgrasp.weights.resolve import resolve_appearance, resolve_checkpoint, say_weights
+
+    args.appearance, what = resolve_appearance(args.appearance)
+    say_weights("vlgrasp teach", "appearance network", what)
+    if args.resolver == "neural":
+        args.checkpoint, what = resolve_checkpoint(args.checkpoint)
+        say_weights("vlgrasp teach", "model weights", what)
+
+
 def run(args) -> int:
     if args.batch is not None and args.out is None:
         return _fail("--batch needs --out", 2)
     images = args.scene_rgb is not None and args.scene_depth is not None
-    if args.resolver == "neural" and args.checkpoint is None:
-        return _fail("--resolver neural needs --checkpoint (a Language-Grasp checkpoint)", 2)
     if args.checkpoint is not None and args.resolver != "neural":
         return _fail("--checkpoint works with --resolver neural", 2)
     if args.batch is None and (args.world is None or not (images or args.execute)):
         return _fail("give --scene-rgb, --scene-depth and --world (or --batch IN --out OUT)", 2)
     try:
+        _resolve_weights(args)
         runner = Runner(args)
         if args.world is not None:
             runner.load_scene(args.scene_rgb, args.scene_depth, args.world)

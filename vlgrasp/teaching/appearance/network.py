@@ -115,8 +115,11 @@ class AppearanceEmbedder:
 
 
 def load_embedder(path: str | Path) -> AppearanceEmbedder:
-    """The embedder saved at `path`; `ValueError` naming the file when it is not one."""
+    """The embedder saved at `path`; `ValueError` naming the file when it is not one.  A
+    ``.safetensors`` file is an exported weights folder's network (`load_exported_embedder`)."""
     p = Path(path)
+    if p.suffix == ".safetensors":
+        return load_exported_embedder(p)
     if not p.is_file():
         raise ValueError(f"{p}: no appearance network there (train one with `python -m "
                          f"vlgrasp.teaching.appearance --out {p}`)")
@@ -129,3 +132,21 @@ def load_embedder(path: str | Path) -> AppearanceEmbedder:
     net = AppearanceNet(width=int(d["width"]), dim=int(d["dim"]))
     net.load_state_dict(d["state_dict"])
     return AppearanceEmbedder(net, float(d["known_cosine"]), dict(d.get("info", {})))
+
+
+def load_exported_embedder(path: str | Path, verify: bool = True) -> AppearanceEmbedder:
+    """The embedder of an exported weights folder's appearance file (`vlgrasp.core.exported`):
+    its SHA-256 checked against the folder's record first unless `verify` is False; its
+    width, dim, threshold and info are the record's `appearance`."""
+    from vlgrasp.core.exported.record import WeightsError
+    from vlgrasp.core.exported.tensors import read_verified
+
+    record, tensors = read_verified(path, verify)
+    meta = record["appearance"]
+    net = AppearanceNet(width=int(meta["width"]), dim=int(meta["dim"]))
+    state = net.state_dict()
+    if set(tensors) != set(state):
+        raise WeightsError(f"{path}: its tensors do not fit an AppearanceNet of width "
+                           f"{meta['width']}, dim {meta['dim']}")
+    net.load_state_dict({k: v.to(state[k].dtype) for k, v in tensors.items()})
+    return AppearanceEmbedder(net, float(meta["known_cosine"]), dict(meta.get("info", {})))
