@@ -34,6 +34,7 @@ from vlgrasp.dcg.grounder import (
     confidence_of,
     phrase_table,
 )
+from vlgrasp.language.catalogue_words import type_symbol
 from vlgrasp.language.grammar import LEXICON as PACKAGE_LEXICON
 from vlgrasp.language.parser import Tree
 from vlgrasp.language.semantics import PLACES
@@ -49,8 +50,6 @@ CORRECTION_SPACE = SymbolSpace(
                  ("stop", "hold")),
     costs=True, goal_landmarks=True)
 STOP = Symbol("constraint", type="stop", value="hold")  # its `object` is the context's
-# The corrections corpora's "cup" is the catalogue's "mug": the same object either way.
-TYPE_ALIASES = {"cup": ("mug",), "mug": ("cup",)}
 REFUSED_CONFIDENCE = 0.0  # no object of the scene is meant: no grounding holds any probability
 _DEFINITE = frozenset({"the", "this", "that"})
 
@@ -195,7 +194,8 @@ def unactionable_confidence(p_nothing: float) -> float:
 
 
 def object_types(word: str, world: World, vocab) -> set[str] | None:
-    """The object types `word` names (with `TYPE_ALIASES`), or None when it names no object
+    """The object types `word` names (with the world's type names of the same lexicon symbol:
+    the corrections worlds' "cup" is the catalogue's "mug"), or None when it names no object
     type: a word of the vocabulary that means something else ("speed", "handle", "moment"),
     or a word nobody told the grounder names an object and that is no catalogue type."""
     if word in {o.type for o in world.objects} or word in TYPES:
@@ -208,7 +208,18 @@ def object_types(word: str, world: World, vocab) -> set[str] | None:
         if "type" not in meaning:
             return None
         types = {meaning["type"]}
-    return types | {a for t in types for a in TYPE_ALIASES.get(t, ())}
+    return types | same_type_names(types, {o.type for o in world.objects} | set(TYPES))
+
+
+def same_type_names(types: set[str], names: set[str]) -> set[str]:
+    """The type names among `names` whose lexicon type symbol is one of `types`'s."""
+    def symbol(name: str) -> str | None:
+        try:
+            return type_symbol(name)
+        except ValueError:  # a name the lexicon does not type (a taught or unknown kind)
+            return None
+    wanted = {symbol(t) for t in types} - {None}
+    return {n for n in names if symbol(n) in wanted}
 
 
 def absent_object(tree: Tree, world: World, vocab) -> str:
