@@ -196,7 +196,7 @@ def test_cli_prints_the_summary_as_json(tmp_path, capsys):
 
 def test_cli_refuses_bad_arguments_in_one_line(capsys):
     with pytest.raises(SystemExit) as e:
-        main(["--planner", "neural", "--trials", "1"])
+        main(["--planner", "neural", "--trials", "1", "--ckpt", "no/such/last.ckpt"])
     assert e.value.code == 2
     err = capsys.readouterr().err.strip()
-    assert "--ckpt" in err and len(err.splitlines()) == 1
+    assert "--ckpt no/such/last.ckpt: no such file" in err and len(err.splitlines()) == 1
