@@ -22,7 +22,12 @@ from sim_grasp.robot.sensors import SensorNoise
 from sim_grasp.scenes.trial_scene import CATEGORIES, UnknownSceneError, parse_scene_id, scene_id
 from sim_grasp.trials.clutter import DEFAULT_PROMPT, SCENES, parse_round_id, round_id
 from sim_grasp.trials.place_task import PLACES
-from sim_grasp.trials.planners import CHECKPOINT_PLANNERS, PLANNERS, make_planner
+from sim_grasp.trials.planners import (
+    CHECKPOINT_PLANNERS,
+    CLEARANCE_PLANNERS,
+    PLANNERS,
+    make_planner,
+)
 from sim_grasp.trials.provenance import check_out_dir, default_out, provenance
 from sim_grasp.trials.run import DEFAULT_OUT, run_clutter_removal, run_trials
 from sim_grasp.trials.run_dir import RunDirError, prepare_run_dir, run_identity
@@ -54,6 +59,9 @@ def build_parser() -> OneLineParser:
     p.add_argument("--ckpt", help="model checkpoint (neural; dcg's grasp decoder); neural "
                    "without it: runs/demo/train/checkpoints/last.ckpt when present, else the "
                    "shipped weights")
+    p.add_argument("--clearance", choices=("on", "off"), default="on",
+                   help="oracle, neural and dcg: choose among grasps by quality × clearance "
+                   "from the hand's neighbours (on), or take the best one unchecked (off)")
     p.add_argument("--seed", type=int, default=0, help="scene seed (≥ 0)")
     p.add_argument("--workers", type=int, default=1, help="trial processes (≥ 1)")
     p.add_argument("--out", type=Path,
@@ -128,6 +136,9 @@ def _check_numbers(parser: OneLineParser, args) -> None:
 def _check_planner(parser: OneLineParser, args) -> None:
     if args.ckpt and args.planner not in CHECKPOINT_PLANNERS:
         parser.error(f"--ckpt is used by {' and '.join(CHECKPOINT_PLANNERS)} only, not by "
+                     f"--planner {args.planner}")
+    if args.clearance == "off" and args.planner not in CLEARANCE_PLANNERS:
+        parser.error(f"--clearance is a switch of {', '.join(CLEARANCE_PLANNERS)} only, not of "
                      f"--planner {args.planner}")
     if args.planner == "neural" and not args.ckpt:
         from vlgrasp.core.exported.record import WeightsError
@@ -225,6 +236,7 @@ def _out(parser: OneLineParser, args, sids: list[str] | None) -> Path:
         what += "_wrist" if args.view == "wrist" else ""
         what += f"_place-{args.place}" if args.place else ""
         what += f"_id{sids[0].replace('/', '-')}" if sids else ""
+        what += "_unchecked" if args.clearance == "off" else ""
         out = default_out(DEFAULT_OUT, args.planner, what, args.seed, args.ckpt)
     try:
         return check_out_dir(out)
@@ -253,6 +265,8 @@ def main(argv: list[str] | None = None) -> int:
     origin = provenance(seed=args.seed, flags=vars(args), ckpt=args.ckpt)
     resume = _prepare(parser, args, out, origin)
     kwargs = {"ckpt": args.ckpt} if args.planner in CHECKPOINT_PLANNERS else {}
+    if args.planner in CLEARANCE_PLANNERS:
+        kwargs["clearance"] = args.clearance == "on"
     planner = make_planner(args.planner, **kwargs)
     if hasattr(planner, "load"):
         try:

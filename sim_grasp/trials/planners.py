@@ -48,6 +48,7 @@ from vlgrasp.data.synthetic.generate import points_world
 Planner = Callable[[np.ndarray, np.ndarray, str, Camera], Any]
 PLANNERS: dict[str, Callable[..., Planner]] = {}
 CHECKPOINT_PLANNERS = ("neural", "dcg")  # the planners that take a `ckpt`
+CLEARANCE_PLANNERS = ("oracle", "neural", "dcg")  # the planners with a `clearance` switch
 TOP_K = 10  # decoder peaks a planner weighs (each at five angles and three openings)
 HEIGHT_BIN = 0.02  # m: clear grasps whose tool heights share a bin rank by score, higher bins first
 # In clutter removal, when no object has a clear grasp: refuse (`NoClearGrasp`: the round ends;

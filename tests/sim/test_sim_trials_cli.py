@@ -68,6 +68,18 @@ def test_a_checkpoint_is_never_silently_dropped(tmp_path, capsys):
     assert "oracle, random, neural" in err
 
 
+def test_clearance_switch_reaches_the_planner_and_only_those_that_have_one(tmp_path, capsys):
+    said = refused(["--planner", "random", "--trials", "1", "--clearance", "off",
+                    "--out", str(tmp_path / "r")], capsys)
+    assert "--clearance" in said and "random" in said
+    for switch in ("on", "off"):
+        out = tmp_path / switch
+        assert main([*ORACLE, "--clearance", switch, "--out", str(out)]) == 0
+        line = json.loads((out / "trials.jsonl").read_text().splitlines()[0])
+        # the checked choice weighs its candidates and records the clearance; unchecked, not
+        assert ("clearance_mm" in json.dumps(line)) == (switch == "on")
+
+
 def test_out_checks_and_default_names():
     assert checkpoint_name("runs/demo/ckpt/last.ckpt") == "ckpt-last"
     base = default_out(Path("runs/trials"), "neural", "seen", 3, "a/b/last.ckpt")
