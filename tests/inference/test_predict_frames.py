@@ -120,7 +120,7 @@ def test_a_realsense_frame_end_to_end(tiny_ckpt, capsys, tmp_path):
         assert mask[int(round(g["y"])), int(round(g["x"]))]
         pose = g["pose"]
         col, row = int(round(g["x"])), int(round(g["y"]))
-        window = depth[row - 2:row + 3, col - 2:col + 3]
+        window = depth[max(row - 2, 0):row + 3, max(col - 2, 0):col + 3]  # clipped at edges
         z = float(np.median(window[window > 0]))
         assert pose["depth_m"] == pytest.approx(z, abs=1e-5)
         assert pose["centre_m"] == pytest.approx([(g["x"] - cx) * z / fx,

@@ -3,8 +3,9 @@
 RGB → normalised (3, H, W) float (ImageNet statistics, as DETR's backbone expects).
 Depth → (1, H, W) float: invalid pixels (NaN, ±inf, ≤ 0) are inpainted the way the grasp
 literature does (OpenCV Telea on the valid neighbourhood) and counted, then the depth is
-centred on the image's median (the supporting surface) and scaled, so the decoder sees heights
-above the table, whatever the camera distance.
+taken relative to the supporting plane (`vlgrasp.data.support_plane`: the table, fitted in
+inverse depth, so a tilted camera's table is flat too) and scaled, so the decoder sees heights
+above the table, whatever the camera's distance and tilt.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import torch
+
+from vlgrasp.data.support_plane import height_above_plane
 
 MEAN = np.array([0.485, 0.456, 0.406], dtype=np.float32)
 STD = np.array([0.229, 0.224, 0.225], dtype=np.float32)
@@ -44,6 +47,9 @@ def inpaint_depth(depth: np.ndarray) -> tuple[np.ndarray, int]:
     span = max(hi - lo, 1e-6)
     scaled = np.where(bad, 0.0, (depth - lo) / span).astype(np.float32)
     filled = cv2.inpaint(scaled, bad.astype(np.uint8), 3, cv2.INPAINT_TELEA)
+    # Telea on float images can overshoot (below 0 near flying pixels of stereo depth): a
+    # filled pixel stays within the valid pixels' range, so every depth stays > 0.
+    filled = np.clip(filled, 0.0, 1.0)
     out = np.where(bad, filled * span + lo, depth).astype(np.float32)
     return out, n_bad
 
@@ -51,7 +57,8 @@ def inpaint_depth(depth: np.ndarray) -> tuple[np.ndarray, int]:
 def depth_to_tensor(depth: np.ndarray) -> tuple[torch.Tensor, int]:
     """(H, W) metres → ((1, H, W) normalised float32, number of inpainted pixels)."""
     depth, n_bad = inpaint_depth(depth)
-    centred = (depth - np.median(depth)) / DEPTH_SCALE
+    # Negative above the table (nearer the camera), 0 on it, as the decoder was trained.
+    centred = -height_above_plane(depth) / DEPTH_SCALE
     x = np.clip(centred, -DEPTH_CLIP, DEPTH_CLIP).astype(np.float32)
     return torch.from_numpy(x)[None], n_bad
 
