@@ -184,7 +184,12 @@ class OraclePlanner:
     def plan_clutter(self, rgb, depth, text, camera):
         """Clutter removal: the view's objects in its order (the highest first, rotated past
         the failures in a row), the first whose labels hold a clear grasp; when none has one,
-        as `when_blocked` says."""
+        as `when_blocked` says.  A view in which no object has a labelled grasp (what is left
+        lies where the label sampler finds none) leaves the oracle nothing to execute, with
+        or without the check: `NoClearGrasp`, which ends the round, not an attempt."""
+        if self._scene is not None and len(np.asarray(self._scene.grasps)) == 0:
+            self._scene = None
+            raise NoClearGrasp("No object in view has a labelled grasp for the oracle.")
         scene = self._take()
         if not self.clearance:
             return rect_to_grasp(np.asarray(scene.grasps)[0])

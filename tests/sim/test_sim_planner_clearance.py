@@ -96,6 +96,16 @@ def test_the_oracle_says_so_and_in_clutter_moves_on():
         OraclePlanner(when_blocked="maybe")
 
 
+@pytest.mark.parametrize("checked", [True, False])
+def test_an_oracle_without_labels_ends_the_round_instead_of_erring(checked):
+    planner = OraclePlanner(clearance=checked)
+    planner.set_truth(SimpleNamespace(grasps=np.zeros((0, 5)), target=-1, objects=[]))
+    with pytest.raises(NoClearGrasp, match="labelled grasp"):
+        planner.plan_clutter(None, DEPTH, "", CAMERA)
+    with pytest.raises(RuntimeError, match="without ground truth"):  # the truth was used up
+        planner.plan_clutter(None, DEPTH, "", CAMERA)
+
+
 class BoxDecoder:
     """Stands in for the checkpoint's predictor: grounding answers the target's box with
     `grasps` best first; in any other box the decoder finds the grasp on OTHER."""
