@@ -1,0 +1,165 @@
+"""Language-Grasp's Table I categories with the neural planner, with and without its clearance
+check, side by side in one run: successes of N per category and switch, the collisions on
+approach of each, and whether the check ever lost trials.
+
+    python benchmarks/table1_clearance.py [--ckpt C] [--trials 100] [--categories all]
+        [--clearance on,off] [--workers 2] [--seed 0] [--run runs/table1_clearance] [--out FILE]
+
+Both switches see the same scenes (`<category>/<seed>/<i>`, a pure function of the id).  With
+the check (`sim_grasp.trials.planners`, `vlgrasp.data.grasp.clearance`) the planner weighs the
+decoder's candidates inside the referred box by quality × clearance and refuses when none is
+clear (`no_clear_grasp`, a failed trial); without it, it executes its best candidate unchecked.
+Without `--ckpt` the planner runs the demo's checkpoint when `make demo` has run, else the
+shipped weights (`vlgrasp.weights.resolve`; which ones is printed).  Each run folder
+(`<run>/<on|off>/<category>`: trial log, contact sheets, summary with provenance) resumes where
+an interrupted run with the same arguments stopped.  Writes
+benchmarks/results/table1_clearance.json and a Markdown table beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from machine import RESULTS, write_result
+
+from sim_grasp.scenes.trial_scene import CATEGORIES
+from sim_grasp.trials.planners import make_planner
+from sim_grasp.trials.provenance import check_out_dir, provenance
+from sim_grasp.trials.run import run_trials
+from sim_grasp.trials.run_dir import RunDirError, prepare_run_dir, run_identity
+from vlgrasp.core.exported.record import WeightsError
+from vlgrasp.weights.resolve import resolve_checkpoint, say_weights
+
+SWITCH = ("on", "off")
+COLLISION = "collision_on_approach"  # the failure the check exists to prevent
+KEYS = ("n", "successes", "success_rate", "ci95", "failures", "refused", "no_clear_grasp",
+        "seconds_per_trial", "wall_s")
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--ckpt", type=Path, help="the planner's checkpoint (default: "
+                   "runs/demo/train/checkpoints/last.ckpt when present, else the shipped "
+                   "weights)")
+    p.add_argument("--trials", type=int, default=100, help="trials per category and switch")
+    p.add_argument("--categories", default="all",
+                   help=f"comma-separated, of {', '.join(CATEGORIES)} (all: every one)")
+    p.add_argument("--clearance", default=",".join(SWITCH),
+                   help="comma-separated: on (the clearance check), off (unchecked)")
+    p.add_argument("--workers", type=int, default=2, help="trial processes")
+    p.add_argument("--seed", type=int, default=0, help="scene seed (≥ 0)")
+    p.add_argument("--run", type=Path, default=Path("runs/table1_clearance"),
+                   help="folder of the per-switch runs")
+    p.add_argument("--out", type=Path,
+                   help="result file (default results/table1_clearance.json)")
+    args = p.parse_args(argv)
+    args.categories = _pick(p, "--categories", args.categories, tuple(CATEGORIES))
+    args.clearance = _pick(p, "--clearance", args.clearance, SWITCH)
+    if args.trials < 1 or args.workers < 1 or args.seed < 0:
+        p.error("--trials and --workers must be at least 1, --seed at least 0")
+    if args.ckpt is not None and not args.ckpt.is_file():
+        p.error(f"--ckpt {args.ckpt}: no such file")
+    if args.ckpt is None:
+        try:
+            args.ckpt, what = resolve_checkpoint(None)
+        except WeightsError as e:
+            p.error(str(e))
+        say_weights("table1_clearance", "weights", what)
+    try:
+        check_out_dir(args.run, "--run")
+        check_out_dir((args.out or RESULTS / "table1_clearance.json").parent, "--out")
+    except ValueError as e:
+        p.error(str(e))
+    return args
+
+
+def _pick(parser, flag: str, text: str, known: tuple[str, ...]) -> list[str]:
+    if text == "all" and flag == "--categories":
+        return list(known)
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [n for n in names if n not in known]
+    if bad or not names:
+        parser.error(f"{flag} {text!r}: choose from {', '.join(known)}")
+    return names
+
+
+def collisions(row: dict) -> int:
+    """Trials of `row` that failed by a collision on the approach."""
+    return int(row["failures"].get(COLLISION, 0))
+
+
+def compare(rows: list[dict]) -> list[dict]:
+    """Per category with both switches: on and off successes, their difference, collisions."""
+    by = {(r["category"], r["clearance"]): r for r in rows}
+    out = []
+    for category in dict.fromkeys(r["category"] for r in rows):
+        on, off = by.get((category, "on")), by.get((category, "off"))
+        if on and off:
+            out.append({"category": category, "on": on["successes"], "off": off["successes"],
+                        "n": on["n"], "on_minus_off": on["successes"] - off["successes"],
+                        "collisions_on": collisions(on), "collisions_off": collisions(off)})
+    return out
+
+
+def table(rows: list[dict]) -> str:
+    """The side-by-side Markdown table of `rows` (one per category and switch)."""
+    lines = ["| category | clearance | successes [95 % CI] | collisions on approach | "
+             "no clear grasp | other failures |",
+             "| --- | --- | --- | ---: | ---: | --- |"]
+    for r in rows:
+        lo, hi = r["ci95"]
+        other = {k: v for k, v in r["failures"].items() if k not in (COLLISION, "no_clear_grasp")}
+        fails = ", ".join(f"{k} {v}" for k, v in sorted(other.items(), key=lambda kv: -kv[1]))
+        lines.append(f"| {r['category']} | {r['clearance']} | {r['successes']} / {r['n']} = "
+                     f"{r['success_rate']:.2f} [{lo:.2f}, {hi:.2f}] | {collisions(r)} | "
+                     f"{r.get('no_clear_grasp', 0)} | {fails or '—'} |")
+    return "\n".join(lines) + "\n"
+
+
+def _run_one(args, category: str, switch: str) -> dict:
+    planner = make_planner("neural", ckpt=str(args.ckpt), clearance=switch == "on")
+    planner.load()  # a broken checkpoint fails once, before any trial
+    flags = {"ckpt": str(args.ckpt), "trials": args.trials, "seed": args.seed,
+             "category": category, "clearance": switch, "planner": "neural"}
+    origin = provenance(seed=args.seed, flags=flags, ckpt=args.ckpt)
+    out = args.run / switch / category
+    try:
+        resume = prepare_run_dir(out, run_identity(flags, origin["checkpoint"]["sha256"]))
+    except RunDirError as e:
+        raise SystemExit(f"table1_clearance: {e}") from None
+    return run_trials(planner, category, args.trials, args.seed, args.workers, out,
+                      name=f"neural_{switch}", provenance=origin, resume=resume)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    rows = []
+    for category in args.categories:
+        for switch in args.clearance:
+            summary = _run_one(args, category, switch)
+            rows.append({"category": category, "clearance": switch,
+                         **{k: summary.get(k, 0) for k in KEYS}})
+            print(f"{category:12s} clearance {switch:3s} {summary['successes']} / "
+                  f"{summary['n']} collisions {collisions(rows[-1])} "
+                  f"({summary['wall_s']:.0f} s)", flush=True)
+    result = {"protocol": {"trials": args.trials, "seed": args.seed, "workers": args.workers,
+                           "planner": "neural",
+                           "clearance": "on: quality × clearance choice inside the referred "
+                                        "box, refuse when none is clear; off: the best "
+                                        "candidate unchecked",
+                           "paper_table_i": {c: CATEGORIES[c].paper for c in args.categories}},
+              "checkpoint": provenance(seed=args.seed, flags={}, ckpt=args.ckpt)["checkpoint"],
+              "git": provenance(seed=args.seed, flags={})["git"],
+              "rows": rows, "compare": compare(rows), "table": table(rows)}
+    path = write_result("table1_clearance", result, args.out)
+    path.with_suffix(".md").write_text(table(rows))
+    print(table(rows), end="")
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
