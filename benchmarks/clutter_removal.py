@@ -1,6 +1,7 @@
 """vgn's clutter removal with the oracle, the neural model and random grasps, side by side in
 one run: grasp success rate and percent cleared per planner and scene (pile, packed), each
-planner with and without its clearance check (`--clearance on,off`).
+planner with and without its clearance check (`--clearance on,off`; `least` also checks, but
+when no object has a clear grasp it tries the least blocked one instead of refusing).
 
     python benchmarks/clutter_removal.py [--ckpt C] [--rounds 100] [--objects 5]
         [--scenes pile,packed] [--planners oracle,neural,random] [--clearance on,off]
@@ -18,7 +19,8 @@ the training grammar's generic noun) for every grasp: its grounding picks one ob
 table and its grasp decoder grasps inside that box.  Without `--ckpt` the neural planner runs
 the demo's checkpoint when `make demo` has run, else the shipped weights
 (`vlgrasp.weights.resolve`; which ones is printed).  Each planner's run folder (rounds log,
-contact sheets, summary with provenance) is `<run>/<planner>_<scene>_<on|off>`.  Writes
+contact sheets, summary with provenance) is `<run>/<planner>_<scene>_<on|least|off>`; it resumes
+where an interrupted run with the same arguments stopped.  Writes
 benchmarks/results/clutter_removal.json and a Markdown table beside it.
 """
 
@@ -34,12 +36,14 @@ from sim_grasp.trials.clutter import DEFAULT_PROMPT, SCENES
 from sim_grasp.trials.planners import make_planner
 from sim_grasp.trials.provenance import check_out_dir, provenance
 from sim_grasp.trials.run import run_clutter_removal
+from sim_grasp.trials.run_dir import RunDirError, prepare_run_dir, run_identity
 from vlgrasp.core.exported.record import WeightsError
 from vlgrasp.weights.resolve import resolve_checkpoint, say_weights
 
 PLANNERS = ("oracle", "neural", "random")
 CHECKED = ("oracle", "neural")  # the planners with a clearance switch
-SWITCH = ("on", "off")
+SWITCH = ("on", "least", "off")
+DEFAULT_SWITCHES = "on,off"
 KEYS = ("rounds", "attempts", "successes", "success_rate", "ci95", "objects", "removed",
         "percent_cleared", "refusals", "ends", "failures", "seconds_per_round", "wall_s")
 
@@ -55,8 +59,10 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--scenes", default=",".join(SCENES), help="comma-separated: pile, packed")
     p.add_argument("--planners", default=",".join(PLANNERS),
                    help=f"comma-separated, of {', '.join(PLANNERS)}")
-    p.add_argument("--clearance", default=",".join(SWITCH),
-                   help="comma-separated: on (the clearance check), off (unchecked)")
+    p.add_argument("--clearance", default=DEFAULT_SWITCHES,
+                   help="comma-separated: on (the clearance check; refuse when no object has "
+                        "a clear grasp), least (the check; then the least blocked grasp), off "
+                        "(unchecked)")
     p.add_argument("--workers", type=int, default=2, help="round processes")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--run", type=Path, default=Path("runs/clutter_removal"),
@@ -110,7 +116,7 @@ def table(rows: list[dict]) -> str:
 
 
 def _runs(planners: list[str], switches: list[str]) -> list[tuple[str, str]]:
-    """(planner, on|off) pairs in table order; planners without the check run once, off."""
+    """(planner, switch) pairs in table order; planners without the check run once, off."""
     runs = [(n, s) for n in planners for s in switches if n in CHECKED]
     return runs + [(n, "off") for n in planners if n not in CHECKED]
 
@@ -118,16 +124,25 @@ def _runs(planners: list[str], switches: list[str]) -> list[tuple[str, str]]:
 def _run_one(args, scene: str, name: str, switch: str) -> dict:
     kwargs = {"ckpt": str(args.ckpt)} if name == "neural" else {}
     if name in CHECKED:
-        kwargs["clearance"] = switch == "on"
+        kwargs["clearance"] = switch != "off"
+        kwargs["when_blocked"] = "least" if switch == "least" else "refuse"
     planner = make_planner(name, **kwargs)
     if hasattr(planner, "load"):
         planner.load()  # a broken checkpoint fails once, before any round
-    origin = provenance(seed=args.seed, flags={**vars(args), "planner": name, "scene": scene,
-                                               "clearance": switch},
-                        ckpt=args.ckpt if name == "neural" else None)
+    ckpt = args.ckpt if name == "neural" else None
+    flags = {"planner": name, "scene": scene, "clearance": switch, "rounds": args.rounds,
+             "objects": args.objects, "seed": args.seed,
+             "ckpt": None if ckpt is None else str(ckpt)}
+    origin = provenance(seed=args.seed, flags=flags, ckpt=ckpt)
+    out = args.run / f"{name}_{scene}_{switch}"
+    sha = origin["checkpoint"]["sha256"] if ckpt is not None else None
+    try:
+        resume = prepare_run_dir(out, run_identity(flags, sha))
+    except RunDirError as e:
+        raise SystemExit(f"clutter_removal: {e}") from None
     return run_clutter_removal(planner, scene, args.objects, args.rounds, args.seed,
-                               args.workers, args.run / f"{name}_{scene}_{switch}",
-                               name=f"{name}_{switch}", provenance=origin)
+                               args.workers, out, name=f"{name}_{switch}", provenance=origin,
+                               resume=resume)
 
 
 def main(argv=None) -> int:
@@ -143,7 +158,9 @@ def main(argv=None) -> int:
                   f"refusals {summary['refusals']} ({summary['wall_s']:.0f} s)", flush=True)
     result = {"protocol": {"objects_per_round": args.objects, "budget": 2 * args.objects,
                            "clearance": "on: quality × clearance choice, move on, refuse; "
-                                        "off: the best candidate unchecked",
+                                        "least: the same, then the least blocked grasp "
+                                        "instead of refusing; off: the best candidate "
+                                        "unchecked",
                            "end": "table clear, two failed grasps in a row, or the budget",
                            "prompt": DEFAULT_PROMPT, "seed": args.seed,
                            "workers": args.workers},
