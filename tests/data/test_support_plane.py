@@ -86,3 +86,25 @@ def test_inpainted_holes_stay_within_the_valid_range():
     assert n == np.isnan(depth).sum() > 0
     assert filled.min() >= good.min() and filled.max() <= good.max()
     assert np.isfinite(depth_to_tensor(depth)[0].numpy()).all()
+
+
+@pytest.mark.parametrize("eye, target", [((0.5, 0.0, 0.75), (0.5, 0.0, 0.0)),
+                                         ((0.1, -0.4, 0.9), (0.5, 0.05, 0.0))])
+def test_the_table_frame_round_trips_a_known_camera_pose(eye, target):
+    # Render the world's z = 0 table from a known camera; the frame fitted from the depth
+    # alone must put every table point back at world z = 0, the camera above it.
+    from vlgrasp.core.geometry import look_at_transform, transform_points
+    from vlgrasp.data.support_plane import plane_frame
+
+    size = 160
+    K = intrinsics_from_fov(size, size, 45.0)
+    T_world_cam = look_at_transform(eye, target, (1.0, 0.0, 0.0))
+    R, t = T_world_cam[:3, :3], T_world_cam[:3, 3]
+    v, u = np.mgrid[0:size, 0:size]
+    rays_cam = np.linalg.inv(K) @ np.stack([u.ravel(), v.ravel(), np.ones(u.size)])  # (3, N)
+    z = -t[2] / (R[2] @ rays_cam)  # world z of t + R (z ray) is 0
+    depth = z.reshape(size, size)
+    T = plane_frame(fit_support_plane(depth), K)
+    p_world = transform_points(T, (rays_cam * z).T)  # (N, 3)
+    assert np.abs(p_world[:, 2]).max() < 1e-6
+    assert T[2, 3] == pytest.approx(eye[2], rel=1e-6)  # the camera's height above it
