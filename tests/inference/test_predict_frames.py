@@ -127,6 +127,9 @@ def test_a_realsense_frame_end_to_end(tiny_ckpt, capsys, tmp_path):
                                                   (g["y"] - cy) * z / fy, z], abs=1e-4)
         assert pose["opening_m"] == pytest.approx(g["width"] * z / fx, rel=0.01)  # fx ≈ fy
         assert pose["approach"] == [0.0, 0.0, 1.0]
+        check = g["clearance"]  # the hand against the fitted table and what stands on it
+        assert check["collides"] == (check["clearance_mm"] is None or check["clearance_mm"] < 0)
+        assert check["limit"] in ("finger pad", "finger body", "palm", "hand")
 
 
 @needs_cornell
@@ -141,7 +144,7 @@ def test_a_cornell_frame_end_to_end_without_intrinsics(tiny_ckpt, capsys):
     assert out["grasps"] or out["no_grasp"]
     for g in out["grasps"]:
         assert_inside(g, out["box"])
-        assert g["pose"] is None
+        assert g["pose"] is None and g["clearance"] is None  # no intrinsics: no table frame
 
 
 @needs_cornell

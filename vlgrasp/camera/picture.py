@@ -19,6 +19,7 @@ from vlgrasp.data.visualize import GREEN, RED, YELLOW, draw_box, draw_grasps
 FINGER_WIDTH_M = 0.02
 FINGER_THICK_M = 0.01
 CYAN = (0, 200, 255)
+MAGENTA = (255, 0, 200)  # a colliding grasp's footprints
 WORKSPACE = (255, 255, 255)
 
 __all__ = ["draw_prediction", "finger_footprints"]
@@ -48,7 +49,8 @@ def draw_prediction(rgb: np.ndarray, result: dict, workspace: np.ndarray | None 
                     fx: float | None = None) -> np.ndarray:
     """A copy of the (H, W, 3) uint8 `rgb` with the workspace mask's outline (white), the
     referred `box` (green), each of `grasps` (red, jaws yellow) with its finger footprints
-    (cyan, half-transparent) and rank, and `no_grasp` written when there is none."""
+    (half-transparent: cyan when its clearance check passed or was not run, magenta when the
+    hand collides) and rank, and `no_grasp` written when there is none."""
     out = rgb.copy()
     if workspace is not None:
         contours, _ = cv2.findContours(workspace.astype(np.uint8), cv2.RETR_EXTERNAL,
@@ -59,8 +61,9 @@ def draw_prediction(rgb: np.ndarray, result: dict, workspace: np.ndarray | None 
     if grasps:
         pads = out.copy()
         for g in grasps:
+            colour = MAGENTA if (g.get("clearance") or {}).get("collides") else CYAN
             for pad in finger_footprints(g, fx):
-                cv2.fillConvexPoly(pads, np.round(pad).astype(np.int32), CYAN, cv2.LINE_AA)
+                cv2.fillConvexPoly(pads, np.round(pad).astype(np.int32), colour, cv2.LINE_AA)
         out = cv2.addWeighted(pads, 0.5, out, 0.5, 0.0)
         rects = [[g["x"], g["y"], g["theta"], g["width"], g["width"] / 2] for g in grasps]
         out = draw_grasps(out, rects, RED, YELLOW)

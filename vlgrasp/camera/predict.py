@@ -6,7 +6,9 @@ crop, else the workspace mask's bounding box, else the whole frame), asks
 `Predictor.predict` for grasps inside the referred box and the workspace (never in the
 padding), maps the box and grasps back to frame pixels, keeps only grasps whose frame pixel is
 inside the box and the workspace mask (a nearest-pixel resize can move a mask's edge by a
-pixel), and adds each grasp's metric pose in the camera frame (`vlgrasp.camera.intrinsics`).
+pixel), and adds each grasp's metric pose in the camera frame (`vlgrasp.camera.intrinsics`)
+and, with depth and intrinsics, its gripper clearance against the fitted table and whatever
+stands on it (`vlgrasp.camera.clearance`).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vlgrasp.camera.clearance import frame_clearance
 from vlgrasp.camera.fit import DEFAULT_SIDE, fit_frame, mask_bbox
 from vlgrasp.camera.intrinsics import Intrinsics, metric_grasp
 
@@ -65,8 +68,9 @@ def predict_frame(predictor, frame: CameraFrame, text: str, top_n: int = 1,
                   ) -> dict:
     """`Predictor.predict` on `frame` fitted to a `side` px input; returns its answer in frame
     px: `box` [x, y, w, h], `grasps` (at most `top_n`, best first, each inside `box` and the
-    workspace, with `pose` (the metric grasp, or None without intrinsics or depth there) and
-    `input` (the grasp in the model's input px)), `grasp` (the first or None), `no_grasp`
+    workspace, with `pose` (the metric grasp, or None without intrinsics or depth there),
+    `clearance` (`frame_clearance`'s, or None without both) and `input` (the grasp in the
+    model's input px)), `grasp` (the first or None), `no_grasp`
     (None, or why there is no grasp), `dropped_outside_workspace`, `fit`
     (`FrameFit.as_dict`), `input_box`, and the predictor's confidence keys."""
     H, W = frame.rgb.shape[:2]
@@ -91,6 +95,10 @@ def predict_frame(predictor, frame: CameraFrame, text: str, top_n: int = 1,
         pose = (metric_grasp(mapped, frame.depth, frame.intrinsics)
                 if frame.intrinsics is not None and frame.depth is not None else None)
         grasps.append({**_rounded(mapped), "pose": pose, "input": _rounded(g)})
+    checks = (frame_clearance(frame.depth, frame.intrinsics, grasps)
+              if frame.intrinsics is not None and frame.depth is not None else [None] * len(grasps))
+    for g, check in zip(grasps, checks, strict=True):
+        g["clearance"] = check
     no_grasp = res["no_grasp"]
     if frame.depth is not None and not grasps:
         where = " and the workspace mask" if frame.workspace is not None else ""

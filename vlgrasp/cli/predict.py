@@ -1,6 +1,8 @@
 """`vlgrasp predict [--ckpt C] --rgb a.png [--depth d.png --depth-scale 0.001] --text "…"` → one
 JSON object: the referred box [x, y, w, h] px, the grasps (x, y, θ, width px, quality) inside
-it, and timing; with `--intrinsics`, each grasp's metric pose in the camera frame.  Without
+it, and timing; with `--intrinsics`, each grasp's metric pose in the camera frame and its
+gripper clearance (mm, and whether the Panda hand collides) against the table fitted from the
+depth and whatever stands on it (`vlgrasp.camera.clearance`).  Without
 `--ckpt`: the demo's checkpoint when `make demo` has run, else the shipped weights
 (`vlgrasp.weights.resolve`); which ones is said on stderr.
 
@@ -9,7 +11,7 @@ frame's pixels (`vlgrasp.camera.predict`). Depth is a float TIFF in metres or an
 integer image with `--depth-scale` (metres per unit); depth that cannot be metres is refused
 (`vlgrasp.camera.depth`). `--workspace-mask` keeps grasps on its set pixels. `--out DIR`
 writes `DIR/prediction.json` (what is printed) and `DIR/prediction.png` (the box, the grasps and
-their fingers' footprints on the frame).
+their fingers' footprints on the frame: magenta where the hand collides).
 """
 
 from __future__ import annotations
@@ -39,7 +41,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="metres per depth unit (a RealSense uint16 PNG: 0.001)")
     p.add_argument("--intrinsics", default=None, metavar="FX,FY,CX,CY|FILE.json",
                    help="the camera's intrinsics (px), or a JSON file of fx, fy, cx, cy or K: "
-                   "each grasp also as a metric pose in the camera frame")
+                   "each grasp also as a metric pose in the camera frame, with its gripper "
+                   "clearance against the table fitted from the depth")
     p.add_argument("--workspace-mask", type=Path, default=None,
                    help="PNG, non-zero where grasps may lie (others are dropped); its bounding "
                    "box is the part of the frame the model sees unless --crop")
