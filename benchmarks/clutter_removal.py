@@ -30,15 +30,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from machine import RESULTS, write_result
+from sim_options import check_outputs, neural_weights, pick, write_with_table
 
 from sim_grasp.trials.clutter import DEFAULT_PROMPT, SCENES
 from sim_grasp.trials.planners import make_planner
-from sim_grasp.trials.provenance import check_out_dir, provenance
+from sim_grasp.trials.provenance import provenance
 from sim_grasp.trials.run import run_clutter_removal
 from sim_grasp.trials.run_dir import RunDirError, prepare_run_dir, run_identity
-from vlgrasp.core.exported.record import WeightsError
-from vlgrasp.weights.resolve import resolve_checkpoint, say_weights
 
 PLANNERS = ("oracle", "neural", "random")
 CHECKED = ("oracle", "neural")  # the planners with a clearance switch
@@ -69,33 +67,15 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="folder of the per-planner runs")
     p.add_argument("--out", type=Path, help="result file (default results/clutter_removal.json)")
     args = p.parse_args(argv)
-    args.scenes = _pick(p, "--scenes", args.scenes, SCENES)
-    args.planners = _pick(p, "--planners", args.planners, PLANNERS)
-    args.clearance = _pick(p, "--clearance", args.clearance, SWITCH)
+    args.scenes = pick(p, "--scenes", args.scenes, SCENES)
+    args.planners = pick(p, "--planners", args.planners, PLANNERS)
+    args.clearance = pick(p, "--clearance", args.clearance, SWITCH)
     if args.rounds < 1 or args.objects < 1 or args.workers < 1 or args.seed < 0:
         p.error("--rounds, --objects and --workers must be at least 1, --seed at least 0")
-    if args.ckpt is not None and not args.ckpt.is_file():
-        p.error(f"--ckpt {args.ckpt}: no such file")
-    if "neural" in args.planners and args.ckpt is None:
-        try:
-            args.ckpt, what = resolve_checkpoint(None)
-        except WeightsError as e:
-            p.error(str(e))
-        say_weights("clutter_removal", "weights", what)
-    try:
-        check_out_dir(args.run, "--run")
-        check_out_dir((args.out or RESULTS / "clutter_removal.json").parent, "--out")
-    except ValueError as e:
-        p.error(str(e))
+    if "neural" in args.planners or args.ckpt is not None:
+        args.ckpt = neural_weights(p, args.ckpt, "clutter_removal")
+    check_outputs(p, args.run, args.out, "clutter_removal")
     return args
-
-
-def _pick(parser, flag: str, text: str, known: tuple[str, ...]) -> list[str]:
-    names = [s.strip() for s in text.split(",") if s.strip()]
-    bad = [n for n in names if n not in known]
-    if bad or not names:
-        parser.error(f"{flag} {text!r}: choose from {', '.join(known)}")
-    return names
 
 
 def table(rows: list[dict]) -> str:
@@ -168,10 +148,7 @@ def main(argv=None) -> int:
                                        ckpt=args.ckpt)["checkpoint"],
               "git": provenance(seed=args.seed, flags={})["git"],
               "rows": rows, "table": table(rows)}
-    path = write_result("clutter_removal", result, args.out)
-    path.with_suffix(".md").write_text(table(rows))
-    print(table(rows), end="")
-    print(f"wrote {path}")
+    write_with_table("clutter_removal", result, args.out, table(rows))
     return 0
 
 

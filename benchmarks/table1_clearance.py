@@ -22,15 +22,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from machine import RESULTS, write_result
+from sim_options import check_outputs, neural_weights, pick, write_with_table
 
 from sim_grasp.scenes.trial_scene import CATEGORIES
 from sim_grasp.trials.planners import make_planner
-from sim_grasp.trials.provenance import check_out_dir, provenance
+from sim_grasp.trials.provenance import provenance
 from sim_grasp.trials.run import run_trials
 from sim_grasp.trials.run_dir import RunDirError, prepare_run_dir, run_identity
-from vlgrasp.core.exported.record import WeightsError
-from vlgrasp.weights.resolve import resolve_checkpoint, say_weights
 
 SWITCH = ("on", "off")
 COLLISION = "collision_on_approach"  # the failure the check exists to prevent
@@ -56,34 +54,14 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--out", type=Path,
                    help="result file (default results/table1_clearance.json)")
     args = p.parse_args(argv)
-    args.categories = _pick(p, "--categories", args.categories, tuple(CATEGORIES))
-    args.clearance = _pick(p, "--clearance", args.clearance, SWITCH)
+    args.categories = (list(CATEGORIES) if args.categories == "all" else
+                       pick(p, "--categories", args.categories, tuple(CATEGORIES)))
+    args.clearance = pick(p, "--clearance", args.clearance, SWITCH)
     if args.trials < 1 or args.workers < 1 or args.seed < 0:
         p.error("--trials and --workers must be at least 1, --seed at least 0")
-    if args.ckpt is not None and not args.ckpt.is_file():
-        p.error(f"--ckpt {args.ckpt}: no such file")
-    if args.ckpt is None:
-        try:
-            args.ckpt, what = resolve_checkpoint(None)
-        except WeightsError as e:
-            p.error(str(e))
-        say_weights("table1_clearance", "weights", what)
-    try:
-        check_out_dir(args.run, "--run")
-        check_out_dir((args.out or RESULTS / "table1_clearance.json").parent, "--out")
-    except ValueError as e:
-        p.error(str(e))
+    args.ckpt = neural_weights(p, args.ckpt, "table1_clearance")
+    check_outputs(p, args.run, args.out, "table1_clearance")
     return args
-
-
-def _pick(parser, flag: str, text: str, known: tuple[str, ...]) -> list[str]:
-    if text == "all" and flag == "--categories":
-        return list(known)
-    names = [s.strip() for s in text.split(",") if s.strip()]
-    bad = [n for n in names if n not in known]
-    if bad or not names:
-        parser.error(f"{flag} {text!r}: choose from {', '.join(known)}")
-    return names
 
 
 def collisions(row: dict) -> int:
@@ -154,10 +132,7 @@ def main(argv=None) -> int:
               "checkpoint": provenance(seed=args.seed, flags={}, ckpt=args.ckpt)["checkpoint"],
               "git": provenance(seed=args.seed, flags={})["git"],
               "rows": rows, "compare": compare(rows), "table": table(rows)}
-    path = write_result("table1_clearance", result, args.out)
-    path.with_suffix(".md").write_text(table(rows))
-    print(table(rows), end="")
-    print(f"wrote {path}")
+    write_with_table("table1_clearance", result, args.out, table(rows))
     return 0
 
 

@@ -9,31 +9,19 @@ reason.
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from vlgrasp.core.intervals import wilson_interval
 from vlgrasp.core.io import atomic_write_bytes, atomic_write_text, dumps_json
 from vlgrasp.data.visualize import GREEN, caption, contact_sheet, draw_box, draw_grasps
 
-Z_95 = 1.959963984540054  # two-sided 95 % normal quantile
 FRAME_PX = 160  # side of each before/after frame on the contact sheet
 SHEET_COLUMNS = 4
 MAX_SHEET_TRIALS = 48  # a page of more trials is too large to look at: more pages instead
-
-
-def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion; (0, 1) when `n` is 0."""
-    if n == 0:
-        return 0.0, 1.0
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def summarize(records: list[dict]) -> dict:

@@ -24,7 +24,7 @@ import re
 import numpy as np
 
 from vlgrasp.data.synthetic.phrasing import HELDOUT, construction_sets
-from vlgrasp.language.lexicon import Lexicon, tokenize
+from vlgrasp.language.lexicon import Lexicon, locate, tokenize
 
 CATEGORIES = frozenset({"type", "color", "size"})  # the symbols whose words are swapped
 HYPONYM_DEPTH = 2  # levels below an anchor sense whose lemmas are drawn
@@ -110,7 +110,7 @@ class LexiconAugment:
         tokens, _, _ = self.lexicon.normalise(sentence)
         out, cursor = [], 0
         for tok in tokens:
-            span = _locate(sentence, tok.text, cursor)
+            span = locate(sentence, tok.text, cursor)
             if span is None:
                 continue
             cursor = span[1]
@@ -153,15 +153,6 @@ def _put(sentence: str, begin: int, end: int, word: str) -> str:
     if sentence[begin:begin + 1].isupper():
         word = word[:1].upper() + word[1:]
     return sentence[:begin] + word + sentence[end:]
-
-
-def _locate(sentence: str, token: str, start: int) -> tuple[int, int] | None:
-    """[begin, end) of `token` (its words, any spacing, any case) in `sentence` from `start`,
-    as a whole word."""
-    words = [re.escape(w) for w in token.split()]
-    pattern = r"(?<![A-Za-z0-9-])" + r"\s+".join(words) + r"(?![A-Za-z0-9-])"
-    m = re.compile(pattern, re.IGNORECASE).search(sentence, start)
-    return None if m is None else (m.start(), m.end())
 
 
 @functools.cache

@@ -29,7 +29,6 @@ then dictionary look-ups, and each sentence's result is kept.
 from __future__ import annotations
 
 import functools
-import re
 from dataclasses import dataclass, field
 
 from vlgrasp.data.synthetic.phrasing import RICH
@@ -41,7 +40,7 @@ from vlgrasp.data.synthetic.template import (
     PLACE_WORDS,
     RELATION_WORDS,
 )
-from vlgrasp.language.lexicon import Lexicon, build_lexicon, tokenize
+from vlgrasp.language.lexicon import Lexicon, build_lexicon, locate, tokenize
 from vlgrasp.tabletop.catalog import SIZES
 
 # Symbols a WordNet path may rewrite to (see the module docstring); the other categories of
@@ -135,7 +134,7 @@ class SentenceNormaliser:
         tokens, unknown, report = self.lexicon.normalise(sentence)
         text, cursor, rewritten, shift = sentence, 0, {}, 0
         for tok in tokens:
-            span = _locate(sentence, tok.text, cursor)
+            span = locate(sentence, tok.text, cursor)
             if span is None:
                 continue  # a contraction tokenize() expanded: never rewritten
             cursor = span[1]
@@ -154,15 +153,6 @@ class SentenceNormaliser:
     def _in_wordnet(self, word: str) -> bool:
         source = self.lexicon.wordnet
         return source is not None and source.has(word)
-
-
-def _locate(sentence: str, token: str, start: int) -> tuple[int, int] | None:
-    """[begin, end) of `token` (its words, any spacing, any case) in `sentence` from `start`,
-    as a whole word."""
-    words = [re.escape(w) for w in token.split()]
-    pattern = r"(?<![A-Za-z0-9-])" + r"\s+".join(words) + r"(?![A-Za-z0-9-])"
-    m = re.compile(pattern, re.IGNORECASE).search(sentence, start)
-    return None if m is None else (m.start(), m.end())
 
 
 @functools.cache

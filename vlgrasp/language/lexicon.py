@@ -263,6 +263,15 @@ def tokenize(sentence: str) -> list[str]:
     return _TOKEN.findall(s)
 
 
+def locate(sentence: str, token: str, start: int) -> tuple[int, int] | None:
+    """[begin, end) of `token` (its words, any spacing, any case) in `sentence` from `start`,
+    as a whole word."""
+    words = [re.escape(w) for w in token.split()]
+    pattern = r"(?<![A-Za-z0-9-])" + r"\s+".join(words) + r"(?![A-Za-z0-9-])"
+    m = re.compile(pattern, re.IGNORECASE).search(sentence, start)
+    return None if m is None else (m.start(), m.end())
+
+
 def _clean(word: str) -> str:
     return " ".join(tokenize(word)) or word.strip().lower()
 

@@ -34,30 +34,31 @@ def resolve_checkpoint(arg: str | Path | None, shipped: Path = SHIPPED_DIR
                        ) -> tuple[Path, str]:
     """(path, description) of the Language-Grasp weights to load for `arg` (``--ckpt``, or
     None); WeightsError when none are given, the demo's are absent and none ship."""
-    if arg is not None and str(arg) != "":
-        return Path(arg), f"--ckpt {arg}"
-    if DEMO_CHECKPOINT.is_file():
-        return DEMO_CHECKPOINT, f"the demo's checkpoint {DEMO_CHECKPOINT} (make demo)"
-    try:
-        return shipped_checkpoint(shipped), _shipped_line(shipped)
-    except WeightsError as exc:
-        raise WeightsError(NO_WEIGHTS.format(what="model weights", flag="--ckpt",
-                                             demo=DEMO_CHECKPOINT, error=exc)) from None
+    return _resolve(arg, "--ckpt", "checkpoint", DEMO_CHECKPOINT, "model weights",
+                    lambda: shipped_checkpoint(shipped), shipped)
 
 
 def resolve_appearance(arg: str | Path | None, shipped: Path = SHIPPED_DIR
                        ) -> tuple[Path, str]:
     """(path, description) of the appearance network to load for `arg` (``--appearance``, or
     None); WeightsError as in `resolve_checkpoint`."""
+    return _resolve(arg, "--appearance", "appearance network", DEMO_APPEARANCE,
+                    "appearance network", lambda: shipped_appearance(shipped), shipped)
+
+
+def _resolve(arg, flag: str, demo_name: str, demo: Path, what: str, shipped_file,
+             shipped: Path) -> tuple[Path, str]:
+    """`arg` when given, else the demo's `demo` file, else the shipped one (`shipped_file()`,
+    which raises WeightsError when none ship)."""
     if arg is not None and str(arg) != "":
-        return Path(arg), f"--appearance {arg}"
-    if DEMO_APPEARANCE.is_file():
-        return DEMO_APPEARANCE, f"the demo's appearance network {DEMO_APPEARANCE} (make demo)"
+        return Path(arg), f"{flag} {arg}"
+    if demo.is_file():
+        return demo, f"the demo's {demo_name} {demo} (make demo)"
     try:
-        return shipped_appearance(shipped), _shipped_line(shipped)
+        return shipped_file(), _shipped_line(shipped)
     except WeightsError as exc:
-        raise WeightsError(NO_WEIGHTS.format(what="appearance network", flag="--appearance",
-                                             demo=DEMO_APPEARANCE, error=exc)) from None
+        raise WeightsError(NO_WEIGHTS.format(what=what, flag=flag, demo=demo,
+                                             error=exc)) from None
 
 
 def say_weights(prog: str, kind: str, description: str) -> None:

@@ -12,21 +12,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from vlgrasp.core.intervals import wilson_interval
 from vlgrasp.weights.score_split import TEST_SPLITS
 
-Z_95 = 1.959963984540054  # two-sided 95 % normal quantile
 GRASP_SPLITS = ("testA", "testB")  # J@1 pools these, as the demo's summary does
-
-
-def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion; (0, 1) when `n` is 0."""
-    if n == 0:
-        return 0.0, 1.0
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def _count(metrics: dict) -> dict:
