@@ -15,9 +15,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from vlgrasp.core.intervals import wilson_interval
 from vlgrasp.core.io import atomic_write_bytes, atomic_write_text, dumps_json
 from vlgrasp.data.visualize import GREEN, caption, contact_sheet, draw_box, draw_grasps
+from vlgrasp.langgrasp.evaluate.metrics import wilson_interval
 
 FRAME_PX = 160  # side of each before/after frame on the contact sheet
 SHEET_COLUMNS = 4

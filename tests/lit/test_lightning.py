@@ -68,11 +68,12 @@ def test_predict_and_evaluate_commands(trained, tiny_synthetic, tmp_path):
     r = subprocess.run(run, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])
-    # a grasp in the frame's pixels, its model-input twin, and its metric pose (None without
-    # --intrinsics)
+    # a grasp in the frame's pixels, its model-input twin, its metric pose and its gripper
+    # clearance (both None without --intrinsics)
     assert len(out["box"]) == 4 and set(out["grasp"]) == {"x", "y", "theta", "width",
-                                                         "quality", "input", "pose"}
-    assert out["grasp"]["pose"] is None
+                                                         "quality", "input", "pose",
+                                                         "clearance"}
+    assert out["grasp"]["pose"] is None and out["grasp"]["clearance"] is None
     ev = [sys.executable, str(ROOT / "evaluate.py"), "grounding", "--ckpt", str(trained),
           "--data-root", str(tiny_synthetic / "refcoco"), "--dataset", "synthetic",
           "--split-by", "unc", "--split", "train", "--out", str(tmp_path / "ev"),

@@ -22,7 +22,8 @@ import yaml
 from vlgrasp.core.exported.record import APPEARANCE_FILE, MODEL_FILE, RECORD, SCHEMA, file_entry
 from vlgrasp.core.exported.tensors import tensors_sha256
 from vlgrasp.core.io import atomic_write_json, read_json
-from vlgrasp.weights.score import Z_95, intervals, outside, score_module
+from vlgrasp.langgrasp.evaluate.metrics import Z_95
+from vlgrasp.weights.score import intervals, outside, score_module
 from vlgrasp.weights.score_split import ScoreSplit, write_score_split
 from vlgrasp.weights.tensors import dtype_counts, for_storage, split_trained
 

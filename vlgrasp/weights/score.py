@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from vlgrasp.core.intervals import wilson_interval
+from vlgrasp.langgrasp.evaluate.metrics import wilson_interval
 from vlgrasp.weights.score_split import TEST_SPLITS
 
 GRASP_SPLITS = ("testA", "testB")  # J@1 pools these, as the demo's summary does

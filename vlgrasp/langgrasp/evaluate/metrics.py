@@ -1,4 +1,5 @@
-"""Evaluation metrics: the rectangle (Jaccard) grasp metric, J@k, and referring-box accuracy.
+"""Evaluation metrics: the rectangle (Jaccard) grasp metric, J@k, referring-box accuracy, and
+the Wilson interval of a measured rate.
 
 Pure numpy (torch tensors are accepted and converted). The comparisons are options because the
 literature differs: the rectangle metric is usually "angle < 30° and IoU > 0.25" (strict both
@@ -24,7 +25,7 @@ from vlgrasp.core.geometry import angle_diff, box_iou, rect_iou, xywh_to_xyxy
 
 __all__ = [
     "TIE_TOL", "passes", "rectangle_match", "grasp_hits", "grounding_iou", "grounding_hit",
-    "GroundingMeter", "GraspMeter",
+    "GroundingMeter", "GraspMeter", "Z_95", "wilson_interval",
 ]
 
 TIE_TOL = 1e-9
@@ -224,3 +225,17 @@ def _same_settings(a, b) -> None:
     if type(a) is not type(b) or a._settings() != b._settings():
         raise ValueError(f"cannot merge meters with different settings: {a._settings()} vs "
                          f"{b._settings()}")
+
+
+Z_95 = 1.959963984540054  # two-sided 95 % normal quantile
+
+
+def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion; (0, 1) when `n` is 0."""
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
