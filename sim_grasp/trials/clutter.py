@@ -160,6 +160,7 @@ class ClutterView:
     grasps: np.ndarray
     bodies: list[int]
     objects: list = field(default_factory=list)
+    failed: list = field(default_factory=list)  # this streak's failed grasps {x, y, ...} px
 
 
 def observe(table: TableScene, camera: Camera, sid: str, prompt: str, options: RunOptions,
@@ -193,6 +194,8 @@ def grasp_once(ctx: TrialContext, planner, options: RunOptions, view: ClutterVie
     attempt: dict = {"outcome": None, "detail": "", "grasp": None, "held": None}
     if hasattr(planner, "set_truth"):
         planner.set_truth(view)
+    if hasattr(planner, "set_failed"):  # the same view would give the same failed grasp
+        planner.set_failed(view.failed)
     plan = getattr(planner, "plan_clutter", planner)
     try:
         raw = plan(view.rgb.copy(), view.depth.copy(), view.text, view.camera)
@@ -238,7 +241,7 @@ def run_round(ctx: TrialContext, planner, options: RunOptions, index: int, rid: 
     ctx.engine.reset_clock()
     camera = ROUND_CAMERA.camera()
     record["objects"] = len(ctx.table.objects)
-    first, frames, in_a_row = None, [], 0
+    first, frames, in_a_row, streak = None, [], 0, []
     while True:
         if not ctx.table.objects:
             record["end"] = "cleared"
@@ -248,6 +251,7 @@ def run_round(ctx: TrialContext, planner, options: RunOptions, index: int, rid: 
             break
         k = record["attempts"]
         view = observe(ctx.table, camera, f"{rid}/{k}", prompt, options, skip=in_a_row)
+        view.failed = list(streak)
         first = first if first is not None else view.rgb
         attempt = grasp_once(ctx, planner, options, view, f"{index:04d}_{k:02d}", frames)
         if attempt["outcome"] == NO_CLEAR_GRASP:  # nothing moved: the same view, the same answer
@@ -260,10 +264,12 @@ def run_round(ctx: TrialContext, planner, options: RunOptions, index: int, rid: 
         if attempt["outcome"] == SUCCESS:
             record["successes"] += 1
             record["removed"] += 1
-            in_a_row = 0
+            in_a_row, streak = 0, []
             _remove(ctx.table, held)
         else:
             in_a_row += 1
+            if attempt["grasp"] is not None:
+                streak.append(attempt["grasp"])
         ctx.engine.step(SETTLE_AFTER_GRASP)
         for obj in [o for o in ctx.table.objects if not on_table(ctx.table, o.body)]:
             record["fell_off"] += 1

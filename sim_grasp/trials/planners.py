@@ -51,6 +51,7 @@ CHECKPOINT_PLANNERS = ("neural", "dcg")  # the planners that take a `ckpt`
 CLEARANCE_PLANNERS = ("oracle", "neural", "dcg")  # the planners with a `clearance` switch
 TOP_K = 10  # decoder peaks a planner weighs (each at five angles and three openings)
 HEIGHT_BIN = 0.02  # m: clear grasps whose tool heights share a bin rank by score, higher bins first
+RETRY_M = 0.02  # m: a clutter grasp after a failure keeps a finger's width from the failed one
 # In clutter removal, when no object has a clear grasp: refuse (`NoClearGrasp`: the round ends;
 # the default — the decoder's least blocked grasps mostly collide) or grasp the least blocked
 # candidate anyway (a finger that grazes a light neighbour sometimes still lifts the object).
@@ -121,6 +122,23 @@ def _check_when_blocked(value: str) -> str:
 def _variants(rows: np.ndarray) -> np.ndarray:
     """The decoder's grasps (N, 5) at five angles and three openings each (`choice`)."""
     return with_widths(with_angles(rows))
+
+
+def away_from(rows: np.ndarray, failed: list[dict], depth: np.ndarray, camera: Camera
+              ) -> np.ndarray:
+    """The candidate rows (N, 5) px whose centres lie at least `RETRY_M` (at the depth seen
+    under each failed grasp, through the camera's focal length) from every grasp of `failed`
+    ({x, y, ...} px), in their order."""
+    rows = np.asarray(rows, np.float64).reshape(-1, 5)
+    fx = float(camera.K_array()[0, 0])
+    keep = np.ones(len(rows), dtype=bool)
+    for g in failed:
+        col = int(np.clip(round(g["x"]), 0, depth.shape[1] - 1))
+        row = int(np.clip(round(g["y"]), 0, depth.shape[0] - 1))
+        z = float(depth[row, col])
+        radius = RETRY_M * fx / z if np.isfinite(z) and z > 0 else 0.0  # px
+        keep &= np.hypot(rows[:, 0] - g["x"], rows[:, 1] - g["y"]) >= radius
+    return rows[keep]
 
 
 def _grasp_of(row, clearance_mm: float, candidates: int) -> dict:
@@ -259,6 +277,14 @@ class NeuralPlanner:
         if self.top_k < 1:
             raise ValueError(f"neural planner: top_k must be at least 1, got {top_k}")
         self._predictor = None
+        self._failed: list[dict] = []
+
+    def set_failed(self, grasps: list[dict]) -> None:
+        """Clutter removal: the grasps {x, y, ...} px that failed in a row just before this
+        one.  The model answers the same view the same way, so with the clearance check the
+        next clutter grasp keeps `RETRY_M` away from each (as the oracle moves to its next
+        object); unchecked, it repeats (the earlier planner)."""
+        self._failed = list(grasps)
 
     def load(self):
         """Load the predictor now (errors surface here, not in the first trial)."""
@@ -292,16 +318,20 @@ class NeuralPlanner:
     def _plan(self, rgb, depth, text, camera, any_object: bool) -> dict:
         out = self._answer(rgb, depth, text)
         extras = {"box": out["box"], "confidence": out["confidence"]}
-        if not self.clearance:
+        if not self.clearance:  # the earlier planner: its best grasp, unchecked
             return {**out["grasp"], **extras}
-        rows = _variants(rows_from_dicts(out.get("grasps") or [out["grasp"]]))
+        failed = self._failed if any_object else []
+        rows = _variants(away_from(rows_from_dicts(out.get("grasps") or [out["grasp"]]),
+                                   failed, depth, camera))
         view = prepare_view(depth, camera.K_array(), camera.T_array())
         try:
             return {**clear_choice(rows, depth, camera, "the referred object", view), **extras}
         except NoClearGrasp as blocked:
             if not any_object:
                 raise
-            found = [rows_from_dicts(self.load().grasps_in_box(rgb, depth, box, self.top_k))
+            found = [away_from(rows_from_dicts(self.load().grasps_in_box(rgb, depth, box,
+                                                                         self.top_k)),
+                               failed, depth, camera)
                      for box, _ in height_blobs(view)]
             others = np.concatenate([rows, *(_variants(f) for f in found)])
             try:

@@ -11,7 +11,13 @@ import numpy as np
 import pytest
 
 from sim_grasp.trials.clutter import NO_CLEAR_GRASP
-from sim_grasp.trials.planners import NeuralPlanner, NoClearGrasp, OraclePlanner
+from sim_grasp.trials.planners import (
+    RETRY_M,
+    NeuralPlanner,
+    NoClearGrasp,
+    OraclePlanner,
+    away_from,
+)
 from sim_grasp.trials.run import run_clutter_removal
 from vlgrasp.core.geometry import (
     backproject_pixels,
@@ -154,6 +160,28 @@ def test_the_neural_planner_says_so_and_in_clutter_moves_on():
     assert "blocked" not in grasp
 
 
+def test_after_a_failed_clutter_grasp_the_neural_planner_tries_elsewhere():
+    planner = neural(BoxDecoder([(ALONG_Y, 0.9)]), top_k=1)
+    first = planner.plan_clutter(None, DEPTH, "the box", CAMERA)
+    assert first["x"] == pytest.approx(ALONG_Y[0])
+    planner.set_failed([first])  # the same view would give the same grasp: not again
+    retry = planner.plan_clutter(None, DEPTH, "the box", CAMERA)
+    assert retry["x"] == pytest.approx(ON_OTHER[0]) and "moved_on" in retry
+    planner.set_failed([])  # a success ends the streak: its best again
+    assert planner.plan_clutter(None, DEPTH, "the box", CAMERA)["x"] == first["x"]
+    assert planner(None, DEPTH, "the box", CAMERA)["x"] == first["x"]  # trials: no streak
+
+
+def test_away_from_keeps_a_fingers_width_from_each_failed_grasp():
+    fx, z = CAMERA.K_array()[0, 0], EYE[2] - 0.05  # the target's top
+    radius = RETRY_M * fx / z  # px
+    rows = np.array([[ALONG_Y[0] + d, ALONG_Y[1], 0.0, 20.0, 0.5]
+                     for d in (0.0, 0.9 * radius, 1.1 * radius)])
+    kept = away_from(rows, [{"x": ALONG_Y[0], "y": ALONG_Y[1]}], DEPTH, CAMERA)
+    assert kept[:, 0].tolist() == [ALONG_Y[0] + 1.1 * radius]
+    assert len(away_from(rows, [], DEPTH, CAMERA)) == 3
+
+
 class Refuses:
     def __call__(self, rgb, depth, text, camera):
         raise NoClearGrasp("Every grasp on any object collides")
@@ -164,3 +192,24 @@ def test_a_refusal_ends_a_round_without_an_attempt(tmp_path):
                             progress=False)
     assert s["attempts"] == 0 and s["refusals"] == 1 and s["ends"] == {NO_CLEAR_GRASP: 1}
     assert s["failures"] == {} and s["removed"] == 0
+
+
+class EmptyTable:
+    """Grasps the bare table (a failure every time) and records the streaks it is told."""
+
+    def __init__(self):
+        self.told = []
+
+    def set_failed(self, grasps):
+        self.told.append([(g["x"], g["y"]) for g in grasps])
+
+    def __call__(self, rgb, depth, text, camera):
+        return {"x": 8.0, "y": 8.0, "theta": 0.0, "width": 20.0, "quality": 0.1}
+
+
+def test_a_round_tells_the_planner_its_failed_grasps_in_a_row(tmp_path):
+    planner = EmptyTable()
+    s = run_clutter_removal(planner, "packed", objects=2, rounds=1, out=tmp_path,
+                            progress=False)
+    assert s["attempts"] == 2 and s["successes"] == 0 and s["ends"] == {"two_failures": 1}
+    assert planner.told == [[], [(8.0, 8.0)]]
