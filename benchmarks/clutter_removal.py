@@ -30,7 +30,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from sim_options import check_outputs, neural_weights, pick, write_with_table
+from sim_options import (
+    add_run_arguments,
+    check_outputs,
+    neural_weights,
+    pick,
+    write_with_table,
+)
 
 from sim_grasp.trials.clutter import DEFAULT_PROMPT, SCENES
 from sim_grasp.trials.planners import make_planner
@@ -61,11 +67,7 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="comma-separated: on (the clearance check; refuse when no object has "
                         "a clear grasp), least (the check; then the least blocked grasp), off "
                         "(unchecked)")
-    p.add_argument("--workers", type=int, default=2, help="round processes")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--run", type=Path, default=Path("runs/clutter_removal"),
-                   help="folder of the per-planner runs")
-    p.add_argument("--out", type=Path, help="result file (default results/clutter_removal.json)")
+    add_run_arguments(p, "clutter_removal", "round", "planner")
     args = p.parse_args(argv)
     args.scenes = pick(p, "--scenes", args.scenes, SCENES)
     args.planners = pick(p, "--planners", args.planners, PLANNERS)

@@ -14,6 +14,17 @@ from vlgrasp.core.exported.record import WeightsError
 from vlgrasp.weights.resolve import resolve_checkpoint, say_weights
 
 
+def add_run_arguments(parser: argparse.ArgumentParser, stem: str, unit: str, runs: str
+                      ) -> None:
+    """`--workers` (`unit` processes), `--seed`, `--run` (runs/`stem`, folder of the
+    per-`runs` runs) and `--out` (default results/`stem`.json)."""
+    parser.add_argument("--workers", type=int, default=2, help=f"{unit} processes")
+    parser.add_argument("--seed", type=int, default=0, help="scene seed (≥ 0)")
+    parser.add_argument("--run", type=Path, default=Path("runs") / stem,
+                        help=f"folder of the per-{runs} runs")
+    parser.add_argument("--out", type=Path, help=f"result file (default results/{stem}.json)")
+
+
 def pick(parser: argparse.ArgumentParser, flag: str, text: str, known) -> list[str]:
     """The comma-separated names of `text`, each one of `known`; the parser's error naming
     `flag` and the choices otherwise."""

@@ -22,7 +22,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from sim_options import check_outputs, neural_weights, pick, write_with_table
+from sim_options import (
+    add_run_arguments,
+    check_outputs,
+    neural_weights,
+    pick,
+    write_with_table,
+)
 
 from sim_grasp.scenes.trial_scene import CATEGORIES
 from sim_grasp.trials.planners import make_planner
@@ -47,12 +53,7 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help=f"comma-separated, of {', '.join(CATEGORIES)} (all: every one)")
     p.add_argument("--clearance", default=",".join(SWITCH),
                    help="comma-separated: on (the clearance check), off (unchecked)")
-    p.add_argument("--workers", type=int, default=2, help="trial processes")
-    p.add_argument("--seed", type=int, default=0, help="scene seed (≥ 0)")
-    p.add_argument("--run", type=Path, default=Path("runs/table1_clearance"),
-                   help="folder of the per-switch runs")
-    p.add_argument("--out", type=Path,
-                   help="result file (default results/table1_clearance.json)")
+    add_run_arguments(p, "table1_clearance", "trial", "switch")
     args = p.parse_args(argv)
     args.categories = (list(CATEGORIES) if args.categories == "all" else
                        pick(p, "--categories", args.categories, tuple(CATEGORIES)))

@@ -46,18 +46,19 @@ def fit_support_plane(depth: np.ndarray, band: float = BAND, hypotheses: int = H
         return flat
     coef = _best_hypothesis(A, z, band, hypotheses, flat)
     for _ in range(REFITS):
-        inliers = _inliers(A, z, coef, band)
+        inliers = _inliers(A, z, coef[None], band)[:, 0]
         if inliers.sum() < 3:
             break
         coef, *_ = np.linalg.lstsq(A[inliers], 1.0 / z[inliers], rcond=None)
     return coef if np.all(A @ coef > 0) else flat
 
 
-def _inliers(A: np.ndarray, z: np.ndarray, coef: np.ndarray, band: float) -> np.ndarray:
-    """(N,) bool: the pixels within ``band`` m of the plane ``coef`` along their rays."""
-    inv = A @ coef  # (N,)
+def _inliers(A: np.ndarray, z: np.ndarray, coefs: np.ndarray, band: float) -> np.ndarray:
+    """(N, P) bool: which of the N pixels lie within ``band`` m of each of the P planes
+    ``coefs`` (P, 3) along their rays (a plane behind the camera there holds none)."""
+    inv = A @ coefs.T  # (N, P)
     with np.errstate(divide="ignore"):
-        return (inv > 0) & (np.abs(z - 1.0 / inv) < band)
+        return (inv > 0) & (np.abs(z[:, None] - 1.0 / inv) < band)
 
 
 def _best_hypothesis(A, z, band, hypotheses, flat) -> np.ndarray:
@@ -68,11 +69,8 @@ def _best_hypothesis(A, z, band, hypotheses, flat) -> np.ndarray:
     M = A[picks]  # (Hy, 3, 3)
     ok = np.abs(np.linalg.det(M)) > 1e-9
     coefs = np.linalg.solve(M[ok], (1.0 / z[picks[ok]])[..., None])[..., 0]  # (Hy', 3)
-    coefs = np.concatenate([flat[None], coefs])
-    inv = A @ coefs.T  # (N, Hy'+1)
-    with np.errstate(divide="ignore"):
-        counts = ((inv > 0) & (np.abs(z[:, None] - 1.0 / inv) < band)).sum(axis=0)
-    return coefs[int(np.argmax(counts))]
+    coefs = np.concatenate([flat[None], coefs])  # (Hy'+1, 3)
+    return coefs[int(np.argmax(_inliers(A, z, coefs, band).sum(axis=0)))]
 
 
 def plane_depth(coef: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
